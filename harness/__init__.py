@@ -1,0 +1,1 @@
+"""Everything that runs: conversion, SITL, ground station, logs, scores, CLI."""
