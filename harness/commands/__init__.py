@@ -1,0 +1,5 @@
+"""One module per `harness` sub-command; each has `register(subparsers)` that sets `run`."""
+
+from harness.commands import plan
+
+COMMANDS = [plan]
