@@ -1,0 +1,52 @@
+"""Poses and angle conventions: ENU metres and radians inside; compass degrees only at the edges."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A planar pose: position in ENU metres, heading in radians counter-clockwise from east."""
+
+    x: float
+    y: float
+    heading: float
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.heading], dtype=float)
+
+
+def wrap_2pi(angle: np.ndarray | float) -> np.ndarray | float:
+    """Angle in [0, 2π)."""
+    return np.mod(angle, TWO_PI)
+
+
+def wrap_pi(angle: np.ndarray | float) -> np.ndarray | float:
+    """Angle in [-π, π)."""
+    return np.mod(np.asarray(angle) + math.pi, TWO_PI) - math.pi
+
+
+def compass_deg_to_enu_rad(bearing_deg: float) -> float:
+    """Compass bearing (0° north, clockwise) → ENU heading (0 east, counter-clockwise), in [0, 2π)."""
+    return float(wrap_2pi(math.radians(90.0 - bearing_deg)))
+
+
+def enu_rad_to_compass_deg(heading: float) -> float:
+    """ENU heading → compass bearing in [0°, 360°)."""
+    return float(np.mod(90.0 - math.degrees(heading), 360.0))
+
+
+def coverage_heading_to_compass_deg(rho: float) -> float:
+    """Coverage heading ρ ∈ [0, π) (a line, both directions) → compass bearing of that line in [0°, 180°)."""
+    return float(np.mod(90.0 - math.degrees(rho), 180.0))
+
+
+def compass_deg_to_coverage_heading(bearing_deg: float) -> float:
+    """Compass bearing of a coverage line → ρ ∈ [0, π)."""
+    return float(np.mod(math.radians(90.0 - bearing_deg), math.pi))
