@@ -1,0 +1,86 @@
+"""Region → coverage segments for one coverage heading (thesis §3, §4.1.2).
+
+Reading of the thesis taken here (it says strips are placed "from the centre of the region towards its
+sides"): for heading ρ, the region's width w across ρ needs k = ⌈w / f⌉ strips of footprint width f; they
+are stacked symmetrically about the middle of that width, so the k·f − w overhang is split evenly
+between the two boundary strips. Each segment is a strip's centreline and spans the full extent of
+region ∩ strip along ρ (the thesis's "prolongation"), so the rectangular footprint swept along it
+covers every point of the region inside the strip. This reading reproduces the thesis's path lengths;
+centring a strip on the centroid does not.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class RegionSegments:
+    """The segments of one region for one coverage heading ρ; p1 → p2 runs along (cos ρ, sin ρ)."""
+
+    region: int
+    heading: float
+    p1: np.ndarray
+    p2: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return len(self.p1)
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return np.hypot(*(self.p2 - self.p1).T)
+
+
+def width(vertices: np.ndarray, heading: float) -> float:
+    """Width of a polygon across the coverage heading (the thesis's diameter function d(ρ, r))."""
+    normal = np.array([-math.sin(heading), math.cos(heading)])
+    w = vertices @ normal
+    return float(w.max() - w.min())
+
+
+def strip_count(vertices: np.ndarray, heading: float, footprint: float) -> int:
+    """k = ⌈w / f⌉, with a tolerance so a width of exactly n footprints needs n strips, not n + 1."""
+    return max(1, math.ceil(width(vertices, heading) / footprint - _EPS))
+
+
+def region_segments(region: int, vertices: np.ndarray, heading: float, footprint: float) -> RegionSegments:
+    """Segments covering a convex polygon (vertices (n, 2), ENU) with strips of width `footprint` along ρ."""
+    along = np.array([math.cos(heading), math.sin(heading)])
+    normal = np.array([-math.sin(heading), math.cos(heading)])
+    s = vertices @ along
+    w = vertices @ normal
+    k = strip_count(vertices, heading, footprint)
+    middle = 0.5 * (w.max() + w.min())
+    centres = middle + (np.arange(k) - 0.5 * (k - 1)) * footprint
+    s_lo = np.empty(k)
+    s_hi = np.empty(k)
+    for i, c in enumerate(centres):
+        s_lo[i], s_hi[i] = _extent_in_band(s, w, c - 0.5 * footprint, c + 0.5 * footprint)
+    p1 = centres[:, None] * normal + s_lo[:, None] * along
+    p2 = centres[:, None] * normal + s_hi[:, None] * along
+    return RegionSegments(region, heading, p1, p2)
+
+
+def _extent_in_band(s: np.ndarray, w: np.ndarray, lo: float, hi: float) -> tuple[float, float]:
+    """Min and max of s over a convex polygon (vertex coordinates s, w) clipped to lo ≤ w ≤ hi.
+
+    The extremes of a linear function over a convex polygon cut by a band lie at vertices inside the
+    band or where edges cross the band's two lines.
+    """
+    inside = (w >= lo - _EPS) & (w <= hi + _EPS)
+    candidates = [s[inside]]
+    s_next, w_next = np.roll(s, -1), np.roll(w, -1)
+    for line in (lo, hi):
+        dw = w_next - w
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (line - w) / dw
+        crossing = (dw != 0.0) & (t >= 0.0) & (t <= 1.0)
+        candidates.append(s[crossing] + t[crossing] * (s_next - s)[crossing])
+    values = np.concatenate(candidates)
+    return float(values.min()), float(values.max())
