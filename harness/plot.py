@@ -1,0 +1,53 @@
+"""PNG figures: the planned path over its regions (thesis Fig. 6.3a); flights add their tracks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon as PolygonPatch
+
+from planner.plan import CoveragePlan
+
+
+def plot_plan(plan: CoveragePlan, path: str | Path, title: str | None = None) -> None:
+    fig, ax = plt.subplots(figsize=(8, 8), dpi=120)
+    draw_plan(ax, plan)
+    ax.set_title(title or f"{plan.scenario}: {plan.total_length_m:.0f} m "
+                 f"({len(plan.segments)} segments, {plan.reentries} re-entries)")
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def draw_plan(ax, plan: CoveragePlan) -> None:
+    """Regions, footprint strips, segments, maneuvers, start and end, on ENU axes in metres."""
+    for i, (name, vertices) in enumerate(plan.regions):
+        ax.add_patch(PolygonPatch(vertices, closed=True, facecolor="#9ecae1", edgecolor="#3182bd", alpha=0.6,
+                                  label="regions" if i == 0 else None))
+        centre = vertices.mean(axis=0)
+        ax.annotate(name, centre, ha="center", fontsize=8, color="#08519c")
+    half = plan.footprint_m / 2.0
+    for i, s in enumerate(plan.segments):
+        along = (s.exit - s.entry) / max(s.length, 1e-9)
+        normal = np.array([-along[1], along[0]]) * half
+        strip = np.array([s.entry + normal, s.exit + normal, s.exit - normal, s.entry - normal])
+        ax.add_patch(PolygonPatch(strip, closed=True, facecolor="#fdae6b", alpha=0.25, edgecolor="none",
+                                  label="footprint" if i == 0 else None))
+    samples = plan.points(1.0)
+    ax.plot(samples[:, 0], samples[:, 1], color="#08306b", lw=1.0, label="planned path")
+    for i, s in enumerate(plan.segments):
+        ax.plot(*np.array([s.entry, s.exit]).T, color="#e6550d", lw=2.0, label="segments" if i == 0 else None)
+    for pose, color, label in ((plan.start, "#fec44f", "start"), (plan.end, "#31a354", "end")):
+        ax.plot(pose.x, pose.y, "o", color=color, ms=9, mec="k", label=label)
+        ax.arrow(pose.x, pose.y, 40 * np.cos(pose.heading), 40 * np.sin(pose.heading), width=3, color=color,
+                 length_includes_head=True)
+    ax.set_aspect("equal")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.grid(alpha=0.3)
