@@ -11,7 +11,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import jsbsim
-import numpy as np
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 AIRCRAFT_DIR = PROJECT_ROOT / "aircraft"
@@ -93,6 +92,7 @@ class MajaFdm:
     """
 
     def __init__(self, aircraft: str = "maja", dt_s: float = FDM_DT_S) -> None:
+        jsbsim.FGJSBBase().debug_lvl = 0  # no start-up banner on stdout
         self._fdm = jsbsim.FGFDMExec(str(PROJECT_ROOT), None)
         self._fdm.set_debug_level(0)
         self._fdm.set_aircraft_path("aircraft")
@@ -212,9 +212,3 @@ class MajaFdm:
         return float(self._fdm["metrics/Sw-sqft"]) * FT * FT
 
 
-def gravity_mps2() -> float:
-    """Standard gravity used for the physics checks."""
-    return 9.80665
-
-
-__all__ = ["AIRCRAFT_DIR", "FDM_DT_S", "FdmState", "MajaFdm", "euler_to_quat_wxyz", "gravity_mps2", "np"]

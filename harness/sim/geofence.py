@@ -1,0 +1,89 @@
+"""Geofence monitor: checks the TRUE state against an inclusion polygon and a height ceiling.
+
+Independent of what the autopilot believes, so a test can tell whether the aircraft really left
+the fence (and when), not just whether the autopilot noticed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import pymap3d
+import shapely
+
+from planner.errors import InputError
+
+
+@dataclass(frozen=True)
+class Breach:
+    """The aircraft crossed out of one limit at this instant (ENU about the fence origin)."""
+
+    time_s: float
+    east_m: float
+    north_m: float
+    up_m: float
+    limit: str
+    """"polygon" (left the inclusion polygon) or "max_altitude" (above the ceiling)."""
+
+
+@dataclass
+class GeofenceMonitor:
+    """Inclusion polygon (ENU metres about origin) and a ceiling in metres above the origin.
+
+    Reports a Breach when a limit goes from respected to violated; `breaches` keeps them all.
+    """
+
+    polygon_en_m: Sequence[tuple[float, float]]
+    max_alt_m: float
+    origin_lat_deg: float
+    origin_lon_deg: float
+    origin_alt_amsl_m: float
+    breaches: list[Breach] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if len(self.polygon_en_m) < 3:
+            raise InputError("a fence polygon needs at least 3 vertices")
+        self._poly = shapely.Polygon(self.polygon_en_m)
+        if not self._poly.is_valid:
+            raise InputError("the fence polygon is not simple (it crosses itself)")
+        shapely.prepare(self._poly)
+        self._outside = {"polygon": False, "max_altitude": False}
+
+    @classmethod
+    def from_latlon(
+        cls,
+        vertices_deg: Sequence[tuple[float, float]],
+        max_alt_m: float,
+        origin_lat_deg: float,
+        origin_lon_deg: float,
+        origin_alt_amsl_m: float,
+    ) -> GeofenceMonitor:
+        """Fence from (lat, lon) vertices in degrees; ENU about the given origin (usually home)."""
+        en = []
+        for lat, lon in vertices_deg:
+            e, n, _ = pymap3d.geodetic2enu(lat, lon, origin_alt_amsl_m, origin_lat_deg, origin_lon_deg,
+                                           origin_alt_amsl_m)
+            en.append((float(e), float(n)))
+        return cls(en, max_alt_m, origin_lat_deg, origin_lon_deg, origin_alt_amsl_m)
+
+    def check_enu(self, time_s: float, east_m: float, north_m: float, up_m: float) -> list[Breach]:
+        """New breaches at this position (empty while inside, or while still outside)."""
+        now = {
+            "polygon": not shapely.contains_xy(self._poly, east_m, north_m),
+            "max_altitude": up_m > self.max_alt_m,
+        }
+        new = [Breach(time_s, east_m, north_m, up_m, limit)
+               for limit, out in now.items() if out and not self._outside[limit]]
+        self._outside = now
+        self.breaches.extend(new)
+        return new
+
+    def check(self, time_s: float, lat_deg: float, lon_deg: float, alt_amsl_m: float) -> list[Breach]:
+        e, n, u = pymap3d.geodetic2enu(lat_deg, lon_deg, alt_amsl_m, self.origin_lat_deg, self.origin_lon_deg,
+                                       self.origin_alt_amsl_m)
+        return self.check_enu(time_s, float(e), float(n), float(u))
+
+    @property
+    def outside(self) -> bool:
+        return any(self._outside.values())

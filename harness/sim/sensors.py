@@ -1,0 +1,124 @@
+"""Sensor models: true FDM state -> what PX4 expects in HIL_SENSOR / HIL_GPS, with seeded noise.
+
+PX4 marks a sensor stale when its value repeats, so every sample carries white noise; the GPS
+position also wanders (first-order Gauss-Markov) as a real receiver's does. All noise comes from
+one numpy Generator seeded per run, so a run is reproducible.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pygeomag import GeoMag
+
+EARTH_RADIUS_M = 6378137.0
+
+
+@dataclass(frozen=True)
+class NoiseSettings:
+    """1-sigma noise per sample (defaults close to PX4's Gazebo SITL sensor plugins)."""
+
+    accel_mps2: float = 0.03
+    gyro_rps: float = 0.003
+    mag_gauss: float = 0.002
+    baro_hpa: float = 0.01
+    diff_pressure_hpa: float = 0.005
+    temperature_degc: float = 0.05
+    gps_walk_m: float = 0.5
+    gps_walk_tau_s: float = 60.0
+    gps_white_m: float = 0.05
+    gps_vel_mps: float = 0.05
+
+
+@dataclass(frozen=True)
+class ImuSample:
+    """HIL_SENSOR fields in PX4's units (m/s^2, rad/s, gauss, hPa, m, degC)."""
+
+    accel_frd: tuple[float, float, float]
+    gyro_frd: tuple[float, float, float]
+    mag_frd_gauss: tuple[float, float, float]
+    abs_pressure_hpa: float
+    diff_pressure_hpa: float
+    pressure_alt_m: float
+    temperature_degc: float
+
+
+@dataclass(frozen=True)
+class GpsSample:
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    vel_ned_mps: tuple[float, float, float]
+    eph_m: float
+    epv_m: float
+    satellites: int
+
+
+def pressure_altitude_m(pressure_pa: float) -> float:
+    """ISA pressure altitude, the formula PX4 itself uses for a barometer."""
+    return 44330.77 * (1.0 - (pressure_pa / 101325.0) ** 0.190263)
+
+
+def earth_field_ned_gauss(lat_deg: float, lon_deg: float, alt_amsl_m: float, year: float) -> np.ndarray:
+    """World Magnetic Model field at home; PX4 checks the mag against its own WMM tables."""
+    r = GeoMag().calculate(glat=lat_deg, glon=lon_deg, alt=alt_amsl_m / 1000.0, time=year,
+                           allow_date_outside_lifespan=True)
+    return np.array([r.x, r.y, r.z]) * 1e-5  # nT -> gauss
+
+
+def ned_to_body(roll: float, pitch: float, yaw: float, v: np.ndarray) -> np.ndarray:
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    r_bn = np.array([
+        [cp * cy, cp * sy, -sp],
+        [sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp],
+        [cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp],
+    ])
+    return r_bn @ v
+
+
+class SensorModel:
+    """Noisy IMU/mag/baro/airspeed and GPS samples from the true state."""
+
+    def __init__(self, seed: int, home_lat_deg: float, home_lon_deg: float, home_alt_amsl_m: float,
+                 noise: NoiseSettings | None = None, mag_year: float = 2026.0) -> None:
+        self.noise = noise or NoiseSettings()
+        self._rng = np.random.default_rng(seed)
+        self._mag_ned = earth_field_ned_gauss(home_lat_deg, home_lon_deg, home_alt_amsl_m, mag_year)
+        self._gps_walk = np.zeros(3)
+
+    def imu(self, state) -> ImuSample:  # state: harness.sim.fdm.FdmState
+        n, rng = self.noise, self._rng
+        accel = np.asarray(state.specific_force_frd_mps2) + rng.normal(0.0, n.accel_mps2, 3)
+        gyro = np.asarray(state.rates_frd_rps) + rng.normal(0.0, n.gyro_rps, 3)
+        mag = ned_to_body(state.roll_rad, state.pitch_rad, state.heading_rad, self._mag_ned)
+        mag = mag + rng.normal(0.0, n.mag_gauss, 3)
+        baro_hpa = state.pressure_pa / 100.0 + rng.normal(0.0, n.baro_hpa)
+        diff_hpa = state.dynamic_pressure_pa / 100.0 + rng.normal(0.0, n.diff_pressure_hpa)
+        return ImuSample(
+            accel_frd=(float(accel[0]), float(accel[1]), float(accel[2])),
+            gyro_frd=(float(gyro[0]), float(gyro[1]), float(gyro[2])),
+            mag_frd_gauss=(float(mag[0]), float(mag[1]), float(mag[2])),
+            abs_pressure_hpa=float(baro_hpa),
+            diff_pressure_hpa=float(diff_hpa),
+            pressure_alt_m=pressure_altitude_m(baro_hpa * 100.0),
+            temperature_degc=state.temperature_k - 273.15 + float(rng.normal(0.0, n.temperature_degc)),
+        )
+
+    def gps(self, state, dt_s: float) -> GpsSample:
+        """One fix; `dt_s` is the time since the previous fix (drives the position wander)."""
+        n, rng = self.noise, self._rng
+        a = math.exp(-dt_s / n.gps_walk_tau_s)
+        self._gps_walk = a * self._gps_walk + rng.normal(0.0, n.gps_walk_m * math.sqrt(1 - a * a), 3)
+        err = self._gps_walk + rng.normal(0.0, n.gps_white_m, 3)
+        lat = state.lat_deg + math.degrees(err[0] / EARTH_RADIUS_M)
+        lon = state.lon_deg + math.degrees(err[1] / (EARTH_RADIUS_M * math.cos(math.radians(state.lat_deg))))
+        vel = np.asarray(state.vel_ned_mps) + rng.normal(0.0, n.gps_vel_mps, 3)
+        return GpsSample(
+            lat_deg=lat, lon_deg=lon, alt_amsl_m=state.alt_amsl_m - float(err[2]) * 1.5,
+            vel_ned_mps=(float(vel[0]), float(vel[1]), float(vel[2])),
+            eph_m=1.0, epv_m=1.5, satellites=12,
+        )

@@ -1,0 +1,445 @@
+"""The simulator side of PX4's simulator MAVLink protocol: TCP server, lockstep, truth stream.
+
+Wire behaviour (what PX4's simulator_mavlink and px4-jsbsim-bridge do):
+  - listen on TCP 127.0.0.1:4560+instance; the autopilot connects as the client; MAVLink 2,
+    simulator system id 1, component 200 (as the bridge).
+  - every exchange: HIL_SENSOR (id 0, time_usec = sim clock, all 13 fields_updated bits), HIL_GPS
+    when 1/gps_rate_hz of sim time has passed, HIL_STATE_QUATERNION (ground truth); then wait for
+    one HIL_ACTUATOR_CONTROLS and only then step JSBSim by one exchange period.
+  - until the first HIL_ACTUATOR_CONTROLS arrives the simulator streams sensors at real time
+    without waiting (PX4 needs its clock to advance while it boots, the bridge does the same);
+    from the first one on it is in lockstep. Both waits have a wall-clock guard: no first
+    controls within first_controls_timeout_s, or a missing answer within controls_timeout_s in
+    lockstep, is reported as a SimulatorTimeout (event "timeout" and `error`), never a hang.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import queue
+import select
+import socket
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import pymap3d
+from pymavlink.dialects.v20 import common as mavlink2
+
+from harness.sim.actuators import SurfaceCommands, surfaces_from_controls
+from harness.sim.fdm import FDM_DT_S, FdmState, MajaFdm
+from harness.sim.geofence import Breach, GeofenceMonitor
+from harness.sim.sensors import NoiseSettings, SensorModel
+from harness.sim.wind import WindInjector, WindSettings
+from planner.errors import InputError
+
+BASE_PORT = 4560
+SIM_SYSTEM_ID = 1
+SIM_COMPONENT_ID = 200
+HIL_SENSOR_ALL_FIELDS = (1 << 13) - 1
+"""Bits 0-12: accel xyz, gyro xyz, mag xyz, abs pressure, diff pressure, pressure alt, temperature."""
+SETTLE_ON_GEAR_S = 1.0
+"""Sim time the aircraft spends settling on its gear before the link opens (clock starts there)."""
+
+THESIS_HOME = (50.432, 13.807, 300.0)
+"""The thesis's reference point (scenario files' origin), lat/lon deg and metres AMSL."""
+
+
+class SimulatorTimeout(RuntimeError):
+    """The autopilot did not answer in time (wall clock); the simulator stopped stepping."""
+
+
+@dataclass(frozen=True)
+class FenceSpec:
+    """Inclusion polygon as (lat, lon) degrees and a ceiling in metres above home."""
+
+    vertices_deg: Sequence[tuple[float, float]]
+    max_alt_m: float
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    instance: int = 0
+    home_lat_deg: float = THESIS_HOME[0]
+    home_lon_deg: float = THESIS_HOME[1]
+    home_alt_amsl_m: float = THESIS_HOME[2]
+    heading_deg: float = 68.0
+    wind: WindSettings = field(default_factory=WindSettings)
+    seed: int = 0
+    fence: FenceSpec | None = None
+    exchange_rate_hz: int = 250
+    speed_factor: float | None = None
+    """Sim seconds per wall second in lockstep; None runs as fast as the loop goes ("max")."""
+    gps_rate_hz: float = 10.0
+    start_alt_agl_m: float = 0.0
+    start_airspeed_mps: float = 0.0
+    """Non-zero starts the aircraft flying level (tests, characterisation); default: on its gear."""
+    first_controls_timeout_s: float = 120.0
+    controls_timeout_s: float = 5.0
+    accept_timeout_s: float = 120.0
+    noise: NoiseSettings = field(default_factory=NoiseSettings)
+    host: str = "127.0.0.1"
+
+    def __post_init__(self) -> None:
+        fdm_rate = round(1.0 / FDM_DT_S)
+        if self.exchange_rate_hz <= 0 or fdm_rate % self.exchange_rate_hz:
+            raise InputError(f"exchange rate must divide the {fdm_rate} Hz JSBSim rate, "
+                             f"not {self.exchange_rate_hz} Hz")
+        if self.speed_factor is not None and self.speed_factor <= 0:
+            raise InputError(f"speed factor must be > 0 or max, not {self.speed_factor}")
+        if not 0 <= self.instance < 1000:
+            raise InputError(f"instance must be 0..999, not {self.instance}")
+
+    @property
+    def port(self) -> int:
+        return BASE_PORT + self.instance
+
+    @property
+    def substeps(self) -> int:
+        return round(1.0 / FDM_DT_S) // self.exchange_rate_hz
+
+
+@dataclass(frozen=True)
+class TruthSample:
+    """Ground truth after one exchange, for the logger (full exchange rate)."""
+
+    state: FdmState
+    enu_m: tuple[float, float, float]
+    """Position about home (x east, y north, z up)."""
+    commands: SurfaceCommands
+
+
+@dataclass(frozen=True)
+class SimEvent:
+    kind: str
+    """connected | lockstep | armed | disarmed | fence_breach | timeout | disconnected | error"""
+    time_s: float
+    message: str
+    breach: Breach | None = None
+
+
+class Simulator:
+    """One simulator instance: JSBSim Maja + wind + fence behind PX4's TCP simulator protocol.
+
+    `start()` binds the port (so an autopilot may connect as soon as it returns) and runs the loop
+    in a thread; `stop()` ends it and closes the sockets. Subscribe to truth with `subscribe` or
+    `truth_queue`; events (breaches, timeouts, arming) arrive in `events` and `event_queue()`.
+    """
+
+    def __init__(self, config: SimConfig) -> None:
+        self.config = config
+        self.fdm = MajaFdm()
+        self.wind = WindInjector(config.wind)
+        self.sensors = SensorModel(config.seed, config.home_lat_deg, config.home_lon_deg,
+                                   config.home_alt_amsl_m, config.noise)
+        self.fence = (GeofenceMonitor.from_latlon(config.fence.vertices_deg, config.fence.max_alt_m,
+                                                  config.home_lat_deg, config.home_lon_deg,
+                                                  config.home_alt_amsl_m)
+                      if config.fence else None)
+        self.events: list[SimEvent] = []
+        self.error: Exception | None = None
+        self.steps = 0
+        self.lockstep = False
+        self.state: FdmState | None = None
+        self._mav = mavlink2.MAVLink(None, srcSystem=SIM_SYSTEM_ID, srcComponent=SIM_COMPONENT_ID)
+        self._rx = mavlink2.MAVLink(None)
+        self._rx.robust_parsing = True
+        self._pending_controls: deque = deque()
+        self._subscribers: list[Callable[[TruthSample], None]] = []
+        self._event_queues: list[queue.Queue] = []
+        self._stop = threading.Event()
+        self._tick = threading.Condition()
+        self._thread: threading.Thread | None = None
+        self._listener: socket.socket | None = None
+        self._conn: socket.socket | None = None
+        self._commands = SurfaceCommands(0.0, 0.0, 0.0, 0.0, False)
+        self._next_gps_s = 0.0
+        self._last_gps_s: float | None = None
+        self._reset_fdm()
+
+    # ---------------------------------------------------------------- public API
+    @property
+    def port(self) -> int:
+        return self.config.port
+
+    @property
+    def sim_time_s(self) -> float:
+        return self.fdm.time_s
+
+    def subscribe(self, callback: Callable[[TruthSample], None]) -> None:
+        """Call `callback(TruthSample)` after every exchange, on the simulator thread (keep it short)."""
+        self._subscribers.append(callback)
+
+    def truth_queue(self, maxsize: int = 100_000) -> queue.Queue:
+        """A queue that receives every TruthSample; when full, new samples are dropped, never blocking."""
+        q: queue.Queue = queue.Queue(maxsize)
+
+        def put(sample: TruthSample) -> None:
+            with contextlib.suppress(queue.Full):
+                q.put_nowait(sample)
+
+        self.subscribe(put)
+        return q
+
+    def event_queue(self) -> queue.Queue:
+        q: queue.Queue = queue.Queue()
+        self._event_queues.append(q)
+        return q
+
+    def start(self) -> None:
+        if self._thread is not None:
+            raise RuntimeError("simulator already started")
+        ls = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        ls.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            ls.bind((self.config.host, self.config.port))
+        except OSError as exc:
+            ls.close()
+            raise InputError(f"cannot listen on {self.config.host}:{self.config.port} "
+                             f"(instance {self.config.instance}): {exc.strerror}") from exc
+        ls.listen(1)
+        self._listener = ls
+        self._thread = threading.Thread(target=self._run, name=f"sim-{self.config.instance}", daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        self._stop.set()
+        with self._tick:
+            self._tick.notify_all()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+        self._close()
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def wait_for_sim_time(self, t_s: float, wall_guard_s: float = 60.0) -> bool:
+        """Block until the sim clock reaches `t_s` (True), or the loop ended / the guard ran out."""
+        deadline = time.monotonic() + wall_guard_s
+        with self._tick:
+            while self.fdm.time_s < t_s:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or not self.running:
+                    return False
+                self._tick.wait(min(remaining, 0.5))
+        return True
+
+    def wait_for_event(self, kind: str, wall_guard_s: float = 60.0) -> SimEvent | None:
+        deadline = time.monotonic() + wall_guard_s
+        with self._tick:
+            while True:
+                for ev in self.events:
+                    if ev.kind == kind:
+                        return ev
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or (not self.running and self._thread is not None):
+                    return None
+                self._tick.wait(min(remaining, 0.5))
+
+    # ---------------------------------------------------------------- loop
+    def _reset_fdm(self) -> None:
+        c = self.config
+        self.fdm.reset(c.home_lat_deg, c.home_lon_deg, c.home_alt_amsl_m, c.heading_deg,
+                       airspeed_mps=c.start_airspeed_mps, alt_agl_m=c.start_alt_agl_m)
+        self.wind.apply(self.fdm)
+        on_gear = c.start_airspeed_mps == 0 and c.start_alt_agl_m == 0
+        settle = SETTLE_ON_GEAR_S if on_gear else 1.0 / c.exchange_rate_hz
+        self.fdm.step(max(1, round(settle / FDM_DT_S)))
+        self.state = self.fdm.state()
+        self._next_gps_s = self.state.time_s
+
+    def _emit(self, kind: str, message: str, breach: Breach | None = None) -> None:
+        ev = SimEvent(kind, self.fdm.time_s, message, breach)
+        self.events.append(ev)
+        for q in self._event_queues:
+            q.put(ev)
+        with self._tick:
+            self._tick.notify_all()
+
+    def _run(self) -> None:
+        try:
+            self._accept()
+            if self._conn is None:
+                return
+            self._emit("connected", f"autopilot connected on TCP {self.config.port}")
+            self._loop()
+        except SimulatorTimeout as exc:
+            self.error = exc
+            self._emit("timeout", str(exc))
+        except ConnectionError as exc:
+            if not self._stop.is_set():
+                self._emit("disconnected", f"autopilot closed the link: {exc}")
+        except Exception as exc:
+            self.error = exc
+            self._emit("error", f"{type(exc).__name__}: {exc}")
+        finally:
+            self._close()
+            with self._tick:
+                self._tick.notify_all()
+
+    def _accept(self) -> None:
+        assert self._listener is not None
+        deadline = time.monotonic() + self.config.accept_timeout_s
+        self._listener.settimeout(0.2)
+        while not self._stop.is_set():
+            try:
+                conn, _ = self._listener.accept()
+            except TimeoutError:
+                if time.monotonic() > deadline:
+                    raise SimulatorTimeout(
+                        f"no autopilot connected to TCP {self.config.port} within "
+                        f"{self.config.accept_timeout_s:g} s (wall clock)") from None
+                continue
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            conn.setblocking(False)
+            self._conn = conn
+            return
+
+    def _loop(self) -> None:
+        c = self.config
+        link_up_wall = time.monotonic()
+        pace_wall0 = time.monotonic()
+        pace_sim0 = self.fdm.time_s
+        while not self._stop.is_set():
+            self._send_sensors(self.state)
+            if self.lockstep:
+                msg = self._wait_controls(c.controls_timeout_s)
+                if self._stop.is_set():
+                    break
+                if msg is None:
+                    raise SimulatorTimeout(
+                        f"no HIL_ACTUATOR_CONTROLS within {c.controls_timeout_s:g} s (wall clock) after "
+                        f"HIL_SENSOR at sim time {self.fdm.time_s:.3f} s; simulator stopped stepping")
+            else:
+                msg = self._wait_controls(0.0)
+                if msg is None and time.monotonic() - link_up_wall > c.first_controls_timeout_s:
+                    raise SimulatorTimeout(
+                        f"autopilot connected but sent no HIL_ACTUATOR_CONTROLS within "
+                        f"{c.first_controls_timeout_s:g} s (wall clock); simulator stopped")
+                if msg is not None:
+                    self.lockstep = True
+                    pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
+                    self._emit("lockstep", "first HIL_ACTUATOR_CONTROLS: lockstep from here on")
+            if msg is not None:
+                self._apply_controls(msg)
+            if self._stop.is_set():
+                break
+            self._advance()
+            if not self.lockstep:
+                self._pace(pace_wall0, pace_sim0, 1.0)
+            elif c.speed_factor is not None:
+                self._pace(pace_wall0, pace_sim0, c.speed_factor)
+
+    def _pace(self, wall0: float, sim0: float, factor: float) -> None:
+        ahead = (self.fdm.time_s - sim0) / factor - (time.monotonic() - wall0)
+        if ahead > 0:
+            self._stop.wait(ahead)
+
+    def _advance(self) -> None:
+        c = self.config
+        self.fdm.set_controls(self._commands.aileron, self._commands.elevator, self._commands.rudder,
+                              self._commands.throttle)
+        self.fdm.step(c.substeps)
+        self.wind.update(self.fdm, self.fdm.time_s)
+        state = self.fdm.state()
+        e, n, u = pymap3d.geodetic2enu(state.lat_deg, state.lon_deg, state.alt_amsl_m,
+                                       c.home_lat_deg, c.home_lon_deg, c.home_alt_amsl_m)
+        enu = (float(e), float(n), float(u))
+        if self.fence is not None:
+            for b in self.fence.check_enu(state.time_s, *enu):
+                self._emit("fence_breach", f"{b.limit} breached at t={b.time_s:.2f} s, ENU "
+                           f"({b.east_m:.1f}, {b.north_m:.1f}, {b.up_m:.1f}) m", b)
+        self.steps += 1
+        with self._tick:
+            self.state = state
+            self._tick.notify_all()
+        sample = TruthSample(state, enu, self._commands)
+        for cb in self._subscribers:
+            cb(sample)
+
+    # ---------------------------------------------------------------- wire
+    def _send(self, msg) -> None:
+        assert self._conn is not None
+        data = msg.pack(self._mav)
+        view = memoryview(data)
+        while view:
+            try:
+                sent = self._conn.send(view)
+            except BlockingIOError:
+                select.select([], [self._conn], [], 1.0)
+                continue
+            view = view[sent:]
+
+    def _send_sensors(self, s: FdmState) -> None:
+        t_us = round(s.time_s * 1e6)
+        imu = self.sensors.imu(s)
+        self._send(self._mav.hil_sensor_encode(
+            t_us, *imu.accel_frd, *imu.gyro_frd, *imu.mag_frd_gauss, imu.abs_pressure_hpa,
+            imu.diff_pressure_hpa, imu.pressure_alt_m, imu.temperature_degc, HIL_SENSOR_ALL_FIELDS, 0))
+        if s.time_s + 1e-9 >= self._next_gps_s:
+            dt = 0.0 if self._last_gps_s is None else s.time_s - self._last_gps_s
+            self._last_gps_s = s.time_s
+            self._next_gps_s += 1.0 / self.config.gps_rate_hz
+            g = self.sensors.gps(s, dt)
+            vn, ve, vd = g.vel_ned_mps
+            gs = math.hypot(vn, ve)
+            cog = round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100) % 36000 if gs > 0.5 else 65535
+            self._send(self._mav.hil_gps_encode(
+                t_us, 3, round(g.lat_deg * 1e7), round(g.lon_deg * 1e7), round(g.alt_amsl_m * 1000),
+                round(g.eph_m * 100), round(g.epv_m * 100), round(gs * 100), round(vn * 100), round(ve * 100),
+                round(vd * 100), cog, g.satellites, 0, 0))
+        vn, ve, vd = s.vel_ned_mps
+        ax, ay, az = (round(a / 9.80665 * 1000) for a in s.specific_force_frd_mps2)
+        self._send(self._mav.hil_state_quaternion_encode(
+            t_us, list(s.quat_wxyz), *s.rates_frd_rps, round(s.lat_deg * 1e7), round(s.lon_deg * 1e7),
+            round(s.alt_amsl_m * 1000), _i16(vn * 100), _i16(ve * 100), _i16(vd * 100),
+            min(round(s.airspeed_cas_mps * 100), 65535), min(round(s.airspeed_tas_mps * 100), 65535),
+            _i16(ax), _i16(ay), _i16(az)))
+
+    def _wait_controls(self, timeout_s: float):
+        """The next HIL_ACTUATOR_CONTROLS, waiting at most `timeout_s` of wall time (None if none)."""
+        assert self._conn is not None
+        deadline = time.monotonic() + timeout_s
+        while True:
+            if self._pending_controls:
+                return self._pending_controls.popleft()
+            if self._stop.is_set():
+                return None
+            remaining = max(0.0, deadline - time.monotonic())
+            readable, _, _ = select.select([self._conn], [], [], min(remaining, 0.1))
+            if not readable:
+                if remaining <= 0.1:
+                    return None
+                continue
+            try:
+                data = self._conn.recv(65536)
+            except BlockingIOError:
+                continue
+            if not data:
+                raise ConnectionError("connection closed by the autopilot")
+            for m in self._rx.parse_buffer(data) or ():
+                if m.get_msgId() == mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
+                    self._pending_controls.append(m)
+
+    def _apply_controls(self, msg) -> None:
+        cmd = surfaces_from_controls(msg.controls, msg.mode)
+        if cmd.armed != self._commands.armed:
+            self._emit("armed" if cmd.armed else "disarmed",
+                       "autopilot armed" if cmd.armed else "autopilot disarmed")
+        self._commands = cmd
+
+    def _close(self) -> None:
+        for s in (self._conn, self._listener):
+            if s is not None:
+                with contextlib.suppress(OSError):
+                    s.close()
+        self._conn = None
+        self._listener = None
+
+
+def _i16(x: float) -> int:
+    return max(-32768, min(32767, round(x)))
