@@ -1,5 +1,5 @@
 """One module per `harness` sub-command; each has `register(subparsers)` that sets `run`."""
 
-from harness.commands import plan
+from harness.commands import aircraft, plan
 
-COMMANDS = [plan]
+COMMANDS = [plan, aircraft]

@@ -1,0 +1,135 @@
+"""Fixtures for simulator-side tests: a free instance number per test, a simulator that is always
+stopped in teardown, and a raw-pymavlink stand-in for the autopilot on the TCP link."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import socket
+import time
+from collections.abc import Iterator
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink2
+
+from harness.sim.server import BASE_PORT, SimConfig, Simulator
+
+_instances = itertools.count(600 + (os.getpid() % 40) * 8)
+
+
+def _port_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+@pytest.fixture
+def instance() -> int:
+    """An instance number whose TCP port 4560+N is free now and unused by earlier tests."""
+    for n in _instances:
+        if n >= 1000:
+            break
+        if _port_free(BASE_PORT + n):
+            return n
+    pytest.fail("no free simulator instance in 600..999")
+
+
+@pytest.fixture
+def make_sim(instance: int) -> Iterator:
+    """Factory `make_sim(**config)` -> started Simulator on this test's instance; stopped in teardown."""
+    started: list[Simulator] = []
+
+    def make(**kwargs) -> Simulator:
+        sim = Simulator(SimConfig(instance=instance, **kwargs))
+        sim.start()
+        started.append(sim)
+        return sim
+
+    yield make
+    for sim in started:
+        sim.stop()
+
+
+class RawAutopilot:
+    """The autopilot side of the link, by hand: a TCP client speaking MAVLink 2 with pymavlink."""
+
+    def __init__(self, port: int, connect_timeout_s: float = 5.0) -> None:
+        deadline = time.monotonic() + connect_timeout_s
+        while True:
+            try:
+                self.sock = socket.create_connection(("127.0.0.1", port), timeout=2.0)
+                break
+            except ConnectionRefusedError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.05)
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+        self._queue: list = []
+
+    def recv(self, wall_timeout_s: float = 5.0):
+        """Next message from the simulator, or None if none arrives within the wall timeout."""
+        deadline = time.monotonic() + wall_timeout_s
+        while not self._queue:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return None
+            self.sock.settimeout(remaining)
+            try:
+                data = self.sock.recv(65536)
+            except TimeoutError:
+                return None
+            if not data:
+                raise ConnectionError("simulator closed the link")
+            self._queue.extend(self.mav.parse_buffer(data) or ())
+        return self._queue.pop(0)
+
+    def recv_type(self, msg_type: str, wall_timeout_s: float = 5.0):
+        deadline = time.monotonic() + wall_timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            m = self.recv(remaining)
+            if m is None:
+                return None
+            if m.get_type() == msg_type:
+                return m
+        return None
+
+    def send_controls(self, controls: list[float] | None = None, mode: int = 1, flags: int = 1,
+                      time_usec: int = 0) -> None:
+        c = list(controls) if controls is not None else [0.0] * 16
+        self.sock.sendall(self.mav.hil_actuator_controls_encode(time_usec, c, mode, flags).pack(self.mav))
+
+    def fly_steps(self, n: int, controls: list[float] | None = None, mode: int = 1) -> list:
+        """Answer `n` HIL_SENSORs with the given controls; returns every message received."""
+        got = []
+        answered = 0
+        while answered < n:
+            m = self.recv()
+            assert m is not None, "simulator stopped sending"
+            got.append(m)
+            if m.get_type() == "HIL_SENSOR":
+                self.send_controls(controls, mode, time_usec=m.time_usec)
+                answered += 1
+        return got
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+@pytest.fixture
+def autopilot_for() -> Iterator:
+    """Factory `autopilot_for(sim)` -> RawAutopilot connected to it; closed in teardown."""
+    opened: list[RawAutopilot] = []
+
+    def connect(sim: Simulator) -> RawAutopilot:
+        ap = RawAutopilot(sim.port)
+        opened.append(ap)
+        return ap
+
+    yield connect
+    for ap in opened:
+        ap.close()

@@ -1,0 +1,166 @@
+"""Flight-test cards for the simulator side of PX4's simulator protocol, with a raw pymavlink
+autopilot on TCP 4560+N (real JSBSim, real sockets, no mocks)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+
+import pytest
+
+from harness.sim.actuators import surfaces_from_controls
+from harness.sim.server import BASE_PORT, SimulatorTimeout
+
+
+def test_autopilot_connects_to_4560_plus_instance_and_gets_hil_sensor_id0_with_rising_sim_time(
+        make_sim, autopilot_for, instance):
+    sim = make_sim()
+    assert sim.port == BASE_PORT + instance
+    ap = autopilot_for(sim)
+    msgs = ap.fly_steps(50)
+    sensors = [m for m in msgs if m.get_type() == "HIL_SENSOR"]
+    assert len(sensors) == 50
+    assert all(m.id == 0 for m in sensors)
+    assert all(m.fields_updated == 0x1FFF for m in sensors)
+    times = [m.time_usec for m in sensors]
+    steps = {b - a for a, b in itertools.pairwise(times)}
+    assert steps == {4000}, "one HIL_SENSOR per 4 ms of sim time at the default 250 Hz"
+    s = sensors[-1]
+    assert s.zacc == pytest.approx(-9.81, abs=0.3), "at rest on the gear the accelerometer reads -1 g"
+    assert 950 < s.abs_pressure < 1000, "hPa at 300 m AMSL"
+    assert s.diff_pressure == pytest.approx(0.0, abs=0.05), "no airspeed on the ground (hPa)"
+    assert 0.15 < math.hypot(s.xmag, s.ymag, s.zmag) < 0.65, "earth field in gauss"
+    types = [m.get_type() for m in msgs]
+    assert types.count("HIL_STATE_QUATERNION") == 49, "one truth message follows each HIL_SENSOR"
+    assert types[types.index("HIL_SENSOR", 1) - 1] == "HIL_STATE_QUATERNION"
+
+
+def test_hil_gps_arrives_at_10_hz_of_sim_time_with_px4_units(make_sim, autopilot_for):
+    sim = make_sim()
+    ap = autopilot_for(sim)
+    msgs = ap.fly_steps(500)  # 2 s of sim time
+    gps = [m for m in msgs if m.get_type() == "HIL_GPS"]
+    assert len(gps) in (20, 21)
+    gaps = {b.time_usec - a.time_usec for a, b in itertools.pairwise(gps)}
+    assert gaps == {100_000}
+    g = gps[-1]
+    assert g.fix_type == 3 and g.satellites_visible >= 6 and g.id == 0
+    assert g.lat == pytest.approx(50.432e7, abs=200) and g.lon == pytest.approx(13.807e7, abs=300)
+    assert g.alt == pytest.approx(300_150, abs=3_000), "mm AMSL"
+    assert g.eph == 100 and g.epv == 150, "cm"
+    assert g.cog == 65535, "course unknown when standing still"
+
+
+def test_sensor_noise_makes_consecutive_samples_differ(make_sim, autopilot_for):
+    sim = make_sim()
+    ap = autopilot_for(sim)
+    sensors = [m for m in ap.fly_steps(20) if m.get_type() == "HIL_SENSOR"]
+    for field in ("xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro", "xmag", "ymag", "zmag",
+                  "abs_pressure", "diff_pressure", "temperature"):
+        values = [getattr(m, field) for m in sensors]
+        assert all(a != b for a, b in itertools.pairwise(values)), f"{field} repeats"
+
+
+def test_simulator_does_not_advance_until_actuator_controls_arrive(make_sim, autopilot_for):
+    sim = make_sim()
+    ap = autopilot_for(sim)
+    ap.fly_steps(3)  # the first answer puts the link into lockstep
+    assert sim.wait_for_event("lockstep", 2.0) is not None
+    # Sensors sent while free-running before lockstep may still be in flight and we answered
+    # some of them; read until the simulator goes quiet: it then waits for us.
+    last = None
+    while (m := ap.recv_type("HIL_SENSOR", wall_timeout_s=0.5)) is not None:
+        last = m
+    assert last is not None
+    t_before = sim.sim_time_s
+    assert ap.recv_type("HIL_SENSOR", wall_timeout_s=0.5) is None, "no new step without controls"
+    assert sim.sim_time_s == t_before
+    first = last
+    ap.send_controls(time_usec=first.time_usec)
+    nxt = ap.recv_type("HIL_SENSOR", wall_timeout_s=2.0)
+    assert nxt is not None and nxt.time_usec == first.time_usec + 4000
+    assert sim.lockstep
+
+
+def test_silent_autopilot_is_reported_as_a_timeout_not_a_hang(make_sim, autopilot_for):
+    sim = make_sim(first_controls_timeout_s=0.5)
+    ap = autopilot_for(sim)
+    assert ap.recv_type("HIL_SENSOR") is not None, "sensors stream before the autopilot answers"
+    ev = sim.wait_for_event("timeout", wall_guard_s=5.0)
+    assert ev is not None and "HIL_ACTUATOR_CONTROLS" in ev.message
+    assert isinstance(sim.error, SimulatorTimeout)
+    time.sleep(0.1)
+    assert not sim.running
+
+
+def test_autopilot_that_stops_answering_in_lockstep_is_reported(make_sim, autopilot_for):
+    sim = make_sim(controls_timeout_s=0.3)
+    ap = autopilot_for(sim)
+    ap.fly_steps(10)
+    ev = sim.wait_for_event("timeout", wall_guard_s=5.0)
+    assert ev is not None
+    assert "within 0.3 s" in ev.message and "sim time" in ev.message
+    assert isinstance(sim.error, SimulatorTimeout)
+
+
+def test_a_second_simulator_on_a_taken_port_is_refused_cleanly(make_sim, instance):
+    make_sim()
+    from harness.sim.server import SimConfig, Simulator
+    from planner.errors import InputError
+
+    with pytest.raises(InputError, match=f"instance {instance}"):
+        Simulator(SimConfig(instance=instance)).start()
+
+
+def test_actuator_map_follows_px4_rascal_indices_and_bridge_signs():
+    controls = [0.0] * 16
+    controls[2], controls[4], controls[5], controls[7] = 0.2, 0.7, -0.5, 0.3
+    cmd = surfaces_from_controls(controls, mode=1 | 128)
+    assert (cmd.rudder, cmd.throttle, cmd.aileron, cmd.elevator) == (-0.2, 0.7, 0.5, -0.3)
+    assert cmd.armed
+    disarmed = surfaces_from_controls(controls, mode=1)
+    assert disarmed.throttle == 0.0 and not disarmed.armed
+    controls[4] = 1.7
+    assert surfaces_from_controls(controls, mode=129).throttle == 1.0
+
+
+def test_disarmed_aircraft_stays_on_its_gear_and_armed_full_throttle_rolls_it_forward(
+        make_sim, autopilot_for):
+    sim = make_sim()
+    ap = autopilot_for(sim)
+    full = [0.0] * 16
+    full[4] = 1.0
+    ap.fly_steps(250, full, mode=1)  # 1 s disarmed: the ESC ignores the throttle
+    assert sim.state.ground_speed_mps < 0.05 and sim.state.on_ground
+    ap.fly_steps(500, full, mode=1 | 128)  # 2 s armed at full throttle
+    assert sim.wait_for_event("armed", 1.0) is not None
+    assert sim.state.ground_speed_mps > 4.0
+    heading = math.degrees(math.atan2(sim.state.vel_ned_mps[1], sim.state.vel_ned_mps[0])) % 360
+    assert heading == pytest.approx(68.0, abs=3.0), "rolls along the initial heading"
+
+
+def test_aileron_index_5_negative_rolls_the_flying_maja_right(make_sim, autopilot_for):
+    sim = make_sim(start_alt_agl_m=100.0, start_airspeed_mps=15.0)
+    ap = autopilot_for(sim)
+    controls = [0.0] * 16
+    controls[4], controls[5] = 0.2, -0.3  # PX4 left-aileron output for a right roll
+    ap.fly_steps(125, controls, mode=129)
+    assert sim.state.roll_rad > math.radians(10)
+
+
+def test_truth_stream_delivers_every_exchange_to_subscribers(make_sim, autopilot_for):
+    sim = make_sim(exchange_rate_hz=50)
+    q = sim.truth_queue()
+    ap = autopilot_for(sim)
+    msgs = ap.fly_steps(100)
+    times = [m.time_usec for m in msgs if m.get_type() == "HIL_SENSOR"]
+    assert {b - a for a, b in itertools.pairwise(times)} == {20_000}, "50 Hz exchange"
+    assert sim.wait_for_sim_time(sim.sim_time_s)
+    samples = []
+    while not q.empty():
+        samples.append(q.get_nowait())
+    assert len(samples) >= 99
+    t = [s.state.time_s for s in samples]
+    assert all(b - a == pytest.approx(0.02) for a, b in itertools.pairwise(t))
+    assert samples[-1].enu_m[2] == pytest.approx(0.16, abs=0.05), "CG height above home on the gear"
