@@ -1,0 +1,54 @@
+"""Flight-test cards for the Maja model: flown in JSBSim and checked against physics."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from harness.sim import characterize as ch
+
+
+def test_trim_at_15mps_exists_with_throttle_below_one():
+    t = ch.trim(15.0)
+    assert t.airspeed_mps == pytest.approx(15.0, abs=0.1)
+    assert 0.05 < t.throttle < 1.0
+    assert -25.0 < t.pitch_deg < 25.0 and abs(t.elevator_norm) < 0.5
+
+
+def test_stall_is_below_the_10mps_minimum_flight_speed():
+    v = ch.stall_speed()
+    assert 6.0 < v < 10.0
+
+
+@pytest.mark.parametrize("bank_deg", [30.0])
+def test_level_coordinated_turn_radius_matches_v2_over_g_tan_phi(bank_deg):
+    t = ch.turn(bank_deg)
+    assert t.bank_deg == pytest.approx(bank_deg, abs=0.5)
+    expected = t.airspeed_mps**2 / (9.80665 * math.tan(math.radians(bank_deg)))
+    assert t.radius_m == pytest.approx(expected, rel=0.10)
+
+
+def test_full_throttle_climbs_and_cruise_power_is_a_small_uav_figure():
+    assert ch.climb_rate(15.0) > 1.0
+    t = ch.trim(15.0)
+    assert 30.0 < t.electrical_power_w < 300.0
+
+
+def test_characterisation_table_lands_between_markers_in_the_readme(tmp_path):
+    from harness.commands.aircraft import MARK_END, MARK_START, write_table
+
+    readme = tmp_path / "README.md"
+    readme.write_text("# Maja\n\nintro\n")
+    write_table(readme, "| a | b |")
+    write_table(readme, "| c | d |")
+    text = readme.read_text()
+    assert text.count(MARK_START) == 1 and text.count(MARK_END) == 1
+    assert "| c | d |" in text and "| a | b |" not in text and text.startswith("# Maja\n\nintro")
+
+
+def test_cli_rejects_an_unknown_aircraft_with_a_one_line_error(capsys):
+    from harness.cli import main
+
+    assert main(["aircraft", "rascal"]) == 2
+    assert "unknown aircraft 'rascal'" in capsys.readouterr().err

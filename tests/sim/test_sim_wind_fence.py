@@ -1,0 +1,123 @@
+"""Flight-test cards for the wind injector and the geofence monitor (real JSBSim)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from harness.sim.fdm import MajaFdm
+from harness.sim.geofence import GeofenceMonitor
+from harness.sim.server import THESIS_HOME
+from harness.sim.wind import CosineGust, WindInjector, WindSettings, wind_ned_from
+from planner.errors import InputError
+
+
+def _gliding_maja(wind: WindSettings, seconds: float, heading_deg: float = 68.0) -> list:
+    """Maja released at 15 m/s, 100 m AGL, hands off (it is statically stable), trim throttle."""
+    fdm = MajaFdm()
+    fdm.reset(*THESIS_HOME, heading_deg, airspeed_mps=15.0, alt_agl_m=100.0)
+    inj = WindInjector(wind)
+    inj.apply(fdm)
+    fdm.set_controls(0.0, 0.0, 0.0, 0.2)
+    states = []
+    for _ in range(round(seconds * 50)):
+        fdm.step(5)
+        inj.update(fdm, fdm.time_s)
+        states.append(fdm.state())
+    return states
+
+
+def test_wind_from_the_east_blows_west():
+    vn, ve, vd = wind_ned_from(5.0, 90.0)
+    assert (vn, ve, vd) == pytest.approx((0.0, -5.0, 0.0))
+    assert wind_ned_from(5.0, 0.0) == pytest.approx((-5.0, 0.0, 0.0)), "a north wind moves south"
+
+
+def test_steady_5mps_wind_makes_ground_velocity_airspeed_plus_wind_vector():
+    states = _gliding_maja(WindSettings(speed_mps=5.0, from_deg=90.0), seconds=20.0)
+    calm = _gliding_maja(WindSettings(), seconds=20.0)
+    s, c = states[-1], calm[-1]
+    assert s.wind_ned_mps == pytest.approx((0.0, -5.0, 0.0), abs=1e-6)
+    air = np.subtract(s.vel_ned_mps, s.wind_ned_mps)
+    assert np.linalg.norm(air) == pytest.approx(s.airspeed_tas_mps, abs=0.05)
+    # Same air-relative flight as in calm air, displaced by the wind: ground minus air = wind.
+    assert s.airspeed_tas_mps == pytest.approx(c.airspeed_tas_mps, abs=0.3)
+    ground = np.asarray(s.vel_ned_mps)
+    assert np.linalg.norm(ground - air) == pytest.approx(5.0, abs=1e-3)
+    east_windy = np.mean([x.vel_ned_mps[1] for x in states[-250:]])
+    drift_east = east_windy - np.mean([x.vel_ned_mps[1] for x in calm[-250:]])
+    assert drift_east == pytest.approx(-5.0, abs=1.0), "the track drifts west at about the wind speed"
+
+
+def test_turbulence_is_reproducible_for_a_seed_and_differs_for_another():
+    def series(seed: int) -> np.ndarray:
+        st = _gliding_maja(WindSettings(turbulence="moderate", seed=seed), seconds=10.0)
+        return np.array([x.wind_ned_mps for x in st])
+
+    a, b, c = series(7), series(7), series(8)
+    assert np.std(a[:, 0]) > 0.1, "moderate turbulence moves the air"
+    assert np.array_equal(a, b)
+    assert not np.allclose(a, c)
+
+
+def test_cosine_gust_adds_its_peak_during_the_hold_and_fades_out():
+    gust = CosineGust(start_s=2.0, speed_mps=4.0, from_deg=0.0, rise_s=1.0, hold_s=2.0, fall_s=1.0)
+    st = _gliding_maja(WindSettings(gusts=(gust,)), seconds=8.0)
+    by_t = {round(x.time_s, 2): x.wind_ned_mps for x in st}
+    assert by_t[1.5] == pytest.approx((0, 0, 0), abs=1e-6)
+    assert by_t[4.5][0] == pytest.approx(-4.0, abs=0.05), "4 m/s from the north during the hold"
+    assert by_t[7.5] == pytest.approx((0, 0, 0), abs=1e-3)
+
+
+def test_unknown_turbulence_level_is_bad_input():
+    with pytest.raises(InputError, match="turbulence"):
+        WindSettings(turbulence="storm")
+
+
+SQUARE = [(-100.0, -100.0), (100.0, -100.0), (100.0, 100.0), (-100.0, 100.0)]
+
+
+def test_geofence_reports_a_point_outside_a_square_and_above_the_ceiling():
+    fence = GeofenceMonitor(SQUARE, 120.0, *THESIS_HOME)
+    assert fence.check_enu(0.0, 0.0, 0.0, 50.0) == []
+    out = fence.check_enu(1.0, 150.0, 0.0, 50.0)
+    assert [(b.limit, b.time_s, b.east_m) for b in out] == [("polygon", 1.0, 150.0)]
+    assert fence.check_enu(1.1, 160.0, 0.0, 50.0) == [], "still outside: no new breach"
+    high = fence.check_enu(2.0, 0.0, 0.0, 130.0)
+    assert [b.limit for b in high] == ["max_altitude"], "back inside the square, but above 120 m"
+    both = fence.check_enu(3.0, 0.0, -101.0, 50.0)
+    assert [b.limit for b in both] == ["polygon"]
+    assert [b.limit for b in fence.breaches] == ["polygon", "max_altitude", "polygon"]
+
+
+def test_geofence_from_latlon_matches_the_enu_square():
+    import pymap3d
+
+    lat0, lon0, h0 = THESIS_HOME
+    corners = [pymap3d.enu2geodetic(e, n, 0.0, lat0, lon0, h0)[:2] for e, n in SQUARE]
+    fence = GeofenceMonitor.from_latlon(corners, 120.0, lat0, lon0, h0)
+    lat, lon, _ = pymap3d.enu2geodetic(99.0, 0.0, 0.0, lat0, lon0, h0)
+    assert fence.check(0.0, lat, lon, h0 + 10.0) == []
+    lat, lon, _ = pymap3d.enu2geodetic(101.0, 0.0, 0.0, lat0, lon0, h0)
+    assert [b.limit for b in fence.check(1.0, lat, lon, h0 + 10.0)] == ["polygon"]
+
+
+def test_simulator_reports_fence_breach_from_true_state(make_sim, autopilot_for):
+    import pymap3d
+
+    from harness.sim.server import FenceSpec
+
+    lat0, lon0, h0 = THESIS_HOME
+    small = [pymap3d.enu2geodetic(e / 5, n / 5, 0.0, lat0, lon0, h0)[:2] for e, n in SQUARE]  # +-20 m
+    sim = make_sim(fence=FenceSpec(small, 500.0), start_alt_agl_m=100.0, start_airspeed_mps=15.0,
+                   exchange_rate_hz=50)
+    ap = autopilot_for(sim)
+    controls = [0.0] * 16
+    controls[4] = 0.2
+    ap.fly_steps(150, controls, mode=129)  # 3 s at 15 m/s: out of a 40 m square
+    ev = sim.wait_for_event("fence_breach", 2.0)
+    assert ev is not None and ev.breach.limit == "polygon"
+    assert math.hypot(ev.breach.east_m, ev.breach.north_m) >= 20.0
+    assert ev.time_s < sim.sim_time_s
