@@ -362,9 +362,9 @@ class Simulator:
             cb(sample)
 
     # ---------------------------------------------------------------- wire
-    def _send(self, msg) -> None:
+    def _send(self, data: bytes) -> None:
+        """Write one exchange's messages in a single send (one TCP segment, one wake-up)."""
         assert self._conn is not None
-        data = msg.pack(self._mav)
         view = memoryview(data)
         while view:
             try:
@@ -377,9 +377,10 @@ class Simulator:
     def _send_sensors(self, s: FdmState) -> None:
         t_us = round(s.time_s * 1e6)
         imu = self.sensors.imu(s)
-        self._send(self._mav.hil_sensor_encode(
+        mav = self._mav
+        out = [mav.hil_sensor_encode(
             t_us, *imu.accel_frd, *imu.gyro_frd, *imu.mag_frd_gauss, imu.abs_pressure_hpa,
-            imu.diff_pressure_hpa, imu.pressure_alt_m, imu.temperature_degc, HIL_SENSOR_ALL_FIELDS, 0))
+            imu.diff_pressure_hpa, imu.pressure_alt_m, imu.temperature_degc, HIL_SENSOR_ALL_FIELDS, 0)]
         if s.time_s + 1e-9 >= self._next_gps_s:
             dt = 0.0 if self._last_gps_s is None else s.time_s - self._last_gps_s
             self._last_gps_s = s.time_s
@@ -388,17 +389,18 @@ class Simulator:
             vn, ve, vd = g.vel_ned_mps
             gs = math.hypot(vn, ve)
             cog = round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100) % 36000 if gs > 0.5 else 65535
-            self._send(self._mav.hil_gps_encode(
+            out.append(mav.hil_gps_encode(
                 t_us, 3, round(g.lat_deg * 1e7), round(g.lon_deg * 1e7), round(g.alt_amsl_m * 1000),
                 round(g.eph_m * 100), round(g.epv_m * 100), round(gs * 100), round(vn * 100), round(ve * 100),
                 round(vd * 100), cog, g.satellites, 0, 0))
         vn, ve, vd = s.vel_ned_mps
         ax, ay, az = (round(a / 9.80665 * 1000) for a in s.specific_force_frd_mps2)
-        self._send(self._mav.hil_state_quaternion_encode(
+        out.append(mav.hil_state_quaternion_encode(
             t_us, list(s.quat_wxyz), *s.rates_frd_rps, round(s.lat_deg * 1e7), round(s.lon_deg * 1e7),
             round(s.alt_amsl_m * 1000), _i16(vn * 100), _i16(ve * 100), _i16(vd * 100),
             min(round(s.airspeed_cas_mps * 100), 65535), min(round(s.airspeed_tas_mps * 100), 65535),
             _i16(ax), _i16(ay), _i16(az)))
+        self._send(b"".join(m.pack(mav) for m in out))
 
     def _wait_controls(self, timeout_s: float):
         """The next HIL_ACTUATOR_CONTROLS, waiting at most `timeout_s` of wall time (None if none)."""
