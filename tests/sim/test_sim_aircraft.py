@@ -52,3 +52,27 @@ def test_cli_rejects_an_unknown_aircraft_with_a_one_line_error(capsys):
 
     assert main(["aircraft", "rascal"]) == 2
     assert "unknown aircraft 'rascal'" in capsys.readouterr().err
+
+
+def test_ground_roll_take_off_at_full_throttle_lifts_off_and_climbs():
+    from harness.sim.fdm import MajaFdm
+    from harness.sim.server import THESIS_HOME
+
+    fdm = MajaFdm()
+    fdm.reset(*THESIS_HOME, 68.0)
+    fdm.step(250)
+    assert fdm.state().on_ground
+    loops = ch.HoldLoops(0.02)
+    lift_off_s = None
+    for _ in range(50 * 15):
+        s = fdm.state()
+        rotate = s.airspeed_tas_mps >= 13.0 or not s.on_ground  # RWTO_AIRSPD_SCL 1.3 x 10 m/s
+        ail, elev, rud = loops.surfaces(s, 0.0, math.radians(12.0) if rotate else 0.0)
+        fdm.set_controls(ail, elev if rotate else 0.0, rud, 1.0)
+        fdm.step(5)
+        if lift_off_s is None and fdm.state().alt_agl_m > 1.0:
+            lift_off_s = fdm.time_s
+    s = fdm.state()
+    assert lift_off_s is not None and lift_off_s < 6.0
+    assert s.alt_agl_m > 30.0 and abs(math.degrees(s.roll_rad)) < 2.0
+    assert math.degrees(s.heading_rad) == pytest.approx(68.0, abs=2.0)
