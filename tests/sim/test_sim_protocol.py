@@ -164,3 +164,15 @@ def test_truth_stream_delivers_every_exchange_to_subscribers(make_sim, autopilot
     t = [s.state.time_s for s in samples]
     assert all(b - a == pytest.approx(0.02) for a, b in itertools.pairwise(t))
     assert samples[-1].enu_m[2] == pytest.approx(0.16, abs=0.05), "CG height above home on the gear"
+
+
+def test_speed_factor_paces_sim_time_against_wall_time(make_sim, autopilot_for):
+    sim = make_sim(exchange_rate_hz=50, speed_factor=4.0)
+    ap = autopilot_for(sim)
+    ap.fly_steps(5)
+    t0_sim, t0_wall = sim.sim_time_s, time.monotonic()
+    ap.fly_steps(200)  # 4 s of sim time
+    wall = time.monotonic() - t0_wall
+    sim_s = sim.sim_time_s - t0_sim
+    assert sim_s == pytest.approx(4.0, abs=0.1)
+    assert 0.9 < wall < 1.6, f"4 s of sim at 4x should take about 1 s of wall time, took {wall:.2f} s"

@@ -36,19 +36,25 @@ def test_wind_from_the_east_blows_west():
 
 
 def test_steady_5mps_wind_makes_ground_velocity_airspeed_plus_wind_vector():
-    states = _gliding_maja(WindSettings(speed_mps=5.0, from_deg=90.0), seconds=20.0)
-    calm = _gliding_maja(WindSettings(), seconds=20.0)
-    s, c = states[-1], calm[-1]
-    assert s.wind_ned_mps == pytest.approx((0.0, -5.0, 0.0), abs=1e-6)
-    air = np.subtract(s.vel_ned_mps, s.wind_ned_mps)
-    assert np.linalg.norm(air) == pytest.approx(s.airspeed_tas_mps, abs=0.05)
-    # Same air-relative flight as in calm air, displaced by the wind: ground minus air = wind.
-    assert s.airspeed_tas_mps == pytest.approx(c.airspeed_tas_mps, abs=0.3)
-    ground = np.asarray(s.vel_ned_mps)
-    assert np.linalg.norm(ground - air) == pytest.approx(5.0, abs=1e-3)
-    east_windy = np.mean([x.vel_ned_mps[1] for x in states[-250:]])
-    drift_east = east_windy - np.mean([x.vel_ned_mps[1] for x in calm[-250:]])
-    assert drift_east == pytest.approx(-5.0, abs=1.0), "the track drifts west at about the wind speed"
+    from harness.sim.sensors import ned_to_body
+
+    fdm = MajaFdm()
+    fdm.reset(*THESIS_HOME, 68.0, airspeed_mps=15.0, alt_agl_m=100.0)
+    WindInjector(WindSettings(speed_mps=5.0, from_deg=90.0)).apply(fdm)
+    fdm.set_controls(0.0, 0.0, 0.0, 0.2)
+    for _ in range(20):  # 20 s gliding hands-off at trim throttle, checked every second
+        fdm.step(250)
+        s = fdm.state()
+        # Air-relative velocity as JSBSim's aerodynamics see it (body axes), rotated to NED.
+        uvw_air = np.array([fdm["velocities/u-aero-fps"], fdm["velocities/v-aero-fps"],
+                            fdm["velocities/w-aero-fps"]]) * 0.3048
+        basis = np.column_stack([ned_to_body(s.roll_rad, s.pitch_rad, s.heading_rad, e) for e in np.eye(3)])
+        air_ned = basis.T @ uvw_air
+        assert np.linalg.norm(air_ned) == pytest.approx(s.airspeed_tas_mps, abs=0.02)
+        assert np.subtract(s.vel_ned_mps, air_ned) == pytest.approx([0.0, -5.0, 0.0], abs=0.02), \
+            "ground velocity = air velocity + wind (5 m/s from the east blows west)"
+        assert s.wind_ned_mps == pytest.approx((0.0, -5.0, 0.0), abs=1e-6)
+    assert abs(s.ground_speed_mps - s.airspeed_tas_mps) > 1.0, "ground speed is not airspeed"
 
 
 def test_turbulence_is_reproducible_for_a_seed_and_differs_for_another():
