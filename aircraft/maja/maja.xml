@@ -12,7 +12,8 @@
       10 m/s minimum flight speed.
     - drag polar CD = 0.035 + CL^2 / (pi e AR), e = 0.75, plus a post-stall rise.
     - static margin about 12 % (Cm_alpha -0.6), pitch damping Cm_q -12, roll damping Cl_p -0.5,
-      yaw damping Cn_r -0.10, weathercock Cn_beta 0.07, dihedral Cl_beta -0.05.
+      yaw damping Cn_r -0.10, weathercock Cn_beta 0.07, dihedral Cl_beta -0.10, Cl_r 0.08
+      (about CL/4); Cl_beta Cn_r > Cl_r Cn_beta, so the spiral mode is stable.
   Sign conventions of the surface properties (used by the actuator map, see README.md):
     fcs/aileron-pos-rad  > 0 rolls right      (Cl_da > 0)
     fcs/elevator-pos-rad > 0 trailing edge down, pitches nose down (Cm_de < 0)
@@ -324,7 +325,7 @@
           <property>aero/qbar-area</property>
           <property>metrics/bw-ft</property>
           <property>aero/beta-rad</property>
-          <value>-0.05</value>
+          <value>-0.10</value>
         </product>
       </function>
       <function name="aero/moment/roll_p">
@@ -344,7 +345,7 @@
           <property>metrics/bw-ft</property>
           <property>aero/bi2vel</property>
           <property>velocities/r-aero-rad_sec</property>
-          <value>0.12</value>
+          <value>0.08</value>
         </product>
       </function>
       <function name="aero/moment/roll_da">
