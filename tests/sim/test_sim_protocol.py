@@ -176,3 +176,10 @@ def test_speed_factor_paces_sim_time_against_wall_time(make_sim, autopilot_for):
     sim_s = sim.sim_time_s - t0_sim
     assert sim_s == pytest.approx(4.0, abs=0.1)
     assert 0.9 < wall < 1.6, f"4 s of sim at 4x should take about 1 s of wall time, took {wall:.2f} s"
+
+
+def test_no_autopilot_connecting_is_reported_as_a_timeout(make_sim):
+    sim = make_sim(accept_timeout_s=0.3)
+    ev = sim.wait_for_event("timeout", wall_guard_s=5.0)
+    assert ev is not None and "no autopilot connected" in ev.message
+    assert isinstance(sim.error, SimulatorTimeout)
