@@ -120,10 +120,13 @@ class MajaFdm:
         airspeed_mps: float = 0.0,
         alt_agl_m: float = 0.0,
         pitch_deg: float = 0.0,
+        wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
         """Place the aircraft: at rest on its gear at home (airspeed 0, AGL 0) or flying level.
 
-        The ground is a flat plane at `ground_alt_amsl_m` (JSBSim's terrain elevation).
+        The ground is a flat plane at `ground_alt_amsl_m` (JSBSim's terrain elevation). A flying
+        start is air-relative: give the steady wind the caller will set in the atmosphere, and the
+        aircraft starts at `airspeed_mps` through the air (no jump in airspeed when the wind comes on).
         """
         f = self._fdm
         f["ic/lat-geod-deg"] = lat_deg
@@ -133,9 +136,17 @@ class MajaFdm:
         f["ic/psi-true-deg"] = heading_deg
         f["ic/phi-deg"] = 0.0
         f["ic/theta-deg"] = pitch_deg
-        f["ic/u-fps"] = airspeed_mps / FT
-        f["ic/v-fps"] = 0.0
-        f["ic/w-fps"] = 0.0
+        if airspeed_mps > 0.0:
+            th, psi = math.radians(pitch_deg), math.radians(heading_deg)
+            air = (airspeed_mps * math.cos(th) * math.cos(psi), airspeed_mps * math.cos(th) * math.sin(psi),
+                   -airspeed_mps * math.sin(th))
+            f["ic/vn-fps"] = (air[0] + wind_ned_mps[0]) / FT
+            f["ic/ve-fps"] = (air[1] + wind_ned_mps[1]) / FT
+            f["ic/vd-fps"] = (air[2] + wind_ned_mps[2]) / FT
+        else:
+            f["ic/u-fps"] = 0.0
+            f["ic/v-fps"] = 0.0
+            f["ic/w-fps"] = 0.0
         f["ic/p-rad_sec"] = 0.0
         f["ic/q-rad_sec"] = 0.0
         f["ic/r-rad_sec"] = 0.0

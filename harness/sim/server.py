@@ -33,7 +33,7 @@ from harness.sim.actuators import SurfaceCommands, surfaces_from_controls
 from harness.sim.fdm import FDM_DT_S, FdmState, MajaFdm
 from harness.sim.geofence import Breach, GeofenceMonitor
 from harness.sim.sensors import NoiseSettings, SensorModel
-from harness.sim.wind import WindInjector, WindSettings
+from harness.sim.wind import WindInjector, WindSettings, wind_ned_from
 from planner.errors import InputError
 
 BASE_PORT = 4560
@@ -244,7 +244,8 @@ class Simulator:
     def _reset_fdm(self) -> None:
         c = self.config
         self.fdm.reset(c.home_lat_deg, c.home_lon_deg, c.home_alt_amsl_m, c.heading_deg,
-                       airspeed_mps=c.start_airspeed_mps, alt_agl_m=c.start_alt_agl_m)
+                       airspeed_mps=c.start_airspeed_mps, alt_agl_m=c.start_alt_agl_m,
+                       wind_ned_mps=wind_ned_from(c.wind.speed_mps, c.wind.from_deg))
         self.wind.apply(self.fdm)
         on_gear = c.start_airspeed_mps == 0 and c.start_alt_agl_m == 0
         settle = SETTLE_ON_GEAR_S if on_gear else 1.0 / c.exchange_rate_hz

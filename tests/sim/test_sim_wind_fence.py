@@ -17,7 +17,8 @@ from planner.errors import InputError
 def _gliding_maja(wind: WindSettings, seconds: float, heading_deg: float = 68.0) -> list:
     """Maja released at 15 m/s, 100 m AGL, hands off (it is statically stable), trim throttle."""
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, heading_deg, airspeed_mps=15.0, alt_agl_m=100.0)
+    fdm.reset(*THESIS_HOME, heading_deg, airspeed_mps=15.0, alt_agl_m=100.0,
+              wind_ned_mps=wind_ned_from(wind.speed_mps, wind.from_deg))
     inj = WindInjector(wind)
     inj.apply(fdm)
     fdm.set_controls(0.0, 0.0, 0.0, 0.2)
@@ -39,8 +40,10 @@ def test_steady_5mps_wind_makes_ground_velocity_airspeed_plus_wind_vector():
     from harness.sim.sensors import ned_to_body
 
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, 68.0, airspeed_mps=15.0, alt_agl_m=100.0)
+    fdm.reset(*THESIS_HOME, 68.0, airspeed_mps=15.0, alt_agl_m=100.0, wind_ned_mps=(0.0, -5.0, 0.0))
     WindInjector(WindSettings(speed_mps=5.0, from_deg=90.0)).apply(fdm)
+    fdm.step(1)
+    assert fdm.state().airspeed_tas_mps == pytest.approx(15.0, abs=0.02), "flying start is air-relative"
     fdm.set_controls(0.0, 0.0, 0.0, 0.2)
     for _ in range(20):  # 20 s gliding hands-off at trim throttle, checked every second
         fdm.step(250)
