@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from planner.errors import InputError
+
+if TYPE_CHECKING:
+    from harness.sim.characterize import Characterisation
 
 MARK_START = "<!-- characterisation:start (written by `harness aircraft maja`) -->"
 MARK_END = "<!-- characterisation:end -->"
@@ -19,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def table_markdown(c) -> str:  # c: harness.sim.characterize.Characterisation
+def table_markdown(c: Characterisation) -> str:
     b = c.battery
     rows = [
         "| quantity | measured in JSBSim | thesis / check |",

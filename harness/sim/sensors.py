@@ -9,9 +9,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pygeomag import GeoMag
+
+if TYPE_CHECKING:
+    from harness.sim.fdm import FdmState
 
 EARTH_RADIUS_M = 6378137.0
 
@@ -90,7 +94,7 @@ class SensorModel:
         self._mag_ned = earth_field_ned_gauss(home_lat_deg, home_lon_deg, home_alt_amsl_m, mag_year)
         self._gps_walk = np.zeros(3)
 
-    def imu(self, state) -> ImuSample:  # state: harness.sim.fdm.FdmState
+    def imu(self, state: FdmState) -> ImuSample:
         n, rng = self.noise, self._rng
         accel = np.asarray(state.specific_force_frd_mps2) + rng.normal(0.0, n.accel_mps2, 3)
         gyro = np.asarray(state.rates_frd_rps) + rng.normal(0.0, n.gyro_rps, 3)
@@ -108,7 +112,7 @@ class SensorModel:
             temperature_degc=state.temperature_k - 273.15 + float(rng.normal(0.0, n.temperature_degc)),
         )
 
-    def gps(self, state, dt_s: float) -> GpsSample:
+    def gps(self, state: FdmState, dt_s: float) -> GpsSample:
         """One fix; `dt_s` is the time since the previous fix (drives the position wander)."""
         n, rng = self.noise, self._rng
         a = math.exp(-dt_s / n.gps_walk_tau_s)
