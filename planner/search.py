@@ -28,6 +28,7 @@ from planner.segments import RegionSegments, region_segments
 
 Progress = Callable[[int, int], None]
 _MAX_BOUND_COMBINATIONS = 3_000_000
+SCREEN_MARGIN = 0.02
 
 
 @dataclass(frozen=True)
@@ -68,12 +69,15 @@ class Problem:
         inst = build_instance(self.segments(headings), Pose(*self.start), Pose(*self.end))
         return inst, cost_matrix(inst, self.turn_radius_m)
 
-    def solve(self, headings: tuple[float, ...]) -> tuple[float, Tour]:
-        """Total length (coverage + turns) and tour of one heading combination."""
+    def solve(self, headings: tuple[float, ...], screen: bool = False) -> tuple[float, Tour]:
+        """Total length (coverage + turns) and tour of one heading combination; `screen` asks LKH for
+        one short run only (a quick upper bound, see `bounded`)."""
         inst, d = self.instance(headings)
         o = self.options
         if o.solver == "exact":
             tour = solve_exact(d, inst.cluster_region, self.no_reentry)
+        elif screen:
+            tour = solve_lkh(d, inst.cluster_region, self.no_reentry, o.formulation, 1, len(d), o.seed)
         else:
             tour = solve_lkh(d, inst.cluster_region, self.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
         return float(inst.segment_lengths.sum() + tour.turn_length), tour
@@ -110,9 +114,9 @@ def _init_worker(problem: Problem) -> None:
     _worker_problem = problem
 
 
-def _solve_in_worker(headings: tuple[float, ...]) -> tuple[float, Tour]:
+def _solve_in_worker(job: tuple[tuple[float, ...], bool]) -> tuple[float, Tour]:
     assert _worker_problem is not None
-    return _worker_problem.solve(headings)
+    return _worker_problem.solve(*job)
 
 
 class _Pool:
@@ -124,10 +128,11 @@ class _Pool:
             ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(problem,)) if workers > 1 else None
         )
 
-    def map(self, combos: list[tuple[float, ...]]) -> list[tuple[float, Tour]]:
+    def map(self, combos: list[tuple[float, ...]], screen: bool = False) -> list[tuple[float, Tour]]:
         if self.executor is None:
-            return [self.problem.solve(c) for c in combos]
-        return list(self.executor.map(_solve_in_worker, combos, chunksize=max(1, len(combos) // 64)))
+            return [self.problem.solve(c, screen) for c in combos]
+        jobs = [(c, screen) for c in combos]
+        return list(self.executor.map(_solve_in_worker, jobs, chunksize=max(1, len(combos) // 64)))
 
     def __enter__(self) -> _Pool:
         return self
@@ -169,7 +174,10 @@ def bounded(
     """Best-first over the grid by lower bounds, then coordinate descent on a finer grid.
 
     Combinations are taken in order of the cheap bound; each is first checked against the tighter
-    assignment bound and solved only if that can still beat the best tour found.
+    assignment bound and solved only if that can still beat the best tour found. Solving is in two
+    stages: one short LKH run screens the combination, and only those whose screened length comes
+    within `SCREEN_MARGIN` of the best are solved with the full LKH effort (a short run rarely misses
+    the optimum by more than 0.5 %, docs/BENCHMARKS.md). The incumbent is always a full solve.
     """
     t0 = time.perf_counter()
     grid = heading_grid(step_deg)
@@ -186,6 +194,10 @@ def bounded(
         def flush() -> None:
             nonlocal best, solved
             combos = [tuple(grid[list(ix)].tolist()) for ix in pending]
+            if best is not None:
+                screened = pool.map(combos, screen=True)
+                combos = [c for c, (length, _) in zip(combos, screened, strict=True)
+                          if length < best[0] * (1.0 + SCREEN_MARGIN)]
             for combo, (length, tour) in zip(combos, pool.map(combos), strict=True):
                 if best is None or length < best[0]:
                     best = (length, tour, combo)

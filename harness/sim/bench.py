@@ -1,6 +1,6 @@
 """Benchmark the simulator side: JSBSim step cost, per-exchange protocol cost, loop throughput.
 
-Run: python -m harness.sim.bench  (prints a markdown table; docs/BENCHMARKS.md holds a copy).
+Run: harness bench sim (or python -m harness.sim.bench); prints a markdown table for docs/BENCHMARKS.md.
 The TCP loop is measured against a minimal pymavlink responder in a separate process (no GIL
 sharing), i.e. the best case for a real autopilot that answers instantly.
 """

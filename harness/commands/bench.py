@@ -1,0 +1,136 @@
+"""`harness bench`: the measurements behind docs/BENCHMARKS.md, each printed as Markdown rows.
+
+Speed is measured here, never asserted in tests. Timings are medians over repeats (the machine is
+shared and noisy); quote ratios and medians.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from planner.dubins import length_matrix
+from planner.gtsp import FORMULATIONS, build_instance, cost_matrix, solve_exact, solve_lkh
+from planner.plan import SEARCHES, plan_scenario
+from planner.scenario import load_scenario
+from planner.segments import region_segments
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="measure speed and solution quality (prints Markdown for docs/BENCHMARKS.md)")
+    targets = p.add_subparsers(dest="target", required=True, metavar="TARGET")
+    d = targets.add_parser("dubins", help="Dubins distance-matrix throughput (pairs/s)")
+    d.add_argument("--size", type=int, default=1000, help="N for an N x N matrix (default 1000)")
+    d.add_argument("--repeats", type=int, default=7)
+    d.set_defaults(run=run_dubins)
+    pl = targets.add_parser("planning", help="planning time and length of a scenario for given searches and steps")
+    pl.add_argument("scenario")
+    pl.add_argument("--search", choices=SEARCHES, nargs="+", default=["bounded"])
+    pl.add_argument("--heading-step", type=float, nargs="+", default=[5.0])
+    pl.add_argument("--no-reentry", action="store_true")
+    pl.add_argument("--repeats", type=int, default=1)
+    pl.set_defaults(run=run_planning)
+    lk = targets.add_parser("lkh", help="LKH against Held-Karp on a scenario's own instances, per setting")
+    lk.add_argument("scenario")
+    lk.add_argument("--heading-step", type=int, default=10)
+    lk.add_argument("--max-segments", type=int, default=17, help="skip combinations with more (Held-Karp cost)")
+    lk.add_argument("--no-reentry", action="store_true")
+    lk.add_argument("--settings", nargs="+", default=["noon-bean:10:0", "symmetric:1:0", "symmetric:3:0",
+                                                      "symmetric:3:300", "symmetric:10:300"],
+                    help="FORMULATION:RUNS:MAX_TRIALS (0 = LKH's default, the dimension)")
+    lk.set_defaults(run=run_lkh)
+    sim = targets.add_parser("sim", help="simulator side: JSBSim step, protocol cost, TCP lockstep loop")
+    sim.set_defaults(run=run_sim)
+
+
+def run_sim(args: argparse.Namespace) -> int:
+    from harness.sim import bench
+
+    bench.main()
+    return 0
+
+
+def _machine() -> str:
+    return f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def run_dubins(args: argparse.Namespace) -> int:
+    rng = np.random.default_rng(0)
+    n = args.size
+    a = np.column_stack([rng.uniform(-1000, 1000, (n, 2)), rng.uniform(0, 2 * math.pi, n)])
+    b = np.column_stack([rng.uniform(-1000, 1000, (n, 2)), rng.uniform(0, 2 * math.pi, n)])
+    times = []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        length_matrix(a, b, 85.0)
+        times.append(time.perf_counter() - t0)
+    small = np.column_stack([rng.uniform(-500, 500, (45, 2)), rng.uniform(0, 2 * math.pi, 45)])
+    t0 = time.perf_counter()
+    for _ in range(200):
+        length_matrix(small, small, 85.0)
+    per_small = (time.perf_counter() - t0) / 200
+    print(_machine())
+    print("| measurement | result |\n|---|---|")
+    print(f"| {n}×{n} Dubins length matrix, median of {args.repeats} | {statistics.median(times) * 1e3:.0f} ms "
+          f"= {n * n / statistics.median(times) / 1e6:.2f} M pairs/s |")
+    print(f"| 45×45 matrix (one scenario-3 GTSP) | {per_small * 1e6:.0f} µs "
+          f"= {45 * 45 / per_small / 1e6:.2f} M pairs/s |")
+    return 0
+
+
+def run_planning(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    print(_machine())
+    print("| scenario | search | step | length [m] | combinations solved | time [s] (median) |")
+    print("|---|---|---|---|---|---|")
+    for search, step in itertools.product(args.search, args.heading_step):
+        times, plan = [], None
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            plan = plan_scenario(scenario, args.no_reentry, search, step)
+            times.append(time.perf_counter() - t0)
+        assert plan is not None
+        s = plan.search
+        print(f"| {scenario.name}{' no-reentry' if args.no_reentry else ''} | {search} | {step:g}° | "
+              f"{plan.total_length_m:.1f} | {s['solved']} of {s['combinations']} | {statistics.median(times):.1f} |",
+              flush=True)
+    return 0
+
+
+def run_lkh(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    grid = [math.radians(h) for h in range(0, 180, args.heading_step)]
+    instances = []
+    for combo in itertools.product(grid, repeat=len(scenario.regions)):
+        segs = [region_segments(i, r.vertices, h, scenario.footprint_m)
+                for i, (r, h) in enumerate(zip(scenario.regions, combo, strict=True))]
+        inst = build_instance(segs, scenario.start, scenario.end)
+        if inst.clusters <= args.max_segments:
+            instances.append((inst, cost_matrix(inst, scenario.turn_radius_m)))
+    t0 = time.perf_counter()
+    exact = np.array([solve_exact(d, i.cluster_region, args.no_reentry).turn_length for i, d in instances])
+    exact_ms = (time.perf_counter() - t0) / len(instances) * 1e3
+    sizes = [i.clusters for i, _ in instances]
+    print(_machine())
+    print(f"{scenario.name}{' no-reentry' if args.no_reentry else ''}: {len(instances)} heading combinations "
+          f"({args.heading_step}° grid, {min(sizes)}-{max(sizes)} segments); Held-Karp {exact_ms:.0f} ms each")
+    print("| formulation | runs | max trials | ms per GTSP | misses | worst miss [m] |\n|---|---|---|---|---|---|")
+    for setting in args.settings:
+        formulation, runs, trials = setting.split(":")
+        if formulation not in FORMULATIONS:
+            raise SystemExit(f"unknown formulation {formulation}")
+        t0 = time.perf_counter()
+        got = np.array([solve_lkh(d, i.cluster_region, args.no_reentry, formulation, int(runs),
+                                  int(trials) or len(d) + 1).turn_length for i, d in instances])
+        ms = (time.perf_counter() - t0) / len(instances) * 1e3
+        gap = got - exact
+        print(f"| {formulation} | {runs} | {trials if int(trials) else 'default'} | {ms:.1f} | "
+              f"{int((gap > 1e-3).sum())} of {len(instances)} | {gap.max():.1f} |", flush=True)
+    return 0
