@@ -152,7 +152,7 @@ def endpoint_tsp(d: np.ndarray, cluster_region: np.ndarray, no_reentry: bool) ->
     k = n // 2
     w, transitions = _penalised(d, cluster_region, no_reentry)
     m = _feasible_length(d) + 1.0 + transitions
-    sym = np.empty((n + 2, n + 2))
+    sym = np.zeros((n + 2, n + 2))
     twin = _twin(n)
     sym[:n, :n] = w[twin][:, :n]
     sym[n, :n] = sym[:n, n] = w[n, :n]
