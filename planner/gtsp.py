@@ -51,6 +51,10 @@ class Tour:
     order: tuple[int, ...]
     reverse: tuple[bool, ...]
     turn_length: float
+    proven_optimal: bool | None = None
+    """True when an exact solver proved it optimal, False when it ran out of time, None for LKH."""
+    gap: float | None = None
+    """Relative gap to the proven lower bound (exact solvers)."""
 
     def cells(self) -> list[int]:
         return [2 * k + int(r) for k, r in zip(self.order, self.reverse, strict=True)]
@@ -297,4 +301,4 @@ def solve_exact(d: np.ndarray, cluster_region: np.ndarray, no_reentry: bool = Fa
         mask &= ~(1 << (cell // 2))
         cell = prev
     cells.reverse()
-    return Tour(tuple(c // 2 for c in cells), tuple(bool(c % 2) for c in cells), tour_length(d, cells))
+    return Tour(tuple(c // 2 for c in cells), tuple(bool(c % 2) for c in cells), tour_length(d, cells), True, 0.0)

@@ -23,6 +23,7 @@ from scipy.optimize import linear_sum_assignment
 from planner.dubins import length_matrix
 from planner.geometry import Pose
 from planner.gtsp import Instance, Tour, build_instance, cells_of, cost_matrix, solve_exact, solve_lkh
+from planner.ilp import solve_ilp
 from planner.scenario import Scenario
 from planner.segments import RegionSegments, region_segments
 
@@ -33,13 +34,15 @@ SCREEN_MARGIN = 0.02
 
 @dataclass(frozen=True)
 class SolverOptions:
-    """How each combination's GTSP is solved: LKH on one of its formulations, or exactly (small K)."""
+    """How each combination's GTSP is solved: LKH on one of its formulations, Held-Karp ("exact",
+    small K), or the thesis's DFJ ILP with HiGHS ("ilp", warm-started from LKH, with a time limit)."""
 
     solver: str = "lkh"
     formulation: str = "symmetric"
     runs: int = 3
     max_trials: int = 300
     seed: int = 1
+    ilp_time_limit_s: float = 60.0
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,10 @@ class Problem:
         o = self.options
         if o.solver == "exact":
             tour = solve_exact(d, inst.cluster_region, self.no_reentry)
+        elif o.solver == "ilp":
+            warm = solve_lkh(d, inst.cluster_region, self.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
+            result = solve_ilp(d, inst.cluster_region, self.no_reentry, o.ilp_time_limit_s, warm)
+            tour = result.tour if result.tour is not None else warm
         elif screen:
             tour = solve_lkh(d, inst.cluster_region, self.no_reentry, o.formulation, 1, len(d), o.seed)
         else:
@@ -95,10 +102,14 @@ class SearchResult:
     elapsed_s: float
 
     def as_dict(self) -> dict:
-        return {
+        out = {
             "method": self.method, "step_deg": self.step_deg, "combinations": self.combinations,
             "solved": self.solved, "elapsed_s": round(self.elapsed_s, 3),
         }
+        if self.tour.proven_optimal is not None:
+            out["proven_optimal"] = self.tour.proven_optimal
+            out["gap"] = self.tour.gap
+        return out
 
 
 def heading_grid(step_deg: float) -> np.ndarray:

@@ -43,8 +43,11 @@ def add_planning_arguments(p: argparse.ArgumentParser) -> None:
                    help="bounded: bound-pruned grid + 1° refinement (default); exhaustive: every grid combination")
     g.add_argument("--no-reentry", action="store_true", help="cover each region in one go (no re-entries)")
     g.add_argument("--convex-hull", action="store_true", help="plan non-convex regions as their convex hulls")
-    g.add_argument("--solver", choices=("lkh", "exact"), default="lkh",
-                   help="GTSP solver per combination: LKH (default) or exact Held-Karp (≤ 18 segments)")
+    g.add_argument("--solver", choices=("lkh", "exact", "ilp"), default="lkh",
+                   help="GTSP solver per combination: LKH (default), Held-Karp (exact, ≤ 18 segments) or "
+                        "the thesis's DFJ ILP with HiGHS (exact within --ilp-time-limit)")
+    g.add_argument("--ilp-time-limit", type=float, default=60.0, metavar="S",
+                   help="wall-time limit per ILP solve (default 60 s); the result says if optimality was proven")
     g.add_argument("--formulation", choices=FORMULATIONS, default="symmetric",
                    help="how LKH sees the GTSP: symmetric endpoint TSP (default) or the thesis's Noon-Bean ATSP")
     g.add_argument("--lkh-runs", type=int, default=3, metavar="N", help="LKH runs per combination (default 3)")
@@ -70,7 +73,10 @@ def plan_from_args(args: argparse.Namespace, console: Console) -> tuple[Scenario
         raise InputError(f"--lkh-runs must be ≥ 1, got {args.lkh_runs}")
     if args.workers < 1:
         raise InputError(f"--workers must be ≥ 1, got {args.workers}")
-    options = SolverOptions(solver=args.solver, formulation=args.formulation, runs=args.lkh_runs)
+    if not args.ilp_time_limit > 0:
+        raise InputError(f"--ilp-time-limit must be > 0 s, got {args.ilp_time_limit:g}")
+    options = SolverOptions(solver=args.solver, formulation=args.formulation, runs=args.lkh_runs,
+                            ilp_time_limit_s=args.ilp_time_limit)
     with progress_bar(console, f"planning {scenario.name}", "combinations") as update:
         plan = plan_scenario(scenario, args.no_reentry, args.search, args.heading_step, options=options,
                              workers=args.workers, progress=update)
@@ -108,6 +114,8 @@ def print_plan(console: Console, scenario: Scenario, plan: CoveragePlan) -> None
     s = plan.search
     table.add_row("search", f"{s['method']}, {s['step_deg']:g}° grid, {s['solved']} of {s['combinations']} "
                             f"combinations solved, {s['elapsed_s']:.1f} s")
+    if "proven_optimal" in s:
+        table.add_row("optimality", "proven" if s["proven_optimal"] else f"not proven, gap {s['gap']:.2%}")
     key = "length_no_reentry_m" if plan.no_reentry else "length_m"
     reference = scenario.reference.get(key)
     if reference and scenario.turn_radius_m == 85.0 and abs(scenario.footprint_m - 75.0) < 1e-6:
