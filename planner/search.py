@@ -153,6 +153,20 @@ class _Pool:
             self.executor.shutdown(cancel_futures=True)
 
 
+def evaluate(
+    problem: Problem, combos: list[tuple[float, ...]], workers: int = 2, progress: Progress | None = None
+) -> list[tuple[float, Tour]]:
+    """Length and tour of every heading combination, solved over `workers` processes."""
+    out: list[tuple[float, Tour]] = []
+    batch = 256
+    with _Pool(problem, workers) as pool:
+        for lo in range(0, len(combos), batch):
+            out += pool.map(combos[lo:lo + batch])
+            if progress:
+                progress(len(out), len(combos))
+    return out
+
+
 def exhaustive(
     problem: Problem, step_deg: float, workers: int = 2, progress: Progress | None = None
 ) -> SearchResult:
@@ -160,18 +174,10 @@ def exhaustive(
     t0 = time.perf_counter()
     grid = heading_grid(step_deg)
     combos = list(itertools.product(grid.tolist(), repeat=len(problem.regions)))
-    best: tuple[float, Tour, tuple[float, ...]] | None = None
-    batch = 256
-    with _Pool(problem, workers) as pool:
-        for lo in range(0, len(combos), batch):
-            chunk = combos[lo:lo + batch]
-            for combo, (length, tour) in zip(chunk, pool.map(chunk), strict=True):
-                if best is None or length < best[0]:
-                    best = (length, tour, combo)
-            if progress:
-                progress(min(lo + batch, len(combos)), len(combos))
-    assert best is not None
-    return SearchResult(best[2], best[1], best[0], "exhaustive", step_deg, len(combos), len(combos),
+    results = evaluate(problem, combos, workers, progress)
+    best = min(range(len(combos)), key=lambda i: results[i][0])
+    length, tour = results[best]
+    return SearchResult(combos[best], tour, length, "exhaustive", step_deg, len(combos), len(combos),
                         time.perf_counter() - t0)
 
 
