@@ -1,0 +1,108 @@
+"""The simulator side of PX4's simulator MAVLink protocol, as a TCP client (PX4 connects out too).
+
+Lockstep: every HIL_SENSOR is answered by exactly one HIL_ACTUATOR_CONTROLS carrying its time_usec;
+HIL_STATE_QUATERNION (ground truth) is the state estimate and HIL_GPS the GPS report.
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from harness.autopilot.control import State
+from harness.autopilot.geo import Origin
+from harness.autopilot.navigator import Outputs
+
+BASE_PORT = 4560
+
+# The one actuator table: HIL_ACTUATOR_CONTROLS index, the JSBSim property the simulator drives
+# with it, the scale the simulator applies (property = scale * control, as px4-jsbsim-bridge for
+# airframe 1033_jsbsim_rascal), our demand axis, and the sign from demand to the property given the
+# Maja model's conventions (aircraft/maja/maja.xml: aileron + rolls right, elevator + pitches nose
+# down, rudder + yaws nose left; demand axes are + roll right, + pitch up, + yaw right).
+ACTUATOR_MAP: tuple[tuple[int, str, float, str, float], ...] = (
+    (5, "fcs/aileron-cmd-norm", -1.0, "roll", 1.0),
+    (7, "fcs/elevator-cmd-norm", -1.0, "pitch", -1.0),
+    (2, "fcs/rudder-cmd-norm", -1.0, "yaw", -1.0),
+    (4, "fcs/throttle-cmd-norm", 1.0, "throttle", 1.0),
+)
+_CHANNELS = tuple((idx, axis, sign / scale) for idx, _prop, scale, axis, sign in ACTUATOR_MAP)
+MODE_CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+MODE_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+FLAG_LOCKSTEP = 1
+
+
+def controls_for(out: Outputs) -> list[float]:
+    """The 16 HIL_ACTUATOR_CONTROLS values for a demand, through ACTUATOR_MAP."""
+    controls = [0.0] * 16
+    for idx, axis, gain in _CHANNELS:
+        controls[idx] = gain * getattr(out, axis)
+    return controls
+
+
+def state_from_hil(msg, origin: Origin, s: State) -> None:
+    """Fill s (ENU, radians, SI) from HIL_STATE_QUATERNION (NED, cm/s, degE7, mm)."""
+    w, x, y, z = msg.attitude_quaternion
+    s.roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    s.pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw_ned = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    s.heading = 0.5 * math.pi - yaw_ned
+    s.p, s.q, s.r = msg.rollspeed, msg.pitchspeed, msg.yawspeed
+    s.lat_deg, s.lon_deg, s.alt_m = msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3
+    s.x, s.y, s.z = origin.to_enu(s.lat_deg, s.lon_deg, s.alt_m)
+    s.vn, s.ve, s.vu = msg.vx * 0.01, msg.vy * 0.01, -msg.vz * 0.01
+    s.airspeed = msg.true_airspeed * 0.01
+    s.valid = True
+
+
+class SimLink:
+    """TCP client to the simulator on 127.0.0.1:4560+instance."""
+
+    def __init__(self, instance: int, system_id: int, host: str = "127.0.0.1") -> None:
+        self.addr = (host, BASE_PORT + instance)
+        self.sock: socket.socket | None = None
+        self.connected = False
+        self._mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=mavlink.MAV_COMP_ID_AUTOPILOT1)
+        self._mav.robust_parsing = True
+
+    def try_connect(self) -> None:
+        """One short connect attempt; a refused one is simply retried later by the caller."""
+        sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        sock.settimeout(0.2)
+        try:
+            sock.connect(self.addr)
+        except OSError:
+            sock.close()
+            return
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        sock.settimeout(None)
+        self.sock = sock
+        self.connected = True
+
+    def close(self) -> None:
+        if self.sock is not None:
+            self.sock.close()
+        self.sock = None
+        self.connected = False
+
+    def receive(self) -> list:
+        """All complete messages in one read (call when readable); [] and closed if the simulator left."""
+        try:
+            data = self.sock.recv(65536)
+        except OSError:
+            self.close()
+            return []
+        if not data:
+            self.close()
+            return []
+        return self._mav.parse_buffer(data) or []
+
+    def send_controls(self, time_usec: int, out: Outputs, armed: bool) -> None:
+        mode = MODE_CUSTOM | (MODE_ARMED if armed else 0)
+        msg = mavlink.MAVLink_hil_actuator_controls_message(time_usec, controls_for(out), mode, FLAG_LOCKSTEP)
+        try:
+            self.sock.sendall(msg.pack(self._mav))
+        except OSError:
+            self.close()

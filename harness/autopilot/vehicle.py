@@ -1,0 +1,602 @@
+"""The embedded autopilot as a MAVLink vehicle: simulator link in, PX4-compatible GCS link out.
+
+One thread, one `select` loop. Each HIL_SENSOR from the simulator is one control step on the sim
+clock, answered at once with HIL_ACTUATOR_CONTROLS; telemetry streams are scheduled on the same sim
+clock. When the simulator is silent (not started, paused, gone) the vehicle falls back to the wall
+clock so that ground stations still get heartbeats and answers, and HEARTBEAT is never slower than
+1 Hz wall so MAVSDK does not time the vehicle out.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import select
+import socket
+import sys
+import time
+from collections.abc import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from harness.autopilot import mission as mp
+from harness.autopilot.modes import MainMode, NavMode, custom_mode, from_px4
+from harness.autopilot.navigator import Navigator
+from harness.autopilot.params import (
+    MAV_PARAM_TYPE_INT32,
+    MAV_PARAM_TYPE_REAL32,
+    ParamStore,
+    decode_wire,
+    encode_wire,
+)
+from harness.autopilot.simlink import SimLink, state_from_hil
+
+GCS_BASE_PORT = 14540
+QGC_PORT = 14550
+FLIGHT_SW_VERSION = (1 << 24) | (14 << 16) | (0 << 8) | 255  # reports as PX4 v1.14.0 (release)
+CAPABILITIES = (
+    mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+)
+SENSORS = (
+    mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | mavlink.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+    | mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    | mavlink.MAV_SYS_STATUS_AHRS
+)
+PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
+# Default stream intervals in sim seconds (SET_MESSAGE_INTERVAL changes them).
+DEFAULT_INTERVALS_S = {
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.2,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: 0.2,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 0.2,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: 0.25,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 1.0,
+    mavlink.MAVLINK_MSG_ID_ALTITUDE: 1.0,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: 2.0,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+}
+SIM_IDLE_S = 0.5  # wall seconds without HIL_SENSOR before the wall-clock fallback takes over
+GCS_LOST_S = 5.0  # wall seconds since the last GCS heartbeat before arming is refused
+FORCE_MAGIC = 21196
+# Battery assumption (not measured): current = 0.5 A avionics + 25 A * throttle^1.5 for a 3S pack.
+BAT_IDLE_A = 0.5
+BAT_FULL_A = 25.0
+
+
+class Vehicle:
+    """PX4-compatible MAVLink vehicle for one SITL instance (sysid 1 + instance, compid 1)."""
+
+    def __init__(
+        self,
+        instance: int,
+        params: ParamStore,
+        home: tuple[float, float, float] | None = None,
+        verbose: bool = False,
+        wall_clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.instance = instance
+        self.sysid = 1 + instance
+        self.compid = mavlink.MAV_COMP_ID_AUTOPILOT1
+        self.params = params
+        self.verbose = verbose
+        self._wall = wall_clock
+        self._mav = mavlink.MAVLink(None, srcSystem=self.sysid, srcComponent=self.compid)
+        self._mav.robust_parsing = True
+        self.gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.gcs.bind(("0.0.0.0", 0))
+        self.gcs.setblocking(False)
+        self.peers: list[tuple[str, int]] = [("127.0.0.1", GCS_BASE_PORT + instance), ("127.0.0.1", QGC_PORT)]
+        self.sim = SimLink(instance, self.sysid)
+        self.nav = Navigator(params, self._statustext, self._item_reached, self._mission_current)
+        self.missions = mp.MissionServer(self._send, self.nav.set_plan, wall_clock)
+        if home is not None:
+            self.nav.set_home_geodetic(*home)
+        self.intervals = dict(DEFAULT_INTERVALS_S)
+        self._due: dict[int, float] = {}
+        self._sim_t = 0.0
+        self._sim_wall = -1e9
+        self._last_hb_wall = -1e9
+        self._last_gcs_hb_wall = -1e9
+        self._next_connect_wall = 0.0
+        self._gps: object | None = None
+        self._boot_wall = wall_clock()
+        self._q = (1.0, 0.0, 0.0, 0.0)
+        self._bat_mah = 0.0
+        self._last_bat_t: float | None = None
+        self.steps = 0
+        self.running = True
+
+    # ------------------------------------------------------------------ clocks and sending
+    def now(self) -> float:
+        """Vehicle time: the sim clock while the simulator steps, else sim time carried on by wall time."""
+        wall = self._wall()
+        if wall - self._sim_wall <= SIM_IDLE_S:
+            return self._sim_t
+        return self._sim_t + (wall - max(self._sim_wall, self._boot_wall))
+
+    def _send(self, msg) -> None:
+        buf = msg.pack(self._mav)
+        for peer in self.peers:
+            with contextlib.suppress(OSError):
+                self.gcs.sendto(buf, peer)
+
+    def _statustext(self, severity: int, text: str) -> None:
+        if self.verbose:
+            print(f"[{self.now():9.2f}] {text}", file=sys.stderr)
+        self._send(mavlink.MAVLink_statustext_message(severity, text[:50].encode()))
+
+    def _item_reached(self, seq: int) -> None:
+        self._send(mavlink.MAVLink_mission_item_reached_message(seq))
+
+    def _mission_current(self, seq: int) -> None:
+        self._send_stream(mavlink.MAVLINK_MSG_ID_MISSION_CURRENT)
+
+    def gcs_ok(self) -> bool:
+        return self._wall() - self._last_gcs_hb_wall <= GCS_LOST_S
+
+    # ------------------------------------------------------------------ main loop
+    def run(self) -> None:
+        """Serve both links until `running` is cleared (or KeyboardInterrupt reaches the caller)."""
+        try:
+            while self.running:
+                wall = self._wall()
+                if not self.sim.connected and wall >= self._next_connect_wall:
+                    self._next_connect_wall = wall + 0.5
+                    self.sim.try_connect()
+                socks = [self.gcs, self.sim.sock] if self.sim.connected else [self.gcs]
+                ready = select_readable(socks, 0.05)
+                if self.sim.connected and self.sim.sock in ready:
+                    self._on_sim(self.sim.receive())
+                if self.gcs in ready:
+                    self._on_gcs()
+                self._housekeeping()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        self.sim.close()
+        self.gcs.close()
+
+    def _housekeeping(self) -> None:
+        """Wall-clock duties: mission-protocol retries, fallback streams, the 1 Hz heartbeat guard."""
+        self.missions.poll()
+        wall = self._wall()
+        if wall - self._sim_wall > SIM_IDLE_S:
+            self._streams(self.now())
+        if wall - self._last_hb_wall >= 1.0:
+            self._send_stream(mavlink.MAVLINK_MSG_ID_HEARTBEAT)
+
+    # ------------------------------------------------------------------ simulator side
+    def _on_sim(self, msgs: list) -> None:
+        nav = self.nav
+        sensors = []
+        for m in msgs:
+            kind = m.get_type()
+            if kind == "HIL_STATE_QUATERNION":
+                if nav.origin is None:
+                    nav.set_origin(m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3)
+                state_from_hil(m, nav.origin, nav.state)
+                self._q = tuple(m.attitude_quaternion)
+            elif kind == "HIL_SENSOR":
+                sensors.append(m.time_usec)
+            elif kind == "HIL_GPS":
+                self._gps = m
+        for time_usec in sensors:
+            t = time_usec * 1e-6
+            nav.state.t = t
+            self._sim_t = t
+            self._sim_wall = self._wall()
+            out = nav.step(nav.state) if nav.state.valid else nav.out
+            self.sim.send_controls(time_usec, out, nav.armed and not nav.terminated)
+            self.steps += 1
+            self._battery(t, out.throttle if nav.armed else 0.0)
+            self._streams(t)
+
+    def _battery(self, t: float, throttle: float) -> None:
+        if self._last_bat_t is not None and t > self._last_bat_t:
+            amps = BAT_IDLE_A + BAT_FULL_A * max(throttle, 0.0) ** 1.5
+            self._bat_mah += amps * (t - self._last_bat_t) / 3.6
+        self._last_bat_t = t
+        self._bat_amps = BAT_IDLE_A + BAT_FULL_A * max(throttle, 0.0) ** 1.5
+
+    # ------------------------------------------------------------------ telemetry
+    def _streams(self, t: float) -> None:
+        due = self._due
+        for msg_id, interval in self.intervals.items():
+            if interval <= 0:
+                continue
+            nxt = due.get(msg_id, 0.0)
+            if t >= nxt or nxt - t > 2.0 * interval:
+                due[msg_id] = t + interval
+                self._send_stream(msg_id)
+
+    def _send_stream(self, msg_id: int) -> None:
+        msg = self._build(msg_id)
+        if msg is not None:
+            self._send(msg)
+            if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+                self._last_hb_wall = self._wall()
+
+    def _landed_state(self) -> int:
+        nav = self.nav
+        if nav.landed:
+            return mavlink.MAV_LANDED_STATE_ON_GROUND
+        if nav.mode == NavMode.LAND or (nav.mode == NavMode.RTL and nav._rtl_phase == "land"):
+            return mavlink.MAV_LANDED_STATE_LANDING
+        if nav.state.z - (nav.ground_z or 0.0) < self.params["FW_CLMBOUT_DIFF"] and nav._launch is not None:
+            return mavlink.MAV_LANDED_STATE_TAKEOFF
+        return mavlink.MAV_LANDED_STATE_IN_AIR
+
+    def _build(self, msg_id: int):
+        nav, s = self.nav, self.nav.state
+        t = self.now()
+        ms = int(t * 1000) & 0xFFFFFFFF
+        if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+            base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            if nav.mode != NavMode.MANUAL:
+                base |= (
+                    mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+                    | mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
+                    | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
+                )
+            if nav.armed:
+                base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+            status = mavlink.MAV_STATE_ACTIVE if nav.armed else mavlink.MAV_STATE_STANDBY
+            if nav.terminated:
+                status = mavlink.MAV_STATE_FLIGHT_TERMINATION
+            return mavlink.MAVLink_heartbeat_message(
+                mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_PX4, base, custom_mode(nav.mode), status, 3
+            )
+        if msg_id == mavlink.MAVLINK_MSG_ID_SYS_STATUS:
+            sim_ok = s.valid and self._wall() - self._sim_wall <= SIM_IDLE_S
+            health = SENSORS if sim_ok else 0
+            if nav.prearm_ok(self.gcs_ok()) is None:
+                health |= PREARM
+            mv, ca, rem = self._battery_values()
+            return mavlink.MAVLink_sys_status_message(
+                SENSORS | PREARM, SENSORS | PREARM, health, 0, mv, ca, rem, 0, 0, 0, 0, 0, 0
+            )
+        if msg_id == mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            return mavlink.MAVLink_extended_sys_state_message(
+                mavlink.MAV_VTOL_STATE_UNDEFINED, self._landed_state()
+            )
+        if msg_id == mavlink.MAVLINK_MSG_ID_MISSION_CURRENT:
+            total = len(nav.mission)
+            if total == 0:
+                state = mavlink.MISSION_STATE_NO_MISSION
+            elif nav.mission_done:
+                state = mavlink.MISSION_STATE_COMPLETE
+            elif nav.mode == NavMode.MISSION and nav.armed:
+                state = mavlink.MISSION_STATE_ACTIVE
+            elif nav.cur > 0:
+                state = mavlink.MISSION_STATE_PAUSED
+            else:
+                state = mavlink.MISSION_STATE_NOT_STARTED
+            return mavlink.MAVLink_mission_current_message(
+                min(nav.cur, max(total - 1, 0)), total, state, 1 if nav.mode == NavMode.MISSION else 2
+            )
+        if msg_id == mavlink.MAVLINK_MSG_ID_HOME_POSITION:
+            if nav.home is None or nav.origin is None:
+                return None
+            hx, hy, hz = nav.home
+            lat, lon, alt = nav.origin.to_geodetic(hx, hy, hz)
+            return mavlink.MAVLink_home_position_message(
+                round(lat * 1e7),
+                round(lon * 1e7),
+                round(alt * 1000),
+                hy,
+                hx,
+                -hz,
+                [1.0, 0.0, 0.0, 0.0],
+                0.0,
+                0.0,
+                0.0,
+                int(t * 1e6),
+            )
+        if msg_id == mavlink.MAVLINK_MSG_ID_BATTERY_STATUS:
+            mv, ca, rem = self._battery_values()
+            cells = [mv] + [65535] * 9
+            return mavlink.MAVLink_battery_status_message(
+                0,
+                mavlink.MAV_BATTERY_FUNCTION_ALL,
+                mavlink.MAV_BATTERY_TYPE_LIPO,
+                32767,
+                cells,
+                ca,
+                int(self._bat_mah),
+                -1,
+                rem,
+            )
+        if not s.valid:
+            return None
+        yaw_ned = 0.5 * math.pi - s.heading
+        hdg_deg = math.degrees(yaw_ned) % 360.0
+        home_z = nav.home[2] if nav.home is not None else (nav.ground_z or s.z)
+        if msg_id == mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            return mavlink.MAVLink_global_position_int_message(
+                ms,
+                round(s.lat_deg * 1e7),
+                round(s.lon_deg * 1e7),
+                round(s.alt_m * 1000),
+                round((s.z - home_z) * 1000),
+                round(s.vn * 100),
+                round(s.ve * 100),
+                round(-s.vu * 100),
+                round(hdg_deg * 100) % 36000,
+            )
+        if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE:
+            return mavlink.MAVLink_attitude_message(
+                ms, s.roll, s.pitch, (yaw_ned + math.pi) % (2 * math.pi) - math.pi, s.p, s.q, s.r
+            )
+        if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION:
+            w, x, y, z = self._q
+            return mavlink.MAVLink_attitude_quaternion_message(ms, w, x, y, z, s.p, s.q, s.r)
+        if msg_id == mavlink.MAVLINK_MSG_ID_VFR_HUD:
+            return mavlink.MAVLink_vfr_hud_message(
+                s.airspeed,
+                math.hypot(s.ve, s.vn),
+                round(hdg_deg) % 360,
+                round(nav.out.throttle * 100),
+                s.alt_m,
+                s.vu,
+            )
+        if msg_id == mavlink.MAVLINK_MSG_ID_GPS_RAW_INT:
+            g = self._gps
+            if g is not None:
+                return mavlink.MAVLink_gps_raw_int_message(
+                    g.time_usec,
+                    g.fix_type,
+                    g.lat,
+                    g.lon,
+                    g.alt,
+                    g.eph,
+                    g.epv,
+                    g.vel,
+                    g.cog,
+                    g.satellites_visible,
+                )
+            return mavlink.MAVLink_gps_raw_int_message(
+                int(t * 1e6),
+                mavlink.GPS_FIX_TYPE_3D_FIX,
+                round(s.lat_deg * 1e7),
+                round(s.lon_deg * 1e7),
+                round(s.alt_m * 1000),
+                100,
+                100,
+                round(math.hypot(s.ve, s.vn) * 100),
+                65535,
+                10,
+            )
+        if msg_id == mavlink.MAVLINK_MSG_ID_ALTITUDE:
+            return mavlink.MAVLink_altitude_message(
+                int(t * 1e6), s.alt_m, s.alt_m, s.z, s.z - home_z, math.nan, -1.0
+            )
+        return None
+
+    def _battery_values(self) -> tuple[int, int, int]:
+        cap = max(self.params["BAT1_CAPACITY"], 1.0)
+        frac = max(0.0, 1.0 - self._bat_mah / cap)
+        v_cell = (
+            self.params["BAT1_V_EMPTY"] + (self.params["BAT1_V_CHARGED"] - self.params["BAT1_V_EMPTY"]) * frac
+        )
+        mv = round(v_cell * self.params["BAT1_N_CELLS"] * 1000)
+        amps = getattr(self, "_bat_amps", BAT_IDLE_A)
+        return mv, round(amps * 100), round(frac * 100)
+
+    # ------------------------------------------------------------------ ground-station side
+    def _on_gcs(self) -> None:
+        while True:
+            try:
+                data, addr = self.gcs.recvfrom(65536)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                return
+            if addr not in self.peers:
+                self.peers.append(addr)
+            for msg in self._mav.parse_buffer(data) or []:
+                self._handle_gcs(msg)
+
+    def _for_me(self, msg) -> bool:
+        ts = getattr(msg, "target_system", 0)
+        tc = getattr(msg, "target_component", 0)
+        return ts in (0, self.sysid) and tc in (0, self.compid)
+
+    def _handle_gcs(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.type == mavlink.MAV_TYPE_GCS:
+                self._last_gcs_hb_wall = self._wall()
+            return
+        if kind == "BAD_DATA" or not self._for_me(msg):
+            return
+        if kind.startswith("MISSION_") and kind != "MISSION_SET_CURRENT":
+            self.missions.handle(msg)
+        elif kind == "MISSION_SET_CURRENT":
+            if not self.nav.set_current(msg.seq):
+                self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mission item {msg.seq} does not exist")
+        elif kind in ("COMMAND_LONG", "COMMAND_INT"):
+            self._command(msg)
+        elif kind == "PARAM_REQUEST_LIST":
+            for i in range(len(self.params)):
+                self._param_value(i)
+        elif kind == "PARAM_REQUEST_READ":
+            name = msg.param_id
+            if msg.param_index >= 0 and msg.param_index < len(self.params):
+                self._param_value(msg.param_index)
+            elif name in self.params:
+                self._param_value(self.params.index(name))
+        elif kind == "PARAM_SET":
+            self._param_set(msg)
+        elif kind == "TIMESYNC" and msg.tc1 == 0:
+            self._send(mavlink.MAVLink_timesync_message(int(self.now() * 1e9), msg.ts1))
+
+    def _param_value(self, index: int) -> None:
+        name, value, ptype = self.params.entry(index)
+        self._send(
+            mavlink.MAVLink_param_value_message(
+                name.encode(), encode_wire(value, ptype), ptype, len(self.params), index
+            )
+        )
+
+    def _param_set(self, msg) -> None:
+        name = msg.param_id
+        if name not in self.params:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Unknown parameter {name}")
+            return
+        if msg.param_type == MAV_PARAM_TYPE_REAL32:
+            value = msg.param_value
+        else:
+            value = decode_wire(msg.param_value, MAV_PARAM_TYPE_INT32)
+        self.params.set(name, value)
+        self._param_value(self.params.index(name))
+
+    # ------------------------------------------------------------------ commands
+    def _ack(self, msg, result: int) -> None:
+        self._send(
+            mavlink.MAVLink_command_ack_message(
+                msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+            )
+        )
+
+    def _command(self, msg) -> None:
+        c = msg.command
+        nav = self.nav
+        p1, p2, p3 = msg.param1, msg.param2, msg.param3
+        if msg.get_type() == "COMMAND_INT":
+            lat, lon, alt = msg.x * 1e-7, msg.y * 1e-7, msg.z
+        else:
+            lat, lon, alt = msg.param5, msg.param6, msg.param7
+        accepted, denied = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_DENIED
+        if c == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
+            if p1 >= 0.5:
+                reason = nav.arm(self.gcs_ok())
+                if reason is not None:
+                    self._statustext(mavlink.MAV_SEVERITY_CRITICAL, f"Arming denied: {reason}")
+            else:
+                reason = nav.disarm(force=round(p2) == FORCE_MAGIC)
+            self._ack(msg, accepted if reason is None else denied)
+        elif c == mavlink.MAV_CMD_DO_SET_MODE:
+            mode = (
+                from_px4(round(p2), round(p3))
+                if round(p1) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                else None
+            )
+            if mode is None:
+                self._ack(msg, mavlink.MAV_RESULT_UNSUPPORTED if round(p2) != MainMode.AUTO else denied)
+                return
+            self._mode_ack(msg, nav.set_mode(mode))
+        elif c == mavlink.MAV_CMD_NAV_TAKEOFF:
+            if math.isfinite(alt) and nav.origin is not None:
+                nav.set_mode(NavMode.TAKEOFF)
+                nav.set_takeoff_altitude(alt - nav.origin.alt_m)
+                self._ack(msg, accepted)
+            else:
+                self._mode_ack(msg, nav.set_mode(NavMode.TAKEOFF))
+        elif c == mavlink.MAV_CMD_MISSION_START:
+            if 0 < p1 < len(nav.mission):
+                nav.set_current(round(p1))
+            self._mode_ack(msg, nav.set_mode(NavMode.MISSION))
+        elif c == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            self._mode_ack(msg, nav.set_mode(NavMode.RTL))
+        elif c == mavlink.MAV_CMD_NAV_LAND:
+            self._mode_ack(msg, nav.set_mode(NavMode.LAND))
+        elif c == mavlink.MAV_CMD_NAV_LOITER_UNLIM:
+            self._mode_ack(msg, nav.set_mode(NavMode.HOLD))
+        elif c == mavlink.MAV_CMD_DO_REPOSITION:
+            reason = nav.set_mode(NavMode.HOLD)
+            if reason is None and math.isfinite(lat) and math.isfinite(lon) and nav.origin is not None:
+                x, y, _ = nav.origin.to_enu(lat, lon, nav.origin.alt_m)
+                z = alt - nav.origin.alt_m if math.isfinite(alt) else nav.state.z
+                radius = abs(p3) if math.isfinite(p3) and p3 != 0 else self.params["NAV_LOITER_RAD"]
+                nav._loiter = (x, y, z, radius, not (math.isfinite(p3) and p3 < 0))
+            self._mode_ack(msg, reason)
+        elif c == mavlink.MAV_CMD_DO_CHANGE_SPEED:
+            nav.change_speed(p2)
+            self._ack(msg, accepted)
+        elif c == mavlink.MAV_CMD_DO_SET_HOME:
+            if round(p1) == 1 and nav.state.valid:
+                nav.set_home_geodetic(nav.state.lat_deg, nav.state.lon_deg, nav.state.alt_m)
+            elif math.isfinite(lat) and math.isfinite(lon) and math.isfinite(alt):
+                nav.set_home_geodetic(lat, lon, alt)
+            else:
+                self._ack(msg, denied)
+                return
+            self._ack(msg, accepted)
+            self._send_stream(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+        elif c == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
+            self._ack(msg, accepted if nav.set_current(round(p1)) else denied)
+        elif c == mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST:
+            nav.events.append((self.now(), f"camera trigger distance {p1:.1f} m"))
+            self._ack(msg, accepted)
+        elif c == mavlink.MAV_CMD_DO_FLIGHTTERMINATION:
+            if p1 >= 0.5:
+                nav.terminated = True
+                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, "Flight termination active")
+            self._ack(msg, accepted)
+        elif c == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+            msg_id = round(p1)
+            if msg_id not in DEFAULT_INTERVALS_S:
+                self._ack(msg, denied)
+                return
+            if p2 < 0:
+                self.intervals[msg_id] = 0.0
+            elif p2 == 0:
+                self.intervals[msg_id] = DEFAULT_INTERVALS_S[msg_id]
+            else:
+                self.intervals[msg_id] = p2 * 1e-6
+            self._due.pop(msg_id, None)
+            self._ack(msg, accepted)
+        elif c == mavlink.MAV_CMD_REQUEST_MESSAGE:
+            self._request_message(msg, round(p1))
+        elif c == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            self._ack(msg, accepted)
+            self._send(self._autopilot_version())
+        else:
+            self._ack(msg, mavlink.MAV_RESULT_UNSUPPORTED)
+
+    def _mode_ack(self, msg, reason: str | None) -> None:
+        if reason is not None:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change denied: {reason}")
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED if reason is None else mavlink.MAV_RESULT_DENIED)
+
+    def _request_message(self, msg, msg_id: int) -> None:
+        if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
+            self._send(self._autopilot_version())
+            return
+        built = self._build(msg_id) if msg_id in DEFAULT_INTERVALS_S else None
+        if built is None:
+            self._ack(msg, mavlink.MAV_RESULT_DENIED)
+            return
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
+        self._send(built)
+
+    def _autopilot_version(self):
+        uid = 0x4D414A4100000000 + self.instance  # "MAJA" + instance
+        return mavlink.MAVLink_autopilot_version_message(
+            CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, uid
+        )
+
+
+def select_readable(socks: list, timeout_s: float) -> list:
+    """`select` for readability; an interrupted wait reads as nothing ready."""
+    try:
+        return select.select(socks, [], [], timeout_s)[0]
+    except InterruptedError:
+        return []
