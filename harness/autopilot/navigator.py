@@ -86,7 +86,7 @@ class Navigator:
     ) -> None:
         self.p = params
         self._notify = notify
-        self._on_reached = on_reached
+        self._notify_reached = on_reached
         self._on_current = on_current
         self.tecs = Tecs(params)
         self.att = AttitudeControl(params)
@@ -105,6 +105,7 @@ class Navigator:
         self.fence = Geofence()
         self.cur = 0
         self.mission_done = False
+        self.last_item_reached = False
         self.airspeed_sp = params["FW_AIRSPD_TRIM"]
         self.events: list[tuple[float, str]] = []
         self.out = Outputs()
@@ -124,6 +125,11 @@ class Navigator:
         self._touchdown_t: float | None = None
         self.state = State()
 
+    def _on_reached(self, seq: int) -> None:
+        if seq == len(self.mission) - 1:
+            self.last_item_reached = True
+        self._notify_reached(seq)
+
     # ------------------------------------------------------------------ plan and origin
     def set_origin(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:
         self.origin = Origin(lat_deg, lon_deg, alt_m)
@@ -142,6 +148,7 @@ class Navigator:
             self.mission_raw = list(items)
             self.cur = 0
             self.mission_done = False
+            self.last_item_reached = False
             self._on_current(0)
         elif mission_type == mp.FENCE:
             self.fence_raw = list(items)
@@ -171,7 +178,7 @@ class Navigator:
     def prearm_ok(self, gcs_ok: bool) -> str | None:
         """None if arming is allowed, else the reason (PX4's pre-arm checks reduced to what applies)."""
         if not self.state.valid or self.origin is None:
-            return "no position estimate (simulator not connected)"
+            return "simulator not connected"
         if not gcs_ok:
             return "no ground station connection"
         if self.terminated:
@@ -207,8 +214,10 @@ class Navigator:
 
     def set_mode(self, mode: NavMode, reason: str = "") -> str | None:
         """Switch flight mode; None on success, else why not (PX4 refuses e.g. Mission without a plan)."""
-        if mode == NavMode.MISSION and not self.mission:
+        if mode == NavMode.MISSION and not self.mission_raw:
             return "no mission available"
+        if mode != NavMode.HOLD and (not self.state.valid or self.origin is None):
+            return "no global position estimate"
         if mode == NavMode.RTL and self.home is None:
             return "no home position"
         if self.terminated:
@@ -220,6 +229,7 @@ class Navigator:
             if self.mission_done or self.cur >= len(self.mission):
                 self._set_current(0)
                 self.mission_done = False
+                self.last_item_reached = False
             self._enter_item()
         elif mode == NavMode.RTL:
             self._rtl_phase = "return"
@@ -239,6 +249,7 @@ class Navigator:
             return False
         self._set_current(seq)
         self.mission_done = False
+        self.last_item_reached = False
         if self.mode == NavMode.MISSION:
             self._leg_start = (self.state.x, self.state.y)
             self._enter_item()

@@ -118,6 +118,7 @@ class Vehicle:
         self._q = (1.0, 0.0, 0.0, 0.0)
         self._bat_mah = 0.0
         self._last_bat_t: float | None = None
+        self._expect_state = False
         self.steps = 0
         self.running = True
 
@@ -161,7 +162,7 @@ class Vehicle:
                 socks = [self.gcs, self.sim.sock] if self.sim.connected else [self.gcs]
                 ready = select_readable(socks, 0.05)
                 if self.sim.connected and self.sim.sock in ready:
-                    self._on_sim(self.sim.receive())
+                    self._on_sim(self._receive_step())
                 if self.gcs in ready:
                     self._on_gcs()
                 self._housekeeping()
@@ -182,6 +183,16 @@ class Vehicle:
             self._send_stream(mavlink.MAVLINK_MSG_ID_HEARTBEAT)
 
     # ------------------------------------------------------------------ simulator side
+    def _receive_step(self) -> list:
+        """One step's messages: once the simulator is known to send HIL_STATE_QUATERNION after
+        HIL_SENSOR, wait briefly for it so the step is controlled with that step's state."""
+        msgs = self.sim.receive()
+        while self._expect_state and self.sim.connected and any(m.get_type() == "HIL_SENSOR" for m in msgs):
+            if msgs[-1].get_type() == "HIL_STATE_QUATERNION" or not select_readable([self.sim.sock], 0.005):
+                break
+            msgs += self.sim.receive()
+        return msgs
+
     def _on_sim(self, msgs: list) -> None:
         nav = self.nav
         sensors = []
@@ -191,6 +202,7 @@ class Vehicle:
                 if nav.origin is None:
                     nav.set_origin(m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3)
                 state_from_hil(m, nav.origin, nav.state)
+                self._expect_state = True
                 self._q = tuple(m.attitude_quaternion)
             elif kind == "HIL_SENSOR":
                 sensors.append(m.time_usec)
@@ -279,7 +291,7 @@ class Vehicle:
             total = len(nav.mission)
             if total == 0:
                 state = mavlink.MISSION_STATE_NO_MISSION
-            elif nav.mission_done:
+            elif nav.mission_done or nav.last_item_reached:
                 state = mavlink.MISSION_STATE_COMPLETE
             elif nav.mode == NavMode.MISSION and nav.armed:
                 state = mavlink.MISSION_STATE_ACTIVE
@@ -409,8 +421,17 @@ class Vehicle:
                 return
             if addr not in self.peers:
                 self.peers.append(addr)
+            self._reset_parser()
             for msg in self._mav.parse_buffer(data) or []:
                 self._handle_gcs(msg)
+
+    def _reset_parser(self) -> None:
+        """A datagram holds whole packets, so a truncated one must not swallow the next datagram."""
+        mav = self._mav
+        mav.buf = bytearray()
+        mav.buf_index = 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+        mav.have_prefix_error = False
 
     def _for_me(self, msg) -> bool:
         ts = getattr(msg, "target_system", 0)
