@@ -12,7 +12,8 @@ from planner.errors import InputError
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="harness",
-        description="Plan fixed-wing multi-region coverage missions and fly them in SITL before the real flight.",
+        description="Plan fixed-wing multi-region coverage missions and fly them in SITL "
+        "before the real flight.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:

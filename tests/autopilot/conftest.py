@@ -13,7 +13,7 @@ import pytest
 
 os.environ.setdefault("MAVLINK20", "1")
 
-from pymavlink import mavutil  # noqa: E402  (MAVLINK20 must be set before the import)
+from pymavlink import mavutil
 
 REPO = Path(__file__).resolve().parents[2]
 GCS_BASE_PORT = 14540
@@ -35,7 +35,9 @@ def free_instance() -> int:
     for n in range(20 + os.getpid() % 40, 100):
         if n in _used:
             continue
-        if _port_free(socket.SOCK_STREAM, SIM_BASE_PORT + n) and _port_free(socket.SOCK_DGRAM, GCS_BASE_PORT + n):
+        if _port_free(socket.SOCK_STREAM, SIM_BASE_PORT + n) and _port_free(
+            socket.SOCK_DGRAM, GCS_BASE_PORT + n
+        ):
             _used.add(n)
             return n
     raise RuntimeError("no free SITL instance number")
@@ -82,7 +84,10 @@ class Gcs:
     def __init__(self, instance: int) -> None:
         self.target = 1 + instance
         self.conn = mavutil.mavlink_connection(
-            f"udpin:127.0.0.1:{GCS_BASE_PORT + instance}", source_system=245, source_component=190, dialect="common"
+            f"udpin:127.0.0.1:{GCS_BASE_PORT + instance}",
+            source_system=245,
+            source_component=190,
+            dialect="common",
         )
         self.mav = self.conn.mav
 
@@ -98,7 +103,9 @@ class Gcs:
         """Next message of that type (and condition) within timeout_s wall seconds, else None."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
-            msg = self.conn.recv_match(type=kind, blocking=True, timeout=max(deadline - time.monotonic(), 0.01))
+            msg = self.conn.recv_match(
+                type=kind, blocking=True, timeout=max(deadline - time.monotonic(), 0.01)
+            )
             if msg is not None and (cond is None or cond(msg)):
                 return msg
         return None

@@ -14,12 +14,34 @@ m = mavutil.mavlink
 HOME_LAT, HOME_LON = 50.432, 13.807
 
 
-def item(g, seq: int, command: int = m.MAV_CMD_NAV_WAYPOINT, frame: int = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-         lat: float = HOME_LAT, lon: float = HOME_LON, alt: float = 100.0, mission_type: int = m.MAV_MISSION_TYPE_MISSION,
-         param1: float = 0.0, param3: float = 0.0):
+def item(
+    g,
+    seq: int,
+    command: int = m.MAV_CMD_NAV_WAYPOINT,
+    frame: int = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    lat: float = HOME_LAT,
+    lon: float = HOME_LON,
+    alt: float = 100.0,
+    mission_type: int = m.MAV_MISSION_TYPE_MISSION,
+    param1: float = 0.0,
+    param3: float = 0.0,
+):
     return m.MAVLink_mission_item_int_message(
-        g.target, 1, seq, frame, command, 0, 1, param1, 0.0, param3, math.nan,
-        round((lat + 0.001 * seq) * 1e7), round(lon * 1e7), alt, mission_type,
+        g.target,
+        1,
+        seq,
+        frame,
+        command,
+        0,
+        1,
+        param1,
+        0.0,
+        param3,
+        math.nan,
+        round((lat + 0.001 * seq) * 1e7),
+        round(lon * 1e7),
+        alt,
+        mission_type,
     )
 
 
@@ -86,7 +108,9 @@ def test_card_mission_upload_then_download_returns_the_same_items(gcs):
     ack = upload(gcs, items)
     assert ack.type == m.MAV_MISSION_ACCEPTED
     got = download(gcs)
-    assert [(i.seq, i.command, i.x, i.y, i.z) for i in got] == [(i.seq, i.command, i.x, i.y, i.z) for i in items]
+    assert [(i.seq, i.command, i.x, i.y, i.z) for i in got] == [
+        (i.seq, i.command, i.x, i.y, i.z) for i in items
+    ]
     assert got[5].param3 == 80.0
 
 
@@ -143,7 +167,9 @@ def test_card_fence_polygon_with_wrong_vertex_count_is_invalid_and_good_fence_ro
     two = [item(gcs, i, inc, m.MAV_FRAME_GLOBAL, mission_type=ft, param1=2.0) for i in range(2)]
     assert upload(gcs, two, ft).type == m.MAV_MISSION_INVALID_PARAM1
     fence = [item(gcs, i, inc, m.MAV_FRAME_GLOBAL, mission_type=ft, param1=4.0) for i in range(4)]
-    fence.append(item(gcs, 4, m.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, m.MAV_FRAME_GLOBAL, mission_type=ft, param1=30.0))
+    fence.append(
+        item(gcs, 4, m.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, m.MAV_FRAME_GLOBAL, mission_type=ft, param1=30.0)
+    )
     assert upload(gcs, fence, ft).type == m.MAV_MISSION_ACCEPTED
     got = download(gcs, ft)
     assert [(i.command, i.param1, i.x) for i in got] == [(i.command, i.param1, i.x) for i in fence]
@@ -192,7 +218,14 @@ def test_card_params_list_get_and_set(gcs):
         pv = gcs.recv("PARAM_VALUE", timeout_s=2.0)
         assert pv is not None, f"only {len(values)} of {first.param_count} parameters listed"
         values[pv.param_id] = pv
-    assert {"FW_AIRSPD_TRIM", "FW_R_LIM", "FW_P_LIM_MAX", "NAV_ACC_RAD", "NAV_LOITER_RAD", "GF_ACTION"} <= set(values)
+    assert {
+        "FW_AIRSPD_TRIM",
+        "FW_R_LIM",
+        "FW_P_LIM_MAX",
+        "NAV_ACC_RAD",
+        "NAV_LOITER_RAD",
+        "GF_ACTION",
+    } <= set(values)
     assert values["FW_R_LIM"].param_type == m.MAV_PARAM_TYPE_REAL32 and values["FW_R_LIM"].param_value == 30.0
 
     gcs.mav.param_request_read_send(gcs.target, 1, b"FW_AIRSPD_TRIM", -1)
@@ -215,9 +248,14 @@ def test_card_commands_are_acked_and_arming_needs_a_simulator_and_a_gcs(gcs):
     ack, _ = command(gcs, m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
     assert ack.result == m.MAV_RESULT_ACCEPTED
     ver = gcs.recv("AUTOPILOT_VERSION")
-    for cap in (m.MAV_PROTOCOL_CAPABILITY_MISSION_INT, m.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT,
-                m.MAV_PROTOCOL_CAPABILITY_MAVLINK2, m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
-                m.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE, m.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY):
+    for cap in (
+        m.MAV_PROTOCOL_CAPABILITY_MISSION_INT,
+        m.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT,
+        m.MAV_PROTOCOL_CAPABILITY_MAVLINK2,
+        m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
+        m.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE,
+        m.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY,
+    ):
         assert ver.capabilities & cap
 
     ack, texts = command(gcs, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
@@ -233,7 +271,9 @@ def test_card_commands_are_acked_and_arming_needs_a_simulator_and_a_gcs(gcs):
     assert ack.result == m.MAV_RESULT_DENIED and any("no mission" in t for t in texts)
     assert upload(gcs, [item(gcs, 0)]).type == m.MAV_MISSION_ACCEPTED
     ack, texts = command(gcs, m.MAV_CMD_DO_SET_MODE, custom, 4, 4)
-    assert ack.result == m.MAV_RESULT_DENIED and any("no global position" in t for t in texts)  # as PX4 without GPS
+    assert ack.result == m.MAV_RESULT_DENIED and any(
+        "no global position" in t for t in texts
+    )  # as PX4 without GPS
     ack, _ = command(gcs, m.MAV_CMD_DO_SET_MODE, custom, 8, 0)
     assert ack.result == m.MAV_RESULT_UNSUPPORTED
 
