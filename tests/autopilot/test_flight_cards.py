@@ -1,0 +1,314 @@
+"""Flight-test cards: real MAVSDK against the embedded autopilot flying the JSBSim Maja.
+
+The simulator is the other side of the wire and lives in a separate checkout (it is not part of
+the autopilot): set HARNESS_SIM_CHECKOUT to a tree with `harness/sim` and `aircraft/maja`
+(optionally HARNESS_SIM_PYTHON to an interpreter with jsbsim). Skipped otherwise. All waits are
+on the simulator's clock (the recorded truth), each bounded by a wall-clock guard.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pymap3d
+import pytest
+
+from tests.autopilot.conftest import GCS_BASE_PORT, REPO, free_instance, start_autopilot, stop_process
+
+CHECKOUT = os.environ.get("HARNESS_SIM_CHECKOUT")
+pytestmark = pytest.mark.skipif(
+    not CHECKOUT or not (Path(CHECKOUT) / "harness" / "sim" / "server.py").exists(),
+    reason="set HARNESS_SIM_CHECKOUT to a checkout with harness/sim (the simulator peer)",
+)
+HOME = (50.432, 13.807, 300.0)  # the simulator's default home (thesis airfield)
+BOX_ENU = [(600.0, 300.0), (1100.0, 300.0), (1100.0, -200.0), (600.0, -200.0)]
+ALT_M = 100.0
+EXCHANGE_HZ = 50
+
+
+class Truth:
+    """The simulator's ground truth, read incrementally from the peer's JSONL file."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.rows: list[list] = []
+        self.events: list[dict] = []
+        self._pos = 0
+
+    def poll(self) -> float:
+        if self.path.exists():
+            with self.path.open() as f:
+                f.seek(self._pos)
+                while True:
+                    line = f.readline()
+                    if not line.endswith("\n"):
+                        break
+                    self._pos = f.tell()
+                    rec = json.loads(line)
+                    (self.events if isinstance(rec, dict) else self.rows).append(rec)
+        return self.rows[-1][0] if self.rows else 0.0
+
+
+async def wait_sim(truth: Truth, cond, sim_timeout_s: float, wall_guard_s: float = 120.0) -> bool:
+    """Wait until cond() holds, at most sim_timeout_s of simulator time (and a wall guard)."""
+    t_end = truth.poll() + sim_timeout_s
+    wall_end = time.monotonic() + wall_guard_s
+    while time.monotonic() < wall_end:
+        now = truth.poll()
+        if await cond():
+            return True
+        if now > t_end:
+            return False
+        await asyncio.sleep(0.05)
+    return False
+
+
+def lat_lon_e7(east: float, north: float) -> tuple[int, int]:
+    lat, lon, _ = pymap3d.enu2geodetic(east, north, 0.0, *HOME)
+    return round(float(lat) * 1e7), round(float(lon) * 1e7)
+
+
+async def fly_sortie(instance: int, truth: Truth) -> dict:
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.action.action import ActionAsync
+    from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
+    from mavsdk.asyncio.plugins.param.param import ParamAsync
+    from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+    from mavsdk.plugins.mission_raw import MissionItem
+
+    res: dict = {"modes": [], "texts": [], "progress": []}
+    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(cfg) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
+        system = await sdk.first_autopilot(timeout_s=20.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        res["autopilot"] = (await system.autopilot_type()).name
+        res["vehicle"] = (await system.vehicle_type()).name
+        tel, act, mr, par = (
+            TelemetryAsync(system),
+            ActionAsync(system),
+            MissionRawAsync(system),
+            ParamAsync(system),
+        )
+
+        res["FW_R_LIM"] = await par.get_param_float("FW_R_LIM")
+        res["FW_P_LIM_MAX"] = await par.get_param_float("FW_P_LIM_MAX")
+        res["FW_P_LIM_MIN"] = await par.get_param_float("FW_P_LIM_MIN")
+        await par.set_param_float("FW_AIRSPD_TRIM", 15.0)
+        await par.set_param_int("GF_ACTION", 3)
+        res["GF_ACTION"] = await par.get_param_int("GF_ACTION")
+
+        heading = math.radians(68.0)
+        items = [
+            MissionItem(
+                0,
+                6,
+                22,
+                1,
+                1,
+                0,
+                0,
+                0,
+                math.nan,
+                *lat_lon_e7(300 * math.sin(heading), 300 * math.cos(heading)),
+                ALT_M,
+                0,
+            )
+        ]
+        for e, n in [*BOX_ENU, BOX_ENU[0]]:
+            items.append(MissionItem(len(items), 6, 16, 0, 1, 0, 0, 0, math.nan, *lat_lon_e7(e, n), ALT_M, 0))
+        items.append(
+            MissionItem(len(items), 6, 17, 0, 1, 0, 0, 80.0, math.nan, *lat_lon_e7(*BOX_ENU[0]), ALT_M, 0)
+        )
+        await mr.upload_mission(items)
+        down = await mr.download_mission()
+        res["mission_roundtrip"] = [(i.command, i.x, i.y, i.z) for i in down] == [
+            (i.command, i.x, i.y, i.z) for i in items
+        ]
+        big = [(-1500, -1500), (2500, -1500), (2500, 1500), (-1500, 1500)]
+        fence = [
+            MissionItem(k, 0, 5001, 0, 1, 4, 0, 0, 0, *lat_lon_e7(e, n), 0.0, 1)
+            for k, (e, n) in enumerate(big)
+        ]
+        await mr.upload_geofence(fence)
+        res["fence_roundtrip"] = [(i.x, i.y) for i in await mr.download_geofence()] == [
+            (i.x, i.y) for i in fence
+        ]
+
+        async def watch_modes():
+            async for mode in tel.subscribe_flight_mode():
+                if not res["modes"] or res["modes"][-1][1] != mode.name:
+                    res["modes"].append((truth.poll(), mode.name))
+
+        async def watch_texts():
+            async for st in tel.subscribe_status_text():
+                res["texts"].append((truth.poll(), st.text))
+
+        async def watch_progress():
+            async for p in mr.subscribe_mission_progress():
+                res["progress"].append((truth.poll(), p.current))
+
+        watchers = [asyncio.ensure_future(w()) for w in (watch_modes, watch_texts, watch_progress)]
+
+        async def armable():
+            return (await tel.health()).is_armable
+
+        assert await wait_sim(truth, armable, 120.0), "never armable"
+        await act.arm()
+        await mr.start_mission()
+        res["t_start"] = truth.poll()
+
+        async def finished():
+            return await mr.is_mission_finished()
+
+        res["finished"] = await wait_sim(truth, finished, 600.0, wall_guard_s=180.0)
+        res["t_finished"] = truth.poll()
+
+        await act.return_to_launch()
+        res["t_rtl"] = truth.poll()
+
+        async def home_reached():
+            r = truth.rows[-1]
+            return math.hypot(r[1], r[2]) < 80.0 + 30.0
+
+        res["home_reached"] = await wait_sim(truth, home_reached, 200.0)
+        res["t_home"] = truth.poll()
+
+        # A fence that excludes where the aircraft is now: the breach must trigger GF_ACTION (Hold).
+        await par.set_param_int("GF_ACTION", 2)
+        far = [(3000, 3000), (4000, 3000), (4000, 4000), (3000, 4000)]
+        await mr.upload_geofence(
+            [
+                MissionItem(k, 0, 5001, 0, 1, 4, 0, 0, 0, *lat_lon_e7(e, n), 0.0, 1)
+                for k, (e, n) in enumerate(far)
+            ]
+        )
+        res["t_fence"] = truth.poll()
+
+        async def holding():
+            return res["modes"][-1][1] == "HOLD"
+
+        res["fence_hold"] = await wait_sim(truth, holding, 30.0)
+        await wait_sim(truth, lambda: asyncio.sleep(0, False), 5.0)
+        for w in watchers:
+            w.cancel()
+    return res
+
+
+@pytest.fixture(scope="module")
+def sortie(tmp_path_factory):
+    """One flight: box mission, RTL, then a fence breach; every process stopped by PID afterwards."""
+    instance = free_instance()
+    out = tmp_path_factory.mktemp("flight") / "truth.jsonl"
+    py = os.environ.get("HARNESS_SIM_PYTHON") or str(Path(CHECKOUT) / ".venv" / "bin" / "python")
+    if not Path(py).exists():
+        py = sys.executable
+    sim = subprocess.Popen(
+        [
+            py,
+            str(REPO / "tests" / "autopilot" / "sim_peer.py"),
+            CHECKOUT,
+            str(instance),
+            str(EXCHANGE_HZ),
+            str(out),
+        ],
+        cwd=CHECKOUT,
+        env={**os.environ, "PYTHONPATH": CHECKOUT},
+    )
+    ap = None
+    try:
+        time.sleep(1.0)
+        ap = start_autopilot(instance)
+        truth = Truth(out)
+        t0 = time.monotonic()
+        res = asyncio.run(fly_sortie(instance, truth))
+        res["wall_s"] = time.monotonic() - t0
+        truth.poll()
+        res["truth"] = truth
+        yield res
+    finally:
+        if ap is not None:
+            stop_process(ap)
+        stop_process(sim)
+
+
+def straight_leg_errors(rows: list[list], a: tuple[float, float], b: tuple[float, float]) -> list[float]:
+    """Cross-track errors on the middle of leg a->b (from 25 % to 90 % of its length: established)."""
+    ux, uy = b[0] - a[0], b[1] - a[1]
+    length = math.hypot(ux, uy)
+    ux, uy = ux / length, uy / length
+    out = []
+    for r in rows:
+        along = (r[1] - a[0]) * ux + (r[2] - a[1]) * uy
+        cross = (r[2] - a[1]) * ux - (r[1] - a[0]) * uy
+        if 0.25 * length <= along <= 0.9 * length and abs(cross) < 100.0:
+            out.append(cross)
+    return out
+
+
+def test_card_mavsdk_sees_a_px4_fixed_wing_and_round_trips_mission_and_fence(sortie):
+    assert sortie["autopilot"] == "PX4"
+    assert sortie["vehicle"] == "FIXED_WING"
+    assert sortie["mission_roundtrip"] and sortie["fence_roundtrip"]
+    assert sortie["FW_R_LIM"] == 30.0 and sortie["GF_ACTION"] == 3
+
+
+def test_card_modes_are_reported_as_px4s(sortie):
+    modes = [m for _, m in sortie["modes"]]
+    assert "MISSION" in modes
+    assert modes.index("MISSION") < modes.index("RETURN_TO_LAUNCH")
+    assert modes[-1] == "HOLD"
+
+
+def test_card_box_mission_finishes(sortie):
+    assert sortie["finished"], "mission not finished within 600 s of sim time"
+
+
+def test_card_straight_legs_stay_in_the_corridor(sortie):
+    rows = sortie["truth"].rows
+    progress = sortie["progress"]
+    rms = []
+    for k, (a, b) in enumerate(zip(BOX_ENU, [*BOX_ENU[1:], BOX_ENU[0]], strict=True)):
+        target = k + 2  # mission item seq of b: 0 takeoff, 1..4 box, 5 back to the first corner
+        t0 = next(t for t, cur in progress if cur == target)
+        t1 = next(t for t, cur in progress if cur > target)
+        errs = straight_leg_errors([r for r in rows if t0 <= r[0] <= t1], a, b)
+        assert len(errs) > 100, f"leg {a}->{b} not flown"
+        rms.append(math.sqrt(sum(e * e for e in errs) / len(errs)))
+    print("straight-leg cross-track RMS [m]:", [round(x, 2) for x in rms])
+    assert max(rms) <= 2.0
+
+
+def test_card_bank_pitch_and_airspeed_stay_in_limits(sortie):
+    truth = sortie["truth"]
+    air = [r for r in truth.rows if not r[9] and r[3] > 5.0 and r[0] >= sortie["t_start"]]
+    max_bank = max(abs(math.degrees(r[4])) for r in air)
+    pitches = [math.degrees(r[5]) for r in air]
+    assert max_bank <= sortie["FW_R_LIM"] + 2.0, f"bank {max_bank:.1f} deg"
+    assert sortie["FW_P_LIM_MIN"] <= min(pitches) and max(pitches) <= sortie["FW_P_LIM_MAX"]
+    level = [r[7] for r in air if abs(r[3] - ALT_M) < 3.0 and abs(math.degrees(r[4])) < 5.0]
+    assert len(level) > 500
+    assert all(13.0 <= v <= 17.0 for v in level), f"airspeed {min(level):.1f}..{max(level):.1f} m/s"
+    print(
+        f"max bank {max_bank:.1f} deg, pitch {min(pitches):.1f}..{max(pitches):.1f} deg, "
+        f"level airspeed {min(level):.2f}..{max(level):.2f} m/s, wall {sortie['wall_s']:.1f} s "
+        f"for {truth.rows[-1][0]:.0f} s sim"
+    )
+
+
+def test_card_rtl_returns_home(sortie):
+    assert sortie["home_reached"], "RTL did not bring the aircraft within 110 m of home"
+    modes = dict((m, t) for t, m in sortie["modes"])
+    assert modes["RETURN_TO_LAUNCH"] <= sortie["t_home"]
+
+
+def test_card_fence_breach_triggers_gf_action(sortie):
+    assert sortie["fence_hold"], "no Hold after the breach with GF_ACTION=2"
+    assert any("Geofence breached" in text for _, text in sortie["texts"])
