@@ -30,7 +30,7 @@ pytestmark = pytest.mark.skipif(
 HOME = (50.432, 13.807, 300.0)  # the simulator's default home (thesis airfield)
 BOX_ENU = [(600.0, 300.0), (1100.0, 300.0), (1100.0, -200.0), (600.0, -200.0)]
 ALT_M = 100.0
-EXCHANGE_HZ = 50
+EXCHANGE_HZ = int(os.environ.get("HARNESS_SIM_EXCHANGE_HZ", "50"))
 
 
 class Truth:
@@ -164,12 +164,14 @@ async def fly_sortie(instance: int, truth: Truth) -> dict:
         await act.arm()
         await mr.start_mission()
         res["t_start"] = truth.poll()
+        wall_start = time.monotonic()
 
         async def finished():
             return await mr.is_mission_finished()
 
         res["finished"] = await wait_sim(truth, finished, 600.0, wall_guard_s=180.0)
         res["t_finished"] = truth.poll()
+        res["mission_rtf"] = (res["t_finished"] - res["t_start"]) / (time.monotonic() - wall_start)
 
         await act.return_to_launch()
         res["t_rtl"] = truth.poll()
@@ -298,7 +300,8 @@ def test_card_bank_pitch_and_airspeed_stay_in_limits(sortie):
     assert all(13.0 <= v <= 17.0 for v in level), f"airspeed {min(level):.1f}..{max(level):.1f} m/s"
     print(
         f"max bank {max_bank:.1f} deg, pitch {min(pitches):.1f}..{max(pitches):.1f} deg, "
-        f"level airspeed {min(level):.2f}..{max(level):.2f} m/s, wall {sortie['wall_s']:.1f} s "
+        f"level airspeed {min(level):.2f}..{max(level):.2f} m/s, mission real-time factor "
+        f"{sortie['mission_rtf']:.0f}x with MAVSDK attached, wall {sortie['wall_s']:.1f} s "
         f"for {truth.rows[-1][0]:.0f} s sim"
     )
 
