@@ -1,9 +1,10 @@
 """Runs a simulator checkout's `harness.sim` (the peer across the wire, not imported by the autopilot)
 as a separate process and records ground truth for the flight cards.
 
-Usage: python sim_peer.py CHECKOUT INSTANCE RATE_HZ OUT.jsonl. Writes one JSON line per 0.1 s of
-sim time: [t, east, north, up, roll, pitch, yaw_ned, tas, throttle, on_ground], and
-{"event": kind, "t": ..., "message": ...} lines for the simulator's events. Stops on SIGINT/SIGTERM.
+Usage: python sim_peer.py CHECKOUT INSTANCE RATE_HZ OUT.jsonl [WIND_MPS FROM_DEG TURBULENCE].
+Writes one JSON line per 0.1 s of sim time, [t, east, north, up, roll, pitch, yaw_ned, tas,
+throttle, on_ground], plus {"event": kind, "t": ..., "message": ...} lines for the simulator's
+events. Stops on SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -18,8 +19,12 @@ def main() -> int:
     checkout, instance, rate, out_path = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
     sys.path.insert(0, checkout)
     from harness.sim.server import SimConfig, Simulator
+    from harness.sim.wind import WindSettings
 
-    sim = Simulator(SimConfig(instance=instance, exchange_rate_hz=rate))
+    wind = WindSettings()
+    if len(sys.argv) > 5:
+        wind = WindSettings(float(sys.argv[5]), float(sys.argv[6]), turbulence=sys.argv[7], seed=1)
+    sim = Simulator(SimConfig(instance=instance, exchange_rate_hz=rate, wind=wind))
     with open(out_path, "w", buffering=1) as out:
         return _serve(sim, out)
 

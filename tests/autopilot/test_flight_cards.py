@@ -31,6 +31,8 @@ HOME = (50.432, 13.807, 300.0)  # the simulator's default home (thesis airfield)
 BOX_ENU = [(600.0, 300.0), (1100.0, 300.0), (1100.0, -200.0), (600.0, -200.0)]
 ALT_M = 100.0
 EXCHANGE_HZ = int(os.environ.get("HARNESS_SIM_EXCHANGE_HZ", "50"))
+WIND = os.environ.get("HARNESS_SIM_WIND", "").split(",") if os.environ.get("HARNESS_SIM_WIND") else []
+"""Optional `speed_mps,from_deg,turbulence` for hand runs; the cards' bounds are for calm air."""
 
 
 class Truth:
@@ -220,6 +222,7 @@ def sortie(tmp_path_factory):
             str(instance),
             str(EXCHANGE_HZ),
             str(out),
+            *WIND,
         ],
         cwd=CHECKOUT,
         env={**os.environ, "PYTHONPATH": CHECKOUT},
