@@ -447,8 +447,8 @@ class Navigator:
         bx, by = x0 + 1000.0 * math.cos(course), y0 + 1000.0 * math.sin(course)
         if s.z >= self._takeoff_z - self.p["NAV_FW_ALT_RAD"]:
             self._notify(SEV_INFO, "Takeoff complete")
-            self._loiter = (s.x, s.y, self._takeoff_z, self.p["NAV_LOITER_RAD"], True)
             self.set_mode(NavMode.HOLD)
+            self._loiter = (s.x, s.y, self._takeoff_z, self.p["NAV_LOITER_RAD"], True)
             self._run_hold(s, dt)
             return
         self._fly_line(s, x0, y0, bx, by, self._takeoff_z, dt)

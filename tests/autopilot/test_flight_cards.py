@@ -206,9 +206,8 @@ async def fly_sortie(instance: int, truth: Truth) -> dict:
     return res
 
 
-@pytest.fixture(scope="module")
-def sortie(tmp_path_factory):
-    """One flight: box mission, RTL, then a fence breach; every process stopped by PID afterwards."""
+def fly_with_simulator(tmp_path_factory, flight) -> dict:
+    """Start the simulator peer and the autopilot for one flight; every process stopped by PID."""
     instance = free_instance()
     out = tmp_path_factory.mktemp("flight") / "truth.jsonl"
     py = os.environ.get("HARNESS_SIM_PYTHON") or str(Path(CHECKOUT) / ".venv" / "bin" / "python")
@@ -233,15 +232,80 @@ def sortie(tmp_path_factory):
         ap = start_autopilot(instance)
         truth = Truth(out)
         t0 = time.monotonic()
-        res = asyncio.run(fly_sortie(instance, truth))
+        res = asyncio.run(flight(instance, truth))
         res["wall_s"] = time.monotonic() - t0
         truth.poll()
         res["truth"] = truth
-        yield res
+        return res
     finally:
         if ap is not None:
             stop_process(ap)
         stop_process(sim)
+
+
+@pytest.fixture(scope="module")
+def sortie(tmp_path_factory):
+    """One flight: box mission, RTL, then a fence breach."""
+    return fly_with_simulator(tmp_path_factory, fly_sortie)
+
+
+async def fly_takeoff_and_land(instance: int, truth: Truth) -> dict:
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.action.action import ActionAsync
+    from mavsdk.asyncio.plugins.param.param import ParamAsync
+    from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+
+    res: dict = {"modes": [], "landed": []}
+    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(cfg) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
+        system = await sdk.first_autopilot(timeout_s=20.0)
+        assert system is not None
+        tel, act, par = TelemetryAsync(system), ActionAsync(system), ParamAsync(system)
+        res["MIS_TAKEOFF_ALT"] = await par.get_param_float("MIS_TAKEOFF_ALT")
+
+        async def watch_modes():
+            async for mode in tel.subscribe_flight_mode():
+                if not res["modes"] or res["modes"][-1][1] != mode.name:
+                    res["modes"].append((truth.poll(), mode.name))
+
+        async def watch_landed():
+            async for state in tel.subscribe_landed_state():
+                if not res["landed"] or res["landed"][-1][1] != state.name:
+                    res["landed"].append((truth.poll(), state.name))
+
+        watchers = [asyncio.ensure_future(w()) for w in (watch_modes, watch_landed)]
+
+        async def armable():
+            return (await tel.health()).is_armable
+
+        assert await wait_sim(truth, armable, 120.0), "never armable"
+        await act.arm()
+        await act.takeoff()
+
+        async def holding():
+            return bool(res["modes"]) and res["modes"][-1][1] == "HOLD" and truth.rows[-1][3] > 10.0
+
+        res["held"] = await wait_sim(truth, holding, 120.0)
+        t_hold = truth.poll()
+        await wait_sim(truth, lambda: asyncio.sleep(0, truth.poll() > t_hold + 40.0), 60.0)
+        res["hold_alt"] = [r[3] for r in truth.rows if r[0] >= t_hold + 20.0]
+        await act.land()
+        res["t_land"] = truth.poll()
+
+        async def disarmed():
+            return not await tel.armed()
+
+        res["disarmed"] = await wait_sim(truth, disarmed, 300.0)
+        for w in watchers:
+            w.cancel()
+    return res
+
+
+@pytest.fixture(scope="module")
+def takeoff_and_land(tmp_path_factory):
+    """Takeoff mode to MIS_TAKEOFF_ALT, Hold, then Land mode to touchdown and auto-disarm."""
+    return fly_with_simulator(tmp_path_factory, fly_takeoff_and_land)
 
 
 def straight_leg_errors(rows: list[list], a: tuple[float, float], b: tuple[float, float]) -> list[float]:
@@ -318,3 +382,24 @@ def test_card_rtl_returns_home(sortie):
 def test_card_fence_breach_triggers_gf_action(sortie):
     assert sortie["fence_hold"], "no Hold after the breach with GF_ACTION=2"
     assert any("Geofence breached" in text for _, text in sortie["texts"])
+
+
+def test_card_takeoff_mode_climbs_to_mis_takeoff_alt_then_holds(takeoff_and_land):
+    res = takeoff_and_land
+    modes = [m for _, m in res["modes"]]
+    assert modes[modes.index("TAKEOFF") :] == ["TAKEOFF", "HOLD", "LAND"]
+    assert res["held"]
+    alt = res["MIS_TAKEOFF_ALT"]
+    assert all(abs(z - alt) < 3.0 for z in res["hold_alt"]), (
+        f"hold altitude {min(res['hold_alt']):.1f}..{max(res['hold_alt']):.1f} m for MIS_TAKEOFF_ALT {alt} m"
+    )
+
+
+def test_card_land_mode_touches_down_and_disarms(takeoff_and_land):
+    res = takeoff_and_land
+    assert res["disarmed"], "not disarmed within 300 s of sim time after Land"
+    states = [s for _, s in res["landed"]]
+    assert "LANDING" in states and states[-1] == "ON_GROUND"
+    after = [r for r in res["truth"].rows if r[0] >= res["t_land"]]
+    assert after[-1][9], "the simulator does not report the aircraft on the ground"
+    assert max(abs(math.degrees(r[4])) for r in after) <= 32.0
