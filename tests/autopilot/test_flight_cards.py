@@ -4,6 +4,9 @@ The simulator is the other side of the wire and lives in a separate checkout (it
 the autopilot): set HARNESS_SIM_CHECKOUT to a tree with `harness/sim` and `aircraft/maja`
 (optionally HARNESS_SIM_PYTHON to an interpreter with jsbsim). Skipped otherwise. All waits are
 on the simulator's clock (the recorded truth), each bounded by a wall-clock guard.
+
+HARNESS_PX4_BUILD=<PX4 build folder> flies the same cards with real PX4 SITL (airframe
+1033_jsbsim_rascal via PX4_SIM_MODEL=jsbsim_rascal) in place of the embedded autopilot.
 """
 
 from __future__ import annotations
@@ -30,7 +33,8 @@ pytestmark = pytest.mark.skipif(
 HOME = (50.432, 13.807, 300.0)  # the simulator's default home (thesis airfield)
 BOX_ENU = [(600.0, 300.0), (1100.0, 300.0), (1100.0, -200.0), (600.0, -200.0)]
 ALT_M = 100.0
-EXCHANGE_HZ = int(os.environ.get("HARNESS_SIM_EXCHANGE_HZ", "50"))
+PX4_BUILD = os.environ.get("HARNESS_PX4_BUILD")
+EXCHANGE_HZ = int(os.environ.get("HARNESS_SIM_EXCHANGE_HZ", "250" if PX4_BUILD else "50"))
 WIND = os.environ.get("HARNESS_SIM_WIND", "").split(",") if os.environ.get("HARNESS_SIM_WIND") else []
 """Optional `speed_mps,from_deg,turbulence` for hand runs; the cards' bounds are for calm air."""
 
@@ -206,6 +210,25 @@ async def fly_sortie(instance: int, truth: Truth) -> dict:
     return res
 
 
+def start_px4(instance: int, rundir: Path) -> subprocess.Popen:
+    """Real PX4 SITL as the autopilot: it connects out to 4560+N and serves MAVSDK on 14540+N."""
+    build = Path(PX4_BUILD)
+    return subprocess.Popen(
+        [
+            str(build / "bin" / "px4"),
+            "-i",
+            str(instance),
+            "-d",
+            "-w",
+            str(rundir / "px4"),
+            str(build / "etc"),
+        ],
+        env={**os.environ, "PX4_SIM_MODEL": "jsbsim_rascal"},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+
+
 def fly_with_simulator(tmp_path_factory, flight) -> dict:
     """Start the simulator peer and the autopilot for one flight; every process stopped by PID."""
     instance = free_instance()
@@ -229,7 +252,7 @@ def fly_with_simulator(tmp_path_factory, flight) -> dict:
     ap = None
     try:
         time.sleep(1.0)
-        ap = start_autopilot(instance)
+        ap = start_px4(instance, out.parent) if PX4_BUILD else start_autopilot(instance)
         truth = Truth(out)
         t0 = time.monotonic()
         res = asyncio.run(flight(instance, truth))
