@@ -31,7 +31,7 @@ pytestmark = pytest.mark.skipif(
     reason="set HARNESS_SIM_CHECKOUT to a checkout with harness/sim (the simulator peer)",
 )
 HOME = (50.432, 13.807, 300.0)  # the simulator's default home (thesis airfield)
-BOX_ENU = [(600.0, 300.0), (1100.0, 300.0), (1100.0, -200.0), (600.0, -200.0)]
+BOX_ENU = [(400.0, 300.0), (800.0, 300.0), (800.0, -200.0), (400.0, -200.0)]  # inside GF_MAX_HOR_DIST 1000 m
 ALT_M = 100.0
 PX4_BUILD = os.environ.get("HARNESS_PX4_BUILD")
 EXCHANGE_HZ = int(os.environ.get("HARNESS_SIM_EXCHANGE_HZ", "250" if PX4_BUILD else "50"))
@@ -252,7 +252,9 @@ def fly_with_simulator(tmp_path_factory, flight) -> dict:
     ap = None
     try:
         time.sleep(1.0)
-        ap = start_px4(instance, out.parent) if PX4_BUILD else start_autopilot(instance)
+        params = Path(CHECKOUT) / "aircraft" / "maja" / "maja.params"
+        extra = ["--params", str(params)] if params.exists() else []
+        ap = start_px4(instance, out.parent) if PX4_BUILD else start_autopilot(instance, *extra)
         truth = Truth(out)
         t0 = time.monotonic()
         res = asyncio.run(flight(instance, truth))
