@@ -70,6 +70,7 @@ DEFAULT_INTERVALS_S = {
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
 }
+STATE_WAIT_S = 0.2  # wall seconds to wait for a step's HIL_STATE_QUATERNION after its HIL_SENSOR
 SIM_IDLE_S = 0.5  # wall seconds without HIL_SENSOR before the wall-clock fallback takes over
 GCS_LOST_S = 5.0  # wall seconds since the last GCS heartbeat before arming is refused
 FORCE_MAGIC = 21196
@@ -184,11 +185,14 @@ class Vehicle:
 
     # ------------------------------------------------------------------ simulator side
     def _receive_step(self) -> list:
-        """One step's messages: once the simulator is known to send HIL_STATE_QUATERNION after
-        HIL_SENSOR, wait briefly for it so the step is controlled with that step's state."""
+        """One step's messages. Once the simulator is known to follow HIL_SENSOR with
+        HIL_STATE_QUATERNION, wait (STATE_WAIT_S at most) for the state of the same time stamp, so
+        every step is controlled with its own state whatever the socket timing: deterministic."""
         msgs = self.sim.receive()
-        while self._expect_state and self.sim.connected and any(m.get_type() == "HIL_SENSOR" for m in msgs):
-            if msgs[-1].get_type() == "HIL_STATE_QUATERNION" or not select_readable([self.sim.sock], 0.005):
+        while self._expect_state and self.sim.connected:
+            sensor_t = max((m.time_usec for m in msgs if m.get_type() == "HIL_SENSOR"), default=None)
+            state_t = max((m.time_usec for m in msgs if m.get_type() == "HIL_STATE_QUATERNION"), default=-1)
+            if sensor_t is None or state_t >= sensor_t or not select_readable([self.sim.sock], STATE_WAIT_S):
                 break
             msgs += self.sim.receive()
         return msgs
