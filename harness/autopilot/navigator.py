@@ -113,6 +113,7 @@ class Navigator:
         self._next_fence_check = 0.0
         self._breached = False
         self._launch: tuple[float, float, float] | None = None  # x, y, course of the launch line
+        self._has_flown = False  # since arming: only the first ground roll is a takeoff
         self._climbed_out = False
         self._leg_start: tuple[float, float] = (0.0, 0.0)
         self._loiter: tuple[float, float, float, float, bool] | None = None  # cx, cy, z, radius, cw
@@ -193,6 +194,7 @@ class Navigator:
             return reason
         if not self.armed:
             self.armed = True
+            self._has_flown = False
             s = self.state
             if not self.home_forced:
                 self.home = (s.x, s.y, s.z)
@@ -295,7 +297,11 @@ class Navigator:
             out.roll = out.pitch = out.yaw = out.throttle = 0.0
             return out
         if self.landed and self._launch is None:
-            if self.mode in (NavMode.TAKEOFF, NavMode.MISSION) and not self.mission_done:
+            if (
+                self.mode in (NavMode.TAKEOFF, NavMode.MISSION)
+                and not self.mission_done
+                and not self._has_flown
+            ):
                 course = math.atan2(s.vn, s.ve) if math.hypot(s.ve, s.vn) > 3.0 else s.heading
                 self._launch = (s.x, s.y, course)
                 self._climbed_out = False
@@ -323,11 +329,21 @@ class Navigator:
         if self.landed:
             if agl > 2.0:
                 self.landed = False
+                self._has_flown = True
         elif agl < 1.0 and gs < 3.0 and abs(s.vu) < 0.5:
             self.landed = True
             self._launch = None
             self._touchdown_t = s.t
             self._notify(SEV_INFO, "Landing detected")
+            cur = (
+                self.mission[self.cur]
+                if self.mode == NavMode.MISSION and self.cur < len(self.mission)
+                else None
+            )
+            if cur is not None and cur.command == mav.MAV_CMD_NAV_LAND:
+                self._on_reached(cur.seq)
+                self._set_current(self.cur + 1)
+                self._finish_mission()
         if (
             self.landed
             and self.armed
@@ -638,10 +654,7 @@ class Navigator:
                     else (s.x + 200.0 * math.cos(s.heading), s.y + 200.0 * math.sin(s.heading))
                 )
                 self._land = (ax, ay, bx, by, gz)
-            if self._run_land(s, dt):
-                self._on_reached(it.seq)
-                self._set_current(self.cur + 1)
-                self._finish_mission()
+            self._run_land(s, dt)
             return
         if not it.has_position:
             self._advance(s, it)

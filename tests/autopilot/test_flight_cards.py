@@ -428,3 +428,114 @@ def test_card_land_mode_touches_down_and_disarms(takeoff_and_land):
     after = [r for r in res["truth"].rows if r[0] >= res["t_land"]]
     assert after[-1][9], "the simulator does not report the aircraft on the ground"
     assert max(abs(math.degrees(r[4])) for r in after) <= 32.0
+
+
+RUNWAY_DEG = 68.0  # the simulator starts the aircraft on its gear facing 68 deg (the thesis's heading)
+
+
+async def fly_survey_items(instance: int, truth: Truth) -> dict:
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.action.action import ActionAsync
+    from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
+    from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+    from mavsdk.plugins.mission_raw import MissionItem
+
+    res: dict = {"texts": [], "progress": []}
+    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(cfg) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
+        system = await sdk.first_autopilot(timeout_s=20.0)
+        assert system is not None
+        tel, act, mr = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
+        rw = math.radians(RUNWAY_DEG)
+        alt = 60.0
+
+        def nav(cmd, e, n, z, p1=0.0, p3=0.0):
+            return MissionItem(0, 6, cmd, 0, 1, p1, 0, p3, math.nan, *lat_lon_e7(e, n), z, 0)
+
+        def do(cmd, p1=0.0, p2=0.0):
+            return MissionItem(0, 2, cmd, 0, 1, p1, p2, 0, 0, 0, 0, 0.0, 0)
+
+        approach = 700.0
+        items = [
+            nav(22, 300 * math.sin(rw), 300 * math.cos(rw), alt),
+            do(178, 0, 18.0),  # DO_CHANGE_SPEED 18 m/s airspeed
+            do(206, 75.0),  # DO_SET_CAM_TRIGG_DIST 75 m
+            nav(16, 400, 300, alt),
+            nav(16, 800, 300, alt),
+            do(206, 0.0),
+            do(178, 0, 15.0),
+            nav(18, 700, 0, alt, p1=1.0, p3=85.0),  # NAV_LOITER_TURNS: one turn, clockwise
+            nav(19, 300, 0, alt, p1=30.0, p3=-85.0),  # NAV_LOITER_TIME: 30 s, counter-clockwise
+            nav(16, -approach * math.sin(rw), -approach * math.cos(rw), alt),
+            nav(21, 0.0, 0.0, 0.0),  # NAV_LAND on the runway, at home
+        ]
+        for seq, it in enumerate(items):
+            it.seq = seq
+        items[0].current = 1
+        await mr.upload_mission(items)
+
+        async def watch_texts():
+            async for st in tel.subscribe_status_text():
+                res["texts"].append((truth.poll(), st.text))
+
+        async def watch_progress():
+            async for p in mr.subscribe_mission_progress():
+                res["progress"].append((truth.poll(), p.current))
+
+        watchers = [asyncio.ensure_future(w()) for w in (watch_texts, watch_progress)]
+
+        async def armable():
+            return (await tel.health()).is_armable
+
+        assert await wait_sim(truth, armable, 120.0), "never armable"
+        await act.arm()
+        await mr.start_mission()
+
+        async def finished_and_disarmed():
+            return await mr.is_mission_finished() and not await tel.armed()
+
+        res["done"] = await wait_sim(truth, finished_and_disarmed, 900.0, wall_guard_s=240.0)
+        res["landed_state"] = (await tel.landed_state()).name
+        for w in watchers:
+            w.cancel()
+    return res
+
+
+@pytest.fixture(scope="module")
+def survey_items(tmp_path_factory):
+    """A mission with speed changes, camera triggering, loiter turns/time and a runway landing."""
+    return fly_with_simulator(tmp_path_factory, fly_survey_items)
+
+
+def _window(progress, seq):
+    t0 = next(t for t, cur in progress if cur == seq)
+    t1 = next(t for t, cur in progress if cur > seq)
+    return t0, t1
+
+
+def test_card_survey_mission_runs_every_item_and_lands(survey_items):
+    res = survey_items
+    assert res["done"], "mission not finished and disarmed within 900 s of sim time"
+    assert res["landed_state"] == "ON_GROUND"
+    last = res["truth"].rows[-1]
+    assert last[9] and math.hypot(last[1], last[2]) < 250.0, f"stopped at ({last[1]:.0f}, {last[2]:.0f}) m"
+
+
+def test_card_do_change_speed_sets_the_airspeed(survey_items):
+    t0, t1 = _window(survey_items["progress"], 4)
+    tas = [r[7] for r in survey_items["truth"].rows if t0 + 10.0 <= r[0] <= t1]
+    assert abs(sum(tas) / len(tas) - 18.0) < 1.0
+
+
+def test_card_camera_trigger_distance_is_recorded(survey_items):
+    texts = [t for _, t in survey_items["texts"]]
+    assert "Camera trigger distance 75.0 m" in texts and "Camera trigger distance 0.0 m" in texts
+
+
+def test_card_loiter_turns_and_loiter_time_last_as_long_as_asked(survey_items):
+    progress = survey_items["progress"]
+    t0, t1 = _window(progress, 7)
+    assert t1 - t0 >= 2 * math.pi * 85.0 / 16.0 * 0.9  # one turn (plus the way there)
+    t0, t1 = _window(progress, 8)
+    assert t1 - t0 >= 30.0
