@@ -368,6 +368,8 @@ class Navigator:
         self._breached = True
         action = int(self.p["GF_ACTION"])
         self.events.append((s.t, f"geofence breach: {why}"))
+        if action == GF_NONE:
+            return
         self._notify(SEV_CRITICAL, f"Geofence breached: {why}")
         if action == GF_HOLD:
             self.set_mode(NavMode.HOLD, "geofence")

@@ -1,0 +1,166 @@
+"""Navigator cards with a hand-set state (no simulator): every GF_ACTION, arming checks, mode
+refusals and mission bookkeeping, all hand-checkable."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from pymavlink.dialects.v20 import common as m
+
+from harness.autopilot.mission import FENCE, MISSION, Item
+from harness.autopilot.modes import NavMode
+from harness.autopilot.navigator import Navigator
+from harness.autopilot.params import ParamStore
+
+LAT, LON, ALT = 50.432, 13.807, 300.0
+
+
+def make_nav(tmp_path, gf_action: int) -> tuple[Navigator, list, list]:
+    f = tmp_path / "p.params"
+    f.write_text(f"1\t1\tGF_ACTION\t{gf_action}\t6\n")
+    texts, reached = [], []
+    nav = Navigator(ParamStore(f), lambda sev, t: texts.append(t), reached.append, lambda seq: None)
+    nav.set_origin(LAT, LON, ALT)
+    s = nav.state
+    s.valid, s.airspeed, s.ve = True, 15.0, 15.0
+    s.lat_deg, s.lon_deg, s.alt_m = LAT, LON, ALT
+    nav.step(s)  # ground level = here
+    return nav, texts, reached
+
+
+def square_fence(nav: Navigator, half_m: float) -> list[Item]:
+    corners = [(-half_m, -half_m), (half_m, -half_m), (half_m, half_m), (-half_m, half_m)]
+    items = []
+    for k, (e, n) in enumerate(corners):
+        lat, lon, _ = nav.origin.to_geodetic(e, n, 0.0)
+        items.append(
+            Item(
+                k,
+                m.MAV_FRAME_GLOBAL,
+                m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                0,
+                1,
+                4.0,
+                0,
+                0,
+                0,
+                round(lat * 1e7),
+                round(lon * 1e7),
+                0.0,
+                FENCE,
+            )
+        )
+    return items
+
+
+def fly_to(nav: Navigator, x: float, y: float, z: float, t: float) -> None:
+    s = nav.state
+    s.x, s.y, s.z, s.t = x, y, z, t
+    nav.step(s)
+
+
+@pytest.mark.parametrize(
+    ("action", "mode", "terminated", "warned"),
+    [
+        (0, NavMode.HOLD, False, False),
+        (1, NavMode.HOLD, False, True),
+        (2, NavMode.HOLD, False, True),
+        (3, NavMode.RTL, False, True),
+        (4, NavMode.HOLD, True, True),
+        (5, NavMode.LAND, False, True),
+    ],
+)
+def test_card_each_gf_action_on_a_breach(tmp_path, action, mode, terminated, warned):
+    nav, texts, _ = make_nav(tmp_path, action)
+    nav.set_plan(FENCE, square_fence(nav, 200.0))
+    assert nav.arm(gcs_ok=True) is None
+    fly_to(nav, 0.0, 0.0, 50.0, 1.0)  # airborne inside the fence
+    assert not nav.landed and nav.mode == NavMode.HOLD
+    fly_to(nav, 250.0, 0.0, 50.0, 2.0)  # outside
+    assert nav.mode == mode and nav.terminated == terminated
+    assert any("Geofence breached" in t for t in texts) == warned
+    assert nav.events[-1][1] == "geofence breach: outside inclusion zone"
+    if terminated:
+        out = nav.step(nav.state)
+        assert (out.roll, out.pitch, out.yaw, out.throttle) == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_card_arming_is_refused_outside_the_fence_and_without_a_gcs(tmp_path):
+    nav, _, _ = make_nav(tmp_path, 3)
+    assert nav.arm(gcs_ok=False) == "no ground station connection"
+    nav.set_plan(FENCE, square_fence(nav, 200.0))
+    fly_to(nav, 300.0, 0.0, 0.0, 1.0)
+    assert nav.arm(gcs_ok=True) == "vehicle outside geofence"
+    fly_to(nav, 0.0, 0.0, 0.0, 2.0)
+    assert nav.arm(gcs_ok=True) is None and nav.armed
+    assert nav.home == pytest.approx((0.0, 0.0, 0.0))
+
+
+def test_card_mission_do_items_run_at_once_and_are_reported_reached(tmp_path):
+    nav, texts, reached = make_nav(tmp_path, 0)
+    lat, lon, _ = nav.origin.to_geodetic(500.0, 0.0, 0.0)
+    wp = Item(
+        2,
+        m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        m.MAV_CMD_NAV_WAYPOINT,
+        0,
+        1,
+        0,
+        0,
+        0,
+        math.nan,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        100.0,
+        MISSION,
+    )
+    speed = Item(0, m.MAV_FRAME_MISSION, m.MAV_CMD_DO_CHANGE_SPEED, 0, 1, 0, 18.0, 0, 0, 0, 0, 0.0, MISSION)
+    cam = Item(
+        1, m.MAV_FRAME_MISSION, m.MAV_CMD_DO_SET_CAM_TRIGG_DIST, 0, 1, 75.0, 0, 0, 0, 0, 0, 0.0, MISSION
+    )
+    nav.set_plan(MISSION, [speed, cam, wp])
+    assert nav.mission[2].x == pytest.approx(500.0, abs=0.01) and nav.mission[2].z == pytest.approx(100.0)
+    assert nav.set_mode(NavMode.MISSION) is None
+    assert reached == [0, 1] and nav.cur == 2 and nav.airspeed_sp == 18.0
+    assert "Camera trigger distance 75.0 m" in texts
+    assert nav.events[-1][1] == "camera trigger distance 75.0 m"
+
+
+def test_card_waypoint_switches_at_the_turn_anticipation_distance(tmp_path):
+    nav, _, reached = make_nav(tmp_path, 0)
+    items = []
+    for k, (e, n) in enumerate([(500.0, 0.0), (500.0, 500.0)]):
+        lat, lon, _ = nav.origin.to_geodetic(e, n, 0.0)
+        items.append(
+            Item(
+                k,
+                m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                m.MAV_CMD_NAV_WAYPOINT,
+                0,
+                1,
+                0,
+                0,
+                0,
+                math.nan,
+                round(lat * 1e7),
+                round(lon * 1e7),
+                100.0,
+                MISSION,
+            )
+        )
+    nav.set_plan(MISSION, items)
+    assert nav.arm(gcs_ok=True) is None
+    fly_to(nav, 0.0, 0.0, 100.0, 1.0)
+    nav.set_mode(NavMode.MISSION)
+    # 90 deg turn at 15 m/s with FW_R_LIM 30: R = v^2 / (g tan(0.8 * 30 deg)) = 51.5 m -> switch 51.5 m before
+    radius = 15.0**2 / (9.80665 * math.tan(math.radians(24.0)))
+    fly_to(nav, 500.0 - radius - 2.0, 0.0, 100.0, 2.0)
+    assert reached == []
+    fly_to(nav, 500.0 - radius + 2.0, 0.0, 100.0, 3.0)
+    assert reached == [0] and nav.cur == 1
+    fly_to(nav, 500.0 - radius + 2.0, 0.0, 70.0, 4.0)  # 30 m low: outside NAV_FW_ALT_RAD
+    fly_to(nav, 500.0, 495.0, 70.0, 5.0)
+    assert reached == [0]
+    fly_to(nav, 500.0, 495.0, 95.0, 6.0)
+    assert reached == [0, 1]
