@@ -109,6 +109,8 @@ class Vehicle:
             self.nav.set_home_geodetic(*home)
         self.intervals = dict(DEFAULT_INTERVALS_S)
         self._due: dict[int, float] = {}
+        self._streams_t = 0.0
+        self._next_stream_t = 0.0
         self._sim_t = 0.0
         self._sim_wall = -1e9
         self._last_hb_wall = -1e9
@@ -232,14 +234,19 @@ class Vehicle:
 
     # ------------------------------------------------------------------ telemetry
     def _streams(self, t: float) -> None:
+        """Send every stream that is due at vehicle time t; one comparison when none is (most steps)."""
+        if self._streams_t <= t < self._next_stream_t:
+            self._streams_t = t
+            return
+        if t < self._streams_t:  # the clock went back (simulator restarted, wall fallback ended)
+            self._due.clear()
+        self._streams_t = t
         due = self._due
         for msg_id, interval in self.intervals.items():
-            if interval <= 0:
-                continue
-            nxt = due.get(msg_id, 0.0)
-            if t >= nxt or nxt - t > 2.0 * interval:
+            if interval > 0 and t >= due.get(msg_id, 0.0):
                 due[msg_id] = t + interval
                 self._send_stream(msg_id)
+        self._next_stream_t = min(due.values(), default=math.inf)
 
     def _send_stream(self, msg_id: int) -> None:
         msg = self._build(msg_id)
@@ -586,6 +593,7 @@ class Vehicle:
             else:
                 self.intervals[msg_id] = p2 * 1e-6
             self._due.pop(msg_id, None)
+            self._next_stream_t = 0.0
             self._ack(msg, accepted)
         elif c == mavlink.MAV_CMD_REQUEST_MESSAGE:
             self._request_message(msg, round(p1))

@@ -117,8 +117,18 @@ def test_card_with_the_simulator_stepping_the_vehicle_is_armable_and_telemetry_r
             if status is not None and status.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK:
                 break
         assert status is not None and status.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK
-        pos = gcs.recv("GLOBAL_POSITION_INT")
-        assert pos is not None and abs(pos.time_boot_ms - t_us / 1000) < 1500  # the sim clock, not the wall
-        assert (pos.lat, pos.lon) == (LAT, LON)
+        wall0 = time.monotonic()
+        for _ in range(250):  # 5 s of sim time (few enough datagrams for the test's receive buffer)
+            t_us += 20_000
+            sim.send_step(t_us)
+            sim.controls()
+        wall_s = time.monotonic() - wall0
+        times = []
+        while (pos := gcs.recv("GLOBAL_POSITION_INT", timeout_s=0.3)) is not None:
+            times.append(pos.time_boot_ms)
+            assert (pos.lat, pos.lon) == (LAT, LON)
+        assert wall_s < 5.0 and abs(max(times) - t_us / 1000) < 300  # stamped with the sim clock
+        last_5_s = [t for t in times if t > t_us / 1000 - 5000]
+        assert 23 <= len(last_5_s) <= 27  # GLOBAL_POSITION_INT at 5 Hz of sim time
     finally:
         gcs.close()
