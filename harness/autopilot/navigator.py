@@ -216,6 +216,8 @@ class Navigator:
 
     def set_mode(self, mode: NavMode, reason: str = "") -> str | None:
         """Switch flight mode; None on success, else why not (PX4 refuses e.g. Mission without a plan)."""
+        if mode == NavMode.MANUAL:
+            return "no manual control input"
         if mode == NavMode.MISSION and not self.mission_raw:
             return "no mission available"
         if mode != NavMode.HOLD and (not self.state.valid or self.origin is None):
@@ -286,8 +288,7 @@ class Navigator:
             self.tecs.configure(self.p)
             self.att.configure(self.p)
         if self.ground_z is None:
-            self.ground_z = s.z
-            self._convert_plans()
+            self._first_state(s)
         self._update_landed(s)
         if s.t >= self._next_fence_check:
             self._next_fence_check = s.t + 0.5
@@ -322,6 +323,23 @@ class Navigator:
         else:
             self._run_hold(s, dt)
         return out
+
+    def _first_state(self, s: State) -> None:
+        """Ground level from the first state: where the aircraft sits, or for a flying start (the
+        simulator's air start) the --home altitude if given, else the start height itself."""
+        if s.airspeed > 0.8 * self.p["FW_AIRSPD_MIN"]:
+            self.landed = False
+            self._has_flown = True
+            self.ground_z = self.home[2] if self.home_forced and self.home is not None else s.z
+            self._notify(
+                SEV_WARNING,
+                "Flying start: ground level taken from home"
+                if self.home_forced
+                else "Flying start: ground level unknown, heights relative to start",
+            )
+        else:
+            self.ground_z = s.z
+        self._convert_plans()
 
     def _update_landed(self, s: State) -> None:
         agl = s.z - (self.ground_z if self.ground_z is not None else s.z)

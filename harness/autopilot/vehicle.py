@@ -464,6 +464,11 @@ class Vehicle:
                 self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mission item {msg.seq} does not exist")
         elif kind in ("COMMAND_LONG", "COMMAND_INT"):
             self._command(msg)
+        elif kind == "SET_MODE":
+            mode = from_px4((msg.custom_mode >> 16) & 0xFF, msg.custom_mode >> 24)
+            reason = self.nav.set_mode(mode) if mode is not None else "mode not supported"
+            if reason is not None:
+                self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change denied: {reason}")
         elif kind == "PARAM_REQUEST_LIST":
             for i in range(len(self.params)):
                 self._param_value(i)
@@ -534,12 +539,10 @@ class Vehicle:
                 return
             self._mode_ack(msg, nav.set_mode(mode))
         elif c == mavlink.MAV_CMD_NAV_TAKEOFF:
-            if math.isfinite(alt) and nav.origin is not None:
-                nav.set_mode(NavMode.TAKEOFF)
+            reason = nav.set_mode(NavMode.TAKEOFF)
+            if reason is None and math.isfinite(alt) and nav.origin is not None:
                 nav.set_takeoff_altitude(alt - nav.origin.alt_m)
-                self._ack(msg, accepted)
-            else:
-                self._mode_ack(msg, nav.set_mode(NavMode.TAKEOFF))
+            self._mode_ack(msg, reason)
         elif c == mavlink.MAV_CMD_MISSION_START:
             if 0 < p1 < len(nav.mission):
                 nav.set_current(round(p1))

@@ -291,3 +291,13 @@ def test_card_garbage_on_the_gcs_port_does_not_stop_the_vehicle(gcs):
     gcs.mav.param_request_read_send(gcs.target, 1, b"NAV_ACC_RAD", -1)
     assert gcs.recv("PARAM_VALUE", cond=lambda p: p.param_id == "NAV_ACC_RAD") is not None
     assert gcs.recv("HEARTBEAT", timeout_s=1.5) is not None
+
+
+def test_card_legacy_set_mode_and_manual_mode_are_refused_without_rc_or_position(gcs):
+    gcs.drain()
+    gcs.mav.set_mode_send(gcs.target, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1 << 16)  # MANUAL
+    assert gcs.recv("STATUSTEXT", cond=lambda s: "no manual control input" in s.text) is not None
+    ack, texts = command(gcs, m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, 400.0)
+    assert ack.result == m.MAV_RESULT_DENIED and any("no global position" in t for t in texts)
+    hb = gcs.recv("HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
+    assert hb.custom_mode >> 24 == 3  # still Hold
