@@ -2,12 +2,19 @@
 
 Lockstep: every HIL_SENSOR is answered by exactly one HIL_ACTUATOR_CONTROLS carrying its time_usec;
 HIL_STATE_QUATERNION (ground truth) is the state estimate and HIL_GPS the GPS report.
+
+The two messages of every step are decoded with one `struct` call each instead of pymavlink's
+generic parser (about half the autopilot's per-step cost went there): MAVLink 2 frames are cut out
+by magic byte and length, their truncated payloads re-padded; TCP already guarantees the bytes, so
+their CRC is not recomputed. Every other message (HIL_GPS, ...) goes through pymavlink's checked
+decoder.
 """
 
 from __future__ import annotations
 
 import math
 import socket
+import struct
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -32,6 +39,11 @@ _CHANNELS = tuple((idx, axis, sign / scale) for idx, _prop, scale, axis, sign in
 MODE_CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 MODE_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 FLAG_LOCKSTEP = 1
+MAGIC_V2 = 0xFD
+HIL_SENSOR_ID = mavlink.MAVLINK_MSG_ID_HIL_SENSOR
+HIL_STATE_ID = mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
+_STATE = struct.Struct("<Q4f3f3i3h2H3h")  # HIL_STATE_QUATERNION's wire layout (64 bytes)
+_U64 = struct.Struct("<Q")
 
 
 def controls_for(out: Outputs) -> list[float]:
@@ -42,18 +54,18 @@ def controls_for(out: Outputs) -> list[float]:
     return controls
 
 
-def state_from_hil(msg, origin: Origin, s: State) -> None:
-    """Fill s (ENU, radians, SI) from HIL_STATE_QUATERNION (NED, cm/s, degE7, mm)."""
-    w, x, y, z = msg.attitude_quaternion
+def state_from_hil(fields: tuple, origin: Origin, s: State) -> None:
+    """Fill s (ENU, radians, SI) from HIL_STATE_QUATERNION's unpacked fields (NED, cm/s, degE7, mm)."""
+    _t, w, x, y, z, p, q, r, lat, lon, alt, vx, vy, vz, _ias, tas, _ax, _ay, _az = fields
     s.roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     s.pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
     yaw_ned = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     s.heading = 0.5 * math.pi - yaw_ned
-    s.p, s.q, s.r = msg.rollspeed, msg.pitchspeed, msg.yawspeed
-    s.lat_deg, s.lon_deg, s.alt_m = msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3
+    s.p, s.q, s.r = p, q, r
+    s.lat_deg, s.lon_deg, s.alt_m = lat * 1e-7, lon * 1e-7, alt * 1e-3
     s.x, s.y, s.z = origin.to_enu(s.lat_deg, s.lon_deg, s.alt_m)
-    s.vn, s.ve, s.vu = msg.vx * 0.01, msg.vy * 0.01, -msg.vz * 0.01
-    s.airspeed = msg.true_airspeed * 0.01
+    s.vn, s.ve, s.vu = vx * 0.01, vy * 0.01, -vz * 0.01
+    s.airspeed = tas * 0.01
     s.valid = True
 
 
@@ -64,6 +76,7 @@ class SimLink:
         self.addr = (host, BASE_PORT + instance)
         self.sock: socket.socket | None = None
         self.connected = False
+        self._pending = b""
         self._mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=mavlink.MAV_COMP_ID_AUTOPILOT1)
         self._mav.robust_parsing = True
 
@@ -86,9 +99,12 @@ class SimLink:
             self.sock.close()
         self.sock = None
         self.connected = False
+        self._pending = b""
 
-    def receive(self) -> list:
-        """All complete messages in one read (call when readable); [] and closed if the simulator left."""
+    def receive(self) -> list[tuple]:
+        """The complete messages of one read (call when readable) as (type, payload) pairs:
+        ("HIL_SENSOR", time_usec), ("HIL_STATE_QUATERNION", unpacked fields), (type, pymavlink message)
+        for anything else; [] and closed if the simulator left."""
         try:
             data = self.sock.recv(65536)
         except OSError:
@@ -97,7 +113,35 @@ class SimLink:
         if not data:
             self.close()
             return []
-        return self._mav.parse_buffer(data) or []
+        buf = self._pending + data if self._pending else data
+        out: list[tuple] = []
+        i, n = 0, len(buf)
+        while n - i >= 12:
+            if buf[i] != MAGIC_V2:  # not at a MAVLink 2 frame: resynchronise on the next magic byte
+                j = buf.find(MAGIC_V2, i + 1)
+                i = n if j < 0 else j
+                continue
+            plen = buf[i + 1]
+            flen = 12 + plen + (13 if buf[i + 2] & 1 else 0)
+            if n - i < flen:
+                break
+            msgid = buf[i + 7] | buf[i + 8] << 8 | buf[i + 9] << 16
+            if msgid == HIL_SENSOR_ID:
+                out.append(("HIL_SENSOR", _U64.unpack(buf[i + 10 : i + 10 + plen].ljust(8, b"\0")[:8])[0]))
+            elif msgid == HIL_STATE_ID:
+                out.append(
+                    ("HIL_STATE_QUATERNION", _STATE.unpack(buf[i + 10 : i + 10 + plen].ljust(64, b"\0")[:64]))
+                )
+            else:
+                try:
+                    msg = self._mav.decode(bytearray(buf[i : i + flen]))
+                except mavlink.MAVError:
+                    msg = None
+                if msg is not None:
+                    out.append((msg.get_type(), msg))
+            i += flen
+        self._pending = buf[i:]
+        return out
 
     def send_controls(self, time_usec: int, out: Outputs, armed: bool) -> None:
         mode = MODE_CUSTOM | (MODE_ARMED if armed else 0)

@@ -186,34 +186,33 @@ class Vehicle:
             self._send_stream(mavlink.MAVLINK_MSG_ID_HEARTBEAT)
 
     # ------------------------------------------------------------------ simulator side
-    def _receive_step(self) -> list:
+    def _receive_step(self) -> list[tuple]:
         """One step's messages. Once the simulator is known to follow HIL_SENSOR with
         HIL_STATE_QUATERNION, wait (STATE_WAIT_S at most) for the state of the same time stamp, so
         every step is controlled with its own state whatever the socket timing: deterministic."""
         msgs = self.sim.receive()
         while self._expect_state and self.sim.connected:
-            sensor_t = max((m.time_usec for m in msgs if m.get_type() == "HIL_SENSOR"), default=None)
-            state_t = max((m.time_usec for m in msgs if m.get_type() == "HIL_STATE_QUATERNION"), default=-1)
+            sensor_t = max((v for k, v in msgs if k == "HIL_SENSOR"), default=None)
+            state_t = max((v[0] for k, v in msgs if k == "HIL_STATE_QUATERNION"), default=-1)
             if sensor_t is None or state_t >= sensor_t or not select_readable([self.sim.sock], STATE_WAIT_S):
                 break
             msgs += self.sim.receive()
         return msgs
 
-    def _on_sim(self, msgs: list) -> None:
+    def _on_sim(self, msgs: list[tuple]) -> None:
         nav = self.nav
         sensors = []
-        for m in msgs:
-            kind = m.get_type()
-            if kind == "HIL_STATE_QUATERNION":
+        for kind, value in msgs:
+            if kind == "HIL_SENSOR":
+                sensors.append(value)
+            elif kind == "HIL_STATE_QUATERNION":
                 if nav.origin is None:
-                    nav.set_origin(m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3)
-                state_from_hil(m, nav.origin, nav.state)
+                    nav.set_origin(value[8] * 1e-7, value[9] * 1e-7, value[10] * 1e-3)
+                state_from_hil(value, nav.origin, nav.state)
+                self._q = value[1:5]
                 self._expect_state = True
-                self._q = tuple(m.attitude_quaternion)
-            elif kind == "HIL_SENSOR":
-                sensors.append(m.time_usec)
             elif kind == "HIL_GPS":
-                self._gps = m
+                self._gps = value
         for time_usec in sensors:
             t = time_usec * 1e-6
             nav.state.t = t

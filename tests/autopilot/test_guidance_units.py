@@ -6,11 +6,11 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-from types import SimpleNamespace
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from pymavlink.dialects.v20.common import MAVLink
 
 from harness.autopilot.control import (
     AttitudeControl,
@@ -31,11 +31,22 @@ from harness.autopilot.params import (
     encode_wire,
     parse_param_file,
 )
-from harness.autopilot.simlink import ACTUATOR_MAP, controls_for, state_from_hil
+from harness.autopilot.simlink import ACTUATOR_MAP, SimLink, controls_for, state_from_hil
 from planner.errors import InputError
 from tests.autopilot.conftest import REPO
 
 PERIOD, DAMPING, V = 10.0, 0.7, 15.0
+
+
+class FakeSocket:
+    """Bytes as a socket's recv would deliver them (for the decoder card)."""
+
+    def __init__(self, data: bytes) -> None:
+        self.data = data
+
+    def recv(self, _n: int) -> bytes:
+        data, self.data = self.data, b""
+        return data
 
 
 def test_card_on_the_line_and_aligned_needs_no_turn():
@@ -109,22 +120,32 @@ def test_card_hil_state_quaternion_becomes_enu_radians():
     from harness.autopilot.geo import Origin
 
     yaw = math.radians(90.0)  # NED yaw 90 deg: nose east
-    msg = SimpleNamespace(
-        attitude_quaternion=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)],
-        rollspeed=0.0,
-        pitchspeed=0.0,
-        yawspeed=0.1,
-        lat=504320000,
-        lon=138070000,
-        alt=400000,
-        vx=0,
-        vy=1500,
-        vz=-100,
-        true_airspeed=1500,
-    )
+    tx = MAVLink(None, 1, 200)
+    frame = tx.hil_state_quaternion_encode(
+        7,
+        [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)],
+        0.0,
+        0.0,
+        0.1,
+        504320000,
+        138070000,
+        400000,
+        0,
+        1500,
+        -100,
+        1500,
+        1500,
+        0,
+        0,
+        0,
+    ).pack(tx)  # MAVLink 2 truncates the trailing zero accelerations: the decoder must re-pad them
+    link = SimLink(0, 1)
+    link.sock = FakeSocket(b"\x00garbage" + frame)
+    ((kind, msg),) = link.receive()
+    assert kind == "HIL_STATE_QUATERNION" and msg[0] == 7
     s = State()
     state_from_hil(msg, Origin(50.432, 13.807, 300.0), s)
-    assert s.heading == pytest.approx(0.0, abs=1e-9)  # ENU: east is 0
+    assert s.heading == pytest.approx(0.0, abs=1e-6)  # ENU: east is 0 (float32 quaternion)
     assert (s.ve, s.vn, s.vu) == pytest.approx((15.0, 0.0, 1.0))
     assert s.z == pytest.approx(100.0, abs=0.01) and s.airspeed == 15.0
 
