@@ -71,6 +71,7 @@ DEFAULT_INTERVALS_S = {
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
 }
 STATE_WAIT_S = 0.2  # wall seconds to wait for a step's HIL_STATE_QUATERNION after its HIL_SENSOR
+HOUSEKEEPING_S = 0.01
 SIM_IDLE_S = 0.5  # wall seconds without HIL_SENSOR before the wall-clock fallback takes over
 GCS_LOST_S = 5.0  # wall seconds since the last GCS heartbeat before arming is refused
 FORCE_MAGIC = 21196
@@ -116,6 +117,7 @@ class Vehicle:
         self._last_hb_wall = -1e9
         self._last_gcs_hb_wall = -1e9
         self._next_connect_wall = 0.0
+        self._next_housekeeping_wall = 0.0
         self._gps: object | None = None
         self._boot_wall = wall_clock()
         self._q = (1.0, 0.0, 0.0, 0.0)
@@ -177,9 +179,13 @@ class Vehicle:
         self.gcs.close()
 
     def _housekeeping(self) -> None:
-        """Wall-clock duties: mission-protocol retries, fallback streams, the 1 Hz heartbeat guard."""
-        self.missions.poll()
+        """Wall-clock duties (every HOUSEKEEPING_S at most, not every step): mission-protocol retries,
+        fallback streams, the 1 Hz heartbeat guard."""
         wall = self._wall()
+        if wall < self._next_housekeeping_wall:
+            return
+        self._next_housekeeping_wall = wall + HOUSEKEEPING_S
+        self.missions.poll()
         if wall - self._sim_wall > SIM_IDLE_S:
             self._streams(self.now())
         if wall - self._last_hb_wall >= 1.0:

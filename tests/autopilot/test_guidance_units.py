@@ -197,3 +197,16 @@ def test_card_command_line_rejects_bad_input_with_one_line_and_exit_2(tmp_path):
         assert r.stderr.count("\n") == 1 and r.stderr.startswith("harness.autopilot: error:")
     r = subprocess.run([*run, "--help"], cwd=REPO, capture_output=True, text=True, timeout=30)
     assert r.returncode == 0 and "--instance" in r.stdout
+
+
+def test_card_local_frame_matches_pymap3d_geodetic2enu():
+    import pymap3d
+
+    from harness.autopilot.geo import Origin
+
+    o = Origin(50.432, 13.807, 300.0)
+    for lat, lon, alt in [(50.44, 13.80, 420.0), (50.40, 13.85, 250.0)]:
+        assert o.to_enu(lat, lon, alt) == pytest.approx(
+            pymap3d.geodetic2enu(lat, lon, alt, 50.432, 13.807, 300.0)
+        )
+        assert o.to_geodetic(*o.to_enu(lat, lon, alt)) == pytest.approx((lat, lon, alt))
