@@ -23,7 +23,7 @@ from pathlib import Path
 import pymap3d
 import pytest
 
-from tests.autopilot.conftest import GCS_BASE_PORT, REPO, free_instance, start_autopilot, stop_process
+from tests.autopilot.sitl import GCS_BASE_PORT, REPO, free_instance, start_autopilot, stop_process
 
 CHECKOUT = os.environ.get("HARNESS_SIM_CHECKOUT")
 pytestmark = pytest.mark.skipif(

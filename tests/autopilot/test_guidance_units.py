@@ -33,7 +33,7 @@ from harness.autopilot.params import (
 )
 from harness.autopilot.simlink import ACTUATOR_MAP, SimLink, controls_for, state_from_hil
 from planner.errors import InputError
-from tests.autopilot.conftest import REPO
+from tests.autopilot.sitl import REPO
 
 PERIOD, DAMPING, V = 10.0, 0.7, 15.0
 

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from tests.autopilot.conftest import GCS_BASE_PORT
+from tests.autopilot.sitl import GCS_BASE_PORT
 
 
 async def test_card_mavsdk_talks_to_the_autopilot_without_a_simulator(instance, autopilot):

@@ -11,7 +11,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import common as m
 
-from tests.autopilot.conftest import SIM_BASE_PORT, Gcs, start_autopilot, stop_process
+from tests.autopilot.sitl import SIM_BASE_PORT, Gcs, start_autopilot, stop_process
 
 LAT, LON, ALT_MM = 504320000, 138070000, 300000
 
