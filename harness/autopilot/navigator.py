@@ -5,9 +5,10 @@ follow PX4 for fixed-wing: Takeoff climbs on the launch heading to MIS_TAKEOFF_A
 Hold circles the current position at NAV_LOITER_RAD; Mission flies item to item, switching at the
 acceptance radius (max of NAV_ACC_RAD and the turn-anticipation switch distance) and within
 NAV_FW_ALT_RAD of the item's altitude, and loiters at the last item when done; Return climbs to
-max(RTL_RETURN_ALT, current height), flies to home and circles it at RTL_DESCEND_ALT (lands after
-RTL_LAND_DELAY s if that is >= 0); Land glides at FW_LND_ANG, flares below FW_LND_FLALT and disarms
-COM_DISARM_LAND s after touchdown. The geofence is checked at 2 Hz and breaches trigger GF_ACTION.
+max(RTL_RETURN_ALT, current height), flies to the closest of home and the rally points and circles
+it at RTL_DESCEND_ALT above home (lands after RTL_LAND_DELAY s if that is >= 0); Land glides at
+FW_LND_ANG, flares below FW_LND_FLALT and disarms COM_DISARM_LAND s after touchdown. The geofence
+is checked at 2 Hz and breaches trigger GF_ACTION.
 """
 
 from __future__ import annotations
@@ -101,6 +102,9 @@ class Navigator:
         self.landed = True
         self.mission_raw: list[mp.Item] = []
         self.fence_raw: list[mp.Item] = []
+        self.rally_raw: list[mp.Item] = []
+        self.rally: list[tuple[float, float]] = []
+        self._rtl_dest: tuple[float, float] = (0.0, 0.0)
         self.mission: list[NavItem] = []
         self.fence = Geofence()
         self.cur = 0
@@ -153,6 +157,8 @@ class Navigator:
             self._on_current(0)
         elif mission_type == mp.FENCE:
             self.fence_raw = list(items)
+        elif mission_type == mp.RALLY:
+            self.rally_raw = list(items)
         self._convert_plans()
 
     def _convert_plans(self) -> None:
@@ -174,6 +180,7 @@ class Navigator:
             )
         self.mission = out
         self.fence = Geofence.from_items(self.fence_raw, self.origin)
+        self.rally = [self.origin.to_enu(r.lat_deg, r.lon_deg, self.origin.alt_m)[:2] for r in self.rally_raw]
 
     # ------------------------------------------------------------------ commander
     def prearm_ok(self, gcs_ok: bool) -> str | None:
@@ -239,6 +246,9 @@ class Navigator:
             self._rtl_phase = "return"
             self._leg_start = (s.x, s.y)
             self._rtl_z = max(self.home[2] + self.p["RTL_RETURN_ALT"], s.z)
+            self._rtl_dest = min(
+                [self.home[:2], *self.rally], key=lambda p: math.hypot(p[0] - s.x, p[1] - s.y)
+            )
         elif mode == NavMode.LAND:
             self._start_land_here()
         elif mode == NavMode.TAKEOFF:
@@ -493,7 +503,9 @@ class Navigator:
         self._takeoff_z = z_enu
 
     def _run_rtl(self, s: State, dt: float) -> None:
-        hx, hy, hz = self.home
+        """Return to the closest of home and the rally points (PX4's RTL_TYPE 0), circle it there."""
+        hx, hy = self._rtl_dest
+        hz = self.home[2]
         if self._rtl_phase == "return":
             if math.hypot(s.x - hx, s.y - hy) <= self.p["NAV_LOITER_RAD"]:
                 self._rtl_phase = "loiter"

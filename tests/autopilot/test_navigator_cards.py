@@ -164,3 +164,52 @@ def test_card_waypoint_switches_at_the_turn_anticipation_distance(tmp_path):
     assert reached == [0]
     fly_to(nav, 500.0, 495.0, 95.0, 6.0)
     assert reached == [0, 1]
+
+
+def test_card_same_inputs_give_the_same_outputs(tmp_path):
+    """Determinism: no wall clock, randomness or hash order in the control path."""
+    runs = []
+    for _ in range(2):
+        nav, _, _ = make_nav(tmp_path, 3)
+        assert nav.arm(gcs_ok=True) is None
+        outs = []
+        for k in range(1, 400):
+            s = nav.state
+            s.t = k * 0.02
+            s.x, s.y, s.z = 15.0 * s.t, 3.0 * math.sin(s.t), 50.0 + math.cos(s.t)
+            s.roll, s.pitch, s.p, s.q = 0.1 * math.sin(s.t), 0.05, 0.01, -0.02
+            out = nav.step(s)
+            outs.append((out.roll, out.pitch, out.yaw, out.throttle))
+        runs.append(outs)
+    assert runs[0] == runs[1]
+    assert len(set(runs[0])) > 100  # and it did control something
+
+
+def test_card_rtl_goes_to_the_closest_of_home_and_the_rally_points(tmp_path):
+    from harness.autopilot.mission import RALLY
+
+    nav, _, _ = make_nav(tmp_path, 0)
+    assert nav.arm(gcs_ok=True) is None
+    lat, lon, _ = nav.origin.to_geodetic(900.0, 0.0, 0.0)
+    rally = Item(
+        0,
+        m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        m.MAV_CMD_NAV_RALLY_POINT,
+        0,
+        1,
+        0,
+        0,
+        0,
+        0,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        50.0,
+        RALLY,
+    )
+    nav.set_plan(RALLY, [rally])
+    fly_to(nav, 300.0, 0.0, 80.0, 1.0)
+    assert nav.set_mode(NavMode.RTL) is None
+    assert nav._rtl_dest == pytest.approx((0.0, 0.0))  # home is closer
+    fly_to(nav, 700.0, 0.0, 80.0, 2.0)
+    assert nav.set_mode(NavMode.RTL) is None
+    assert nav._rtl_dest == pytest.approx((900.0, 0.0), abs=0.01)  # the rally point is closer
