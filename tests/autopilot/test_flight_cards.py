@@ -539,3 +539,70 @@ def test_card_loiter_turns_and_loiter_time_last_as_long_as_asked(survey_items):
     assert t1 - t0 >= 2 * math.pi * 85.0 / 16.0 * 0.9  # one turn (plus the way there)
     t0, t1 = _window(progress, 8)
     assert t1 - t0 >= 30.0
+
+
+UTURN_R = 85.0
+UTURN_C = (700.0, 85.0)
+
+
+async def fly_uturn(instance: int, truth: Truth) -> dict:
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.action.action import ActionAsync
+    from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
+    from mavsdk.asyncio.plugins.param.param import ParamAsync
+    from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+    from mavsdk.plugins.mission_raw import MissionItem
+
+    pts = [(200.0, 0.0), (700.0, 0.0)]
+    pts += [
+        (UTURN_C[0] + UTURN_R * math.sin(math.radians(a)), UTURN_C[1] - UTURN_R * math.cos(math.radians(a)))
+        for a in range(15, 180, 15)
+    ]
+    pts += [(700.0, 170.0), (200.0, 170.0)]
+    res: dict = {}
+    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(cfg) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
+        system = await sdk.first_autopilot(timeout_s=20.0)
+        assert system is not None
+        tel, act, mr = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
+        res["NPFG_PERIOD"] = await ParamAsync(system).get_param_float("NPFG_PERIOD")
+        items = [MissionItem(0, 6, 22, 1, 1, 0, 0, 0, math.nan, *lat_lon_e7(100.0, 0.0), ALT_M, 0)]
+        for e, n in pts:
+            items.append(MissionItem(len(items), 6, 16, 0, 1, 0, 0, 0, math.nan, *lat_lon_e7(e, n), ALT_M, 0))
+        await mr.upload_mission(items)
+
+        async def armable():
+            return (await tel.health()).is_armable
+
+        assert await wait_sim(truth, armable, 120.0), "never armable"
+        await act.arm()
+        await mr.start_mission()
+
+        async def finished():
+            return await mr.is_mission_finished()
+
+        res["finished"] = await wait_sim(truth, finished, 600.0)
+    return res
+
+
+@pytest.fixture(scope="module")
+def uturn(tmp_path_factory):
+    """A U-turn flown as waypoints every 15 deg on an 85 m arc (how a Dubins turn becomes a mission)."""
+    return fly_with_simulator(tmp_path_factory, fly_uturn)
+
+
+def test_card_uturn_on_a_sampled_arc_lags_no_more_than_the_guidance_predicts(uturn):
+    """Each chord is followed as a line (as PX4 does), so a sampled arc is flown outside it by up
+    to the steady-state lag V^2 / (R w^2), w = 2 pi / NPFG_PERIOD; the leg after it is tracked again."""
+    assert uturn["finished"]
+    rows = [r for r in uturn["truth"].rows if r[3] > ALT_M - 10.0]
+    arc = [math.hypot(r[1] - UTURN_C[0], r[2] - UTURN_C[1]) - UTURN_R for r in rows if r[1] > UTURN_C[0]]
+    rms = math.sqrt(sum(e * e for e in arc) / len(arc))
+    omega = 2 * math.pi / uturn["NPFG_PERIOD"]
+    bound = 15.0**2 / (UTURN_R * omega**2)
+    back = [r[2] - 170.0 for r in rows if 250.0 < r[1] < 600.0 and r[2] > 100.0]
+    back_rms = math.sqrt(sum(e * e for e in back) / len(back))
+    print(f"U-turn: radial RMS {rms:.1f} m (bound {bound:.1f} m), return leg RMS {back_rms:.2f} m")
+    assert len(arc) > 100 and rms <= bound
+    assert back_rms <= 2.0
