@@ -269,6 +269,23 @@ class Navigator:
             self._enter_item()
         return True
 
+    def hold_at(self, x: float, y: float, z: float, radius_m: float, clockwise: bool) -> None:
+        """Circle (x, y) at height z: DO_REPOSITION's Hold at a given place."""
+        self._loiter = (x, y, z, radius_m, clockwise)
+
+    def landed_state(self) -> int:
+        """MAV_LANDED_STATE for EXTENDED_SYS_STATE."""
+        if self.landed:
+            return mav.MAV_LANDED_STATE_ON_GROUND
+        if self.mode == NavMode.LAND or (self.mode == NavMode.RTL and self._rtl_phase == "land"):
+            return mav.MAV_LANDED_STATE_LANDING
+        if self._launch is not None and not self._climbed_out:
+            return mav.MAV_LANDED_STATE_TAKEOFF
+        in_mission = self.mode == NavMode.MISSION and self.cur < len(self.mission)
+        if in_mission and self.mission[self.cur].command == mav.MAV_CMD_NAV_LAND:
+            return mav.MAV_LANDED_STATE_LANDING
+        return mav.MAV_LANDED_STATE_IN_AIR
+
     def change_speed(self, airspeed: float) -> None:
         if airspeed == -2:
             self.airspeed_sp = self.p["FW_AIRSPD_TRIM"]
@@ -561,10 +578,8 @@ class Navigator:
             self.p["NPFG_PERIOD"],
             self.p["NPFG_DAMPING"],
         )
-        if agl < self.p["FW_LND_FLALT"]:
-            self._fly(
-                s, rate * 0.0, gz, self.p["FW_LND_AIRSPD"], dt, thr_force=0.0, pitch_force=math.radians(4.0)
-            )
+        if agl < self.p["FW_LND_FLALT"]:  # flare: wings level, motor off, nose up
+            self._fly(s, 0.0, gz, self.p["FW_LND_AIRSPD"], dt, thr_force=0.0, pitch_force=math.radians(4.0))
         else:
             saved = self.airspeed_sp
             self.airspeed_sp = self.p["FW_LND_AIRSPD"]
@@ -715,8 +730,6 @@ class Navigator:
     def _run_loiter_item(self, s: State, it: NavItem, dist: float, alt_ok: bool, dt: float) -> None:
         radius = abs(it.param3) if it.param3 != 0 else self.p["NAV_LOITER_RAD"]
         cw = it.param3 >= 0
-        if it.command == mav.MAV_CMD_NAV_LOITER_TURNS:
-            radius = abs(it.param3) if it.param3 != 0 else self.p["NAV_LOITER_RAD"]
         if self._item_arrived_t is None:
             if dist <= radius + self.p["NAV_ACC_RAD"] and (
                 alt_ok or it.command == mav.MAV_CMD_NAV_LOITER_TO_ALT

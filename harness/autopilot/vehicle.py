@@ -122,6 +122,7 @@ class Vehicle:
         self._boot_wall = wall_clock()
         self._q = (1.0, 0.0, 0.0, 0.0)
         self._bat_mah = 0.0
+        self._bat_amps = BAT_IDLE_A
         self._last_bat_t: float | None = None
         self._expect_state = False
         self.steps = 0
@@ -260,16 +261,6 @@ class Vehicle:
             if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
                 self._last_hb_wall = self._wall()
 
-    def _landed_state(self) -> int:
-        nav = self.nav
-        if nav.landed:
-            return mavlink.MAV_LANDED_STATE_ON_GROUND
-        if nav.mode == NavMode.LAND or (nav.mode == NavMode.RTL and nav._rtl_phase == "land"):
-            return mavlink.MAV_LANDED_STATE_LANDING
-        if nav.state.z - (nav.ground_z or 0.0) < self.params["FW_CLMBOUT_DIFF"] and nav._launch is not None:
-            return mavlink.MAV_LANDED_STATE_TAKEOFF
-        return mavlink.MAV_LANDED_STATE_IN_AIR
-
     def _build(self, msg_id: int):
         nav, s = self.nav, self.nav.state
         t = self.now()
@@ -301,7 +292,7 @@ class Vehicle:
             )
         if msg_id == mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
             return mavlink.MAVLink_extended_sys_state_message(
-                mavlink.MAV_VTOL_STATE_UNDEFINED, self._landed_state()
+                mavlink.MAV_VTOL_STATE_UNDEFINED, self.nav.landed_state()
             )
         if msg_id == mavlink.MAVLINK_MSG_ID_MISSION_CURRENT:
             total = len(nav.mission)
@@ -423,7 +414,7 @@ class Vehicle:
             self.params["BAT1_V_EMPTY"] + (self.params["BAT1_V_CHARGED"] - self.params["BAT1_V_EMPTY"]) * frac
         )
         mv = round(v_cell * self.params["BAT1_N_CELLS"] * 1000)
-        amps = getattr(self, "_bat_amps", BAT_IDLE_A)
+        amps = self._bat_amps
         return mv, round(amps * 100), round(frac * 100)
 
     # ------------------------------------------------------------------ ground-station side
@@ -564,7 +555,7 @@ class Vehicle:
                 x, y, _ = nav.origin.to_enu(lat, lon, nav.origin.alt_m)
                 z = alt - nav.origin.alt_m if math.isfinite(alt) else nav.state.z
                 radius = abs(p3) if math.isfinite(p3) and p3 != 0 else self.params["NAV_LOITER_RAD"]
-                nav._loiter = (x, y, z, radius, not (math.isfinite(p3) and p3 < 0))
+                nav.hold_at(x, y, z, radius, clockwise=not (math.isfinite(p3) and p3 < 0))
             self._mode_ack(msg, reason)
         elif c == mavlink.MAV_CMD_DO_CHANGE_SPEED:
             nav.change_speed(p2)
