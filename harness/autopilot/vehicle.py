@@ -69,6 +69,7 @@ DEFAULT_INTERVALS_S = {
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: 2.0,
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 1.0,
 }
 STATE_WAIT_S = 0.2  # wall seconds to wait for a step's HIL_STATE_QUATERNION after its HIL_SENSOR
 HOUSEKEEPING_S = 0.01
@@ -358,6 +359,8 @@ class Vehicle:
                 round(-s.vu * 100),
                 round(hdg_deg * 100) % 36000,
             )
+        if msg_id == mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            return mavlink.MAVLink_local_position_ned_message(ms, s.y, s.x, -s.z, s.vn, s.ve, -s.vu)
         if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE:
             return mavlink.MAVLink_attitude_message(
                 ms, s.roll, s.pitch, (yaw_ned + math.pi) % (2 * math.pi) - math.pi, s.p, s.q, s.r

@@ -57,3 +57,23 @@ async def test_card_mavsdk_talks_to_the_autopilot_without_a_simulator(instance, 
         assert not (await tel.health()).is_armable
         with pytest.raises(ActionError, match="DENIED"):
             await ActionAsync(system).arm()
+
+
+async def test_card_mavsdk_can_set_telemetry_rates_the_autopilot_streams(instance, autopilot):
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+
+    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(cfg) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
+        system = await sdk.first_autopilot(timeout_s=15.0)
+        assert system is not None
+        tel = TelemetryAsync(system)
+        for set_rate in (
+            tel.set_rate_position,
+            tel.set_rate_attitude_euler,
+            tel.set_rate_in_air,
+            tel.set_rate_battery,
+            tel.set_rate_position_velocity_ned,
+        ):
+            await set_rate(10.0)
