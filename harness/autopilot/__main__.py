@@ -25,8 +25,15 @@ def parse_home(text: str) -> tuple[float, float, float]:
     return lat, lon, alt
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are InputErrors, so every bad input gives one line and exit 2."""
+
+    def error(self, message: str):
+        raise InputError(message)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="python -m harness.autopilot",
         description="Embedded PX4-compatible fixed-wing autopilot: connects to the simulator on TCP "
         f"{BASE_PORT}+N and serves MAVLink to MAVSDK on UDP {GCS_BASE_PORT}+N and QGC on {QGC_PORT}.",
@@ -41,8 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
     try:
+        args = build_parser().parse_args(argv)
         if not 0 <= args.instance <= 100:
             raise InputError(f"--instance must be 0..100, got {args.instance}")
         params = ParamStore(args.params)

@@ -191,7 +191,13 @@ def test_card_param_files_override_defaults_and_bad_files_are_input_errors(tmp_p
 
 def test_card_command_line_rejects_bad_input_with_one_line_and_exit_2(tmp_path):
     run = [sys.executable, "-m", "harness.autopilot"]
-    for args in (["--params", str(tmp_path / "none.params")], ["--home", "50,13"], ["--instance", "-3"]):
+    for args in (
+        ["--params", str(tmp_path / "none.params")],
+        ["--home", "50,13"],
+        ["--instance", "-3"],
+        ["--instance", "abc"],
+        ["--no-such-option"],
+    ):
         r = subprocess.run(run + args, cwd=REPO, capture_output=True, text=True, timeout=30)
         assert r.returncode == 2
         assert r.stderr.count("\n") == 1 and r.stderr.startswith("harness.autopilot: error:")
