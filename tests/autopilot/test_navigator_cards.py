@@ -213,3 +213,12 @@ def test_card_rtl_goes_to_the_closest_of_home_and_the_rally_points(tmp_path):
     fly_to(nav, 700.0, 0.0, 80.0, 2.0)
     assert nav.set_mode(NavMode.RTL) is None
     assert nav._rtl_dest == pytest.approx((900.0, 0.0), abs=0.01)  # the rally point is closer
+
+
+def test_card_a_home_given_from_outside_is_kept_at_arming(tmp_path):
+    nav, _, _ = make_nav(tmp_path, 0)
+    lat, lon, _ = nav.origin.to_geodetic(100.0, 50.0, 0.0)
+    nav.set_home_geodetic(lat, lon, ALT + 10.0)  # --home / DO_SET_HOME
+    fly_to(nav, 0.0, 0.0, 0.0, 1.0)
+    assert nav.arm(gcs_ok=True) is None
+    assert nav.home == pytest.approx((100.0, 50.0, 10.0), abs=0.01)
