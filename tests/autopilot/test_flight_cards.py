@@ -274,6 +274,10 @@ def sortie(tmp_path_factory):
     return fly_with_simulator(tmp_path_factory, fly_sortie)
 
 
+GOTO_ENU = (-300.0, 200.0)
+GOTO_ALT_M = 45.0
+
+
 async def fly_takeoff_and_land(instance: int, truth: Truth) -> dict:
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action.action import ActionAsync
@@ -315,6 +319,18 @@ async def fly_takeoff_and_land(instance: int, truth: Truth) -> dict:
         t_hold = truth.poll()
         await wait_sim(truth, lambda: asyncio.sleep(0, truth.poll() > t_hold + 40.0), 60.0)
         res["hold_alt"] = [r[3] for r in truth.rows if r[0] >= t_hold + 20.0]
+
+        lat, lon, _ = pymap3d.enu2geodetic(*GOTO_ENU, 0.0, *HOME)
+        await act.goto_location(
+            float(lat), float(lon), HOME[2] + GOTO_ALT_M, 0.0
+        )  # DO_REPOSITION (COMMAND_INT)
+
+        async def near_goto():
+            r = truth.rows[-1]
+            return math.hypot(r[1] - GOTO_ENU[0], r[2] - GOTO_ENU[1]) < 120.0 and abs(r[3] - GOTO_ALT_M) < 5.0
+
+        res["goto_reached"] = await wait_sim(truth, near_goto, 200.0)
+        res["goto_mode"] = res["modes"][-1][1]
         await act.land()
         res["t_land"] = truth.poll()
 
@@ -606,3 +622,8 @@ def test_card_uturn_on_a_sampled_arc_lags_no_more_than_the_guidance_predicts(utu
     print(f"U-turn: radial RMS {rms:.1f} m (bound {bound:.1f} m), return leg RMS {back_rms:.2f} m")
     assert len(arc) > 100 and rms <= bound
     assert back_rms <= 2.0
+
+
+def test_card_goto_location_repositions_the_hold(takeoff_and_land):
+    assert takeoff_and_land["goto_reached"], "not circling the goto point within 200 s of sim time"
+    assert takeoff_and_land["goto_mode"] == "HOLD"
