@@ -74,6 +74,7 @@ DEFAULT_INTERVALS_S = {
 STATE_WAIT_S = 0.2  # wall seconds to wait for a step's HIL_STATE_QUATERNION after its HIL_SENSOR
 HOUSEKEEPING_S = 0.01
 SIM_IDLE_S = 0.5  # wall seconds without HIL_SENSOR before the wall-clock fallback takes over
+MAX_PEERS = 8  # the two fixed destinations plus ground stations that wrote to us from other ports
 GCS_LOST_S = 5.0  # wall seconds since the last GCS heartbeat before arming is refused
 FORCE_MAGIC = 21196
 # Battery assumption (not measured): current = 0.5 A avionics + 25 A * throttle^1.5 for a 3S pack.
@@ -429,7 +430,7 @@ class Vehicle:
                 return
             except OSError:
                 return
-            if addr not in self.peers:
+            if addr not in self.peers and len(self.peers) < MAX_PEERS:
                 self.peers.append(addr)
             self._reset_parser()
             for msg in self._mav.parse_buffer(data) or []:
