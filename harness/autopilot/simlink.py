@@ -5,8 +5,9 @@ HIL_STATE_QUATERNION (ground truth) is the state estimate and HIL_GPS the GPS re
 
 The two messages of every step are decoded with one `struct` call each instead of pymavlink's
 generic parser (about half the autopilot's per-step cost went there): MAVLink 2 frames are cut out
-by magic byte and length, their truncated payloads re-padded; TCP already guarantees the bytes, so
-their CRC is not recomputed. Every other message (HIL_GPS, ...) goes through pymavlink's checked
+by magic byte and length (a frame must be followed by the next magic byte, else the reader
+resynchronises), their truncated payloads re-padded; TCP already guarantees the bytes, so their CRC
+is not recomputed. Every other message (HIL_GPS, ...) goes through pymavlink's checked
 decoder.
 """
 
@@ -121,8 +122,12 @@ class SimLink:
                 j = buf.find(MAGIC_V2, i + 1)
                 i = n if j < 0 else j
                 continue
-            plen = buf[i + 1]
-            flen = 12 + plen + (13 if buf[i + 2] & 1 else 0)
+            plen, incompat = buf[i + 1], buf[i + 2]
+            flen = 12 + plen + (13 if incompat & 1 else 0)
+            if incompat & ~1 or (n - i > flen and buf[i + flen] != MAGIC_V2):
+                j = buf.find(MAGIC_V2, i + 1)  # not a frame after all (junk): resynchronise
+                i = n if j < 0 else j
+                continue
             if n - i < flen:
                 break
             msgid = buf[i + 7] | buf[i + 8] << 8 | buf[i + 9] << 16

@@ -132,3 +132,50 @@ def test_card_with_the_simulator_stepping_the_vehicle_is_armable_and_telemetry_r
         assert 23 <= len(last_5_s) <= 27  # GLOBAL_POSITION_INT at 5 Hz of sim time
     finally:
         gcs.close()
+
+
+def test_card_garbage_on_the_simulator_link_is_skipped_and_the_next_step_answered(sim_server):
+    sim = SimSide(sim_server)
+    sim.send_step(20_000)
+    assert sim.controls().time_usec == 20_000
+    sim_server.sendall(b"\x00\x01garbage\xfd\x02")  # junk, and a truncated frame header
+    sim.send_step(40_000)
+    assert sim.controls().time_usec == 40_000
+    sim.send_step(60_000)
+    assert sim.controls().time_usec == 60_000
+
+
+def test_card_the_autopilot_reconnects_when_the_simulator_comes_back(instance):
+    proc = start_autopilot(instance)
+    try:
+        for round_ in range(2):
+            srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            srv.bind(("127.0.0.1", SIM_BASE_PORT + instance))
+            srv.listen(1)
+            srv.settimeout(10.0)
+            conn, _ = srv.accept()
+            conn.settimeout(5.0)
+            sim = SimSide(conn)
+            for k in range(1, 11):
+                sim.send_step((round_ * 100 + k) * 20_000)
+                assert sim.controls().time_usec == (round_ * 100 + k) * 20_000
+            conn.close()
+            srv.close()
+        assert proc.poll() is None
+    finally:
+        stop_process(proc)
+
+
+def test_card_sigterm_and_sigint_stop_the_autopilot_cleanly(instance):
+    for sig in (15, 2):
+        proc = start_autopilot(instance)
+        try:
+            gcs = Gcs(instance)
+            gcs.wait_heartbeat()
+            gcs.close()
+            proc.send_signal(sig)
+            out, _ = proc.communicate(timeout=5.0)
+            assert proc.returncode == 0 and "stopped after" in out
+        finally:
+            stop_process(proc)
