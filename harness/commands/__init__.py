@@ -1,5 +1,5 @@
 """One module per `harness` sub-command; each has `register(subparsers)` that sets `run`."""
 
-from harness.commands import aircraft, bench, experiment, plan
+from harness.commands import aircraft, bench, experiment, plan, sitl
 
-COMMANDS = [plan, aircraft, bench, experiment]
+COMMANDS = [plan, sitl, aircraft, bench, experiment]

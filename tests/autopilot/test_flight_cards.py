@@ -1,9 +1,9 @@
 """Flight-test cards: real MAVSDK against the embedded autopilot flying the JSBSim Maja.
 
-The simulator is the other side of the wire and lives in a separate checkout (it is not part of
-the autopilot): set HARNESS_SIM_CHECKOUT to a tree with `harness/sim` and `aircraft/maja`
-(optionally HARNESS_SIM_PYTHON to an interpreter with jsbsim). Skipped otherwise. All waits are
-on the simulator's clock (the recorded truth), each bounded by a wall-clock guard.
+The simulator is the other side of the wire, run as its own process (it is never imported by the
+autopilot): this repository's `harness/sim`, or another checkout named by HARNESS_SIM_CHECKOUT
+(HARNESS_SIM_PYTHON: an interpreter with jsbsim for it). All waits are on the simulator's clock (the
+recorded truth), each bounded by a wall-clock guard.
 
 HARNESS_PX4_BUILD=<PX4 build folder> flies the same cards with real PX4 SITL (airframe
 1033_jsbsim_rascal via PX4_SIM_MODEL=jsbsim_rascal) in place of the embedded autopilot.
@@ -25,11 +25,7 @@ import pytest
 
 from tests.autopilot.sitl import GCS_BASE_PORT, REPO, free_instance, start_autopilot, stop_process
 
-CHECKOUT = os.environ.get("HARNESS_SIM_CHECKOUT")
-pytestmark = pytest.mark.skipif(
-    not CHECKOUT or not (Path(CHECKOUT) / "harness" / "sim" / "server.py").exists(),
-    reason="set HARNESS_SIM_CHECKOUT to a checkout with harness/sim (the simulator peer)",
-)
+CHECKOUT = os.environ.get("HARNESS_SIM_CHECKOUT") or str(REPO)
 HOME = (50.432, 13.807, 300.0)  # the simulator's default home (thesis airfield)
 BOX_ENU = [(400.0, 300.0), (800.0, 300.0), (800.0, -200.0), (400.0, -200.0)]  # inside GF_MAX_HOR_DIST 1000 m
 ALT_M = 100.0
@@ -233,9 +229,7 @@ def fly_with_simulator(tmp_path_factory, flight) -> dict:
     """Start the simulator peer and the autopilot for one flight; every process stopped by PID."""
     instance = free_instance()
     out = tmp_path_factory.mktemp("flight") / "truth.jsonl"
-    py = os.environ.get("HARNESS_SIM_PYTHON") or str(Path(CHECKOUT) / ".venv" / "bin" / "python")
-    if not Path(py).exists():
-        py = sys.executable
+    py = os.environ.get("HARNESS_SIM_PYTHON") or sys.executable
     sim = subprocess.Popen(
         [
             py,
