@@ -33,6 +33,8 @@ class SitlOptions:
     home: tuple[float, float, float] = THESIS_HOME
     """lat_deg, lon_deg, alt_amsl_m of the launch point."""
     heading_deg: float = 68.0
+    enu_origin: tuple[float, float, float] | None = None
+    """lat, lon, alt AMSL of the ENU frame of the simulator's truth and fence (a scenario's origin)."""
     wind: WindSettings = field(default_factory=WindSettings)
     seed: int = 0
     fence: FenceSpec | None = None
@@ -59,7 +61,8 @@ class Sitl:
         lat, lon, alt = options.home
         self.simulator = Simulator(SimConfig(
             instance=options.instance, home_lat_deg=lat, home_lon_deg=lon, home_alt_amsl_m=alt,
-            heading_deg=options.heading_deg, wind=options.wind, seed=options.seed, fence=options.fence,
+            heading_deg=options.heading_deg, enu_origin=options.enu_origin, wind=options.wind, seed=options.seed,
+            fence=options.fence,
             exchange_rate_hz=EXCHANGE_RATE_HZ[options.autopilot], speed_factor=options.speed_factor,
         ))
         self.process: subprocess.Popen | None = None
