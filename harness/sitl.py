@@ -43,6 +43,10 @@ class SitlOptions:
     params: Path = MAJA_PARAMS
     console_log: Path | None = None
     """Where the autopilot process's stdout/stderr go (beside the flight log); None discards them."""
+    exchange_rate_hz: int | None = None
+    """Simulator ↔ autopilot exchange rate; None: the autopilot's own (EXCHANGE_RATE_HZ)."""
+    air_start_agl_m: float = 0.0
+    """Start flying level at this height and trim airspeed instead of on the gear (benchmarks, tests)."""
 
     @property
     def mavsdk_address(self) -> str:
@@ -62,8 +66,9 @@ class Sitl:
         self.simulator = Simulator(SimConfig(
             instance=options.instance, home_lat_deg=lat, home_lon_deg=lon, home_alt_amsl_m=alt,
             heading_deg=options.heading_deg, enu_origin=options.enu_origin, wind=options.wind, seed=options.seed,
-            fence=options.fence,
-            exchange_rate_hz=EXCHANGE_RATE_HZ[options.autopilot], speed_factor=options.speed_factor,
+            fence=options.fence, speed_factor=options.speed_factor,
+            exchange_rate_hz=options.exchange_rate_hz or EXCHANGE_RATE_HZ[options.autopilot],
+            start_alt_agl_m=options.air_start_agl_m, start_airspeed_mps=15.0 if options.air_start_agl_m else 0.0,
         ))
         self.process: subprocess.Popen | None = None
         self._console = None

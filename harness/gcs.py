@@ -1,0 +1,56 @@
+"""The ground-station side: unmodified MAVSDK (4.x, ctypes core) talking to whichever autopilot runs.
+
+MAVSDK's core prints its own log lines on stdout; they go to a sink here instead (the flight log's
+events, or nowhere), so that tables and progress bars stay readable.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator, Callable
+from contextlib import asynccontextmanager
+from typing import Any
+
+from mavsdk.logging import LogLevel, log_subscribe
+
+LogSink = Callable[[str, str], None]
+
+
+def route_mavsdk_logs(sink: LogSink | None = None, min_level: LogLevel = LogLevel.WARN) -> None:
+    """Send MAVSDK's log lines at `min_level` or above to sink(level, message); drop the rest."""
+
+    def handle(level: LogLevel, message: str, file: str | None, line: int) -> bool:
+        if sink is not None and level >= min_level:
+            sink(level.name.lower(), message)
+        return True
+
+    log_subscribe(handle)
+
+
+@asynccontextmanager
+async def ground_station(address: str, timeout_s: float = 30.0) -> AsyncIterator[Any]:
+    """A MAVSDK ground station connected to the first autopilot heard on `address`; yields its System."""
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+
+    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(cfg) as sdk:
+        await sdk.add_any_connection(address)
+        system = await sdk.first_autopilot(timeout_s=timeout_s)
+        if system is None:
+            raise RuntimeError(f"no autopilot appeared on {address} within {timeout_s:g} s")
+        yield system
+
+
+async def wait_armable(system: Any, sim_time: Callable[[], float], alive: Callable[[], bool],
+                       sim_timeout_s: float = 120.0) -> None:
+    """Until the autopilot reports it can arm (its pre-arm checks on the simulator's sensors)."""
+    from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+
+    telemetry = TelemetryAsync(system)
+    deadline = sim_time() + sim_timeout_s
+    while not (await telemetry.health()).is_armable:
+        if not alive():
+            raise RuntimeError("the autopilot process died before it was armable")
+        if sim_time() > deadline:
+            raise RuntimeError(f"the autopilot never became armable within {sim_timeout_s:g} s of sim time")
+        await asyncio.sleep(0.05)
