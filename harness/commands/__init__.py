@@ -1,5 +1,5 @@
 """One module per `harness` sub-command; each has `register(subparsers)` that sets `run`."""
 
-from harness.commands import aircraft, plan
+from harness.commands import aircraft, export, plan
 
-COMMANDS = [plan, aircraft]
+COMMANDS = [plan, export, aircraft]

@@ -1,0 +1,284 @@
+"""Mission conversion: item layout, camera switching, chord error, .plan round trip, fence, export CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import shapely
+from fly_plans import two_strip_plan
+from shapely.geometry import LineString, Point
+
+from harness.cli import main
+from harness.mission import (
+    Fence,
+    Home,
+    MissionOptions,
+    build_mission,
+    default_fence,
+    from_qgc_plan,
+    lead_length_m,
+    mission_for_scenario,
+    read_qgc_plan,
+    require_inside,
+    to_geojson,
+    to_qgc_plan,
+    trigger_distance_m,
+    write_qgc_plan,
+)
+from harness.mission.items import (
+    DO_SET_CAM_TRIGG_DIST,
+    FRAME_GLOBAL_RELATIVE_ALT,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+)
+from planner.errors import InputError
+from planner.scenario import scenario_from_dict
+
+TOL = 2.0
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return two_strip_plan()
+
+
+@pytest.fixture(scope="module")
+def mission(plan):
+    return build_mission(plan, Home(plan.end.x, plan.end.y, plan.end.heading),
+                         default_fence(plan, np.array([[plan.end.x, plan.end.y]])))
+
+
+def path_polyline(plan, mission):
+    """The mission's waypoints from the start pose to the end pose (what PX4 flies), ENU."""
+    enu = mission.positions_enu(plan.origin)
+    roles = [r for r, it in zip(mission.roles, mission.items, strict=True) if it.has_position]
+    return enu[roles.index("start"):roles.index("end") + 1, :2]
+
+
+def test_mission_flies_takeoff_start_segments_end_then_loiters_at_home(plan, mission):
+    items, roles = mission.items, mission.roles
+    assert [it.seq for it in items] == list(range(len(items)))
+    assert items[0].current == 1 and all(it.current == 0 for it in items[1:])
+    assert items[0].command == NAV_TAKEOFF and items[-1].command == NAV_LOITER_UNLIM
+    assert items[-1].param3 == plan.turn_radius_m
+    assert roles[1:3] == ("start_lead_in", "start") and roles[-2:] == ("end", "loiter")
+    per_segment = [r for r in roles if r in ("lead_in", "entry", "camera_on", "exit", "camera_off", "lead_out")]
+    assert per_segment == ["lead_in", "entry", "camera_on", "exit", "camera_off", "lead_out"] * 2
+    turns = roles.count("turn")
+    assert len(items) == 5 + turns + 6 * len(plan.segments)
+    positioned = [it for it in items if it.has_position]
+    assert all(it.frame == FRAME_GLOBAL_RELATIVE_ALT and it.z == plan.altitude_agl_m for it in positioned)
+
+
+def test_camera_switches_on_at_every_entry_and_off_at_every_exit(plan, mission):
+    cams = [(i, it) for i, it in enumerate(mission.items) if it.command == DO_SET_CAM_TRIGG_DIST]
+    assert len(cams) == 2 * len(plan.segments)
+    for k, ((i_on, on), (i_off, off)) in enumerate(zip(cams[0::2], cams[1::2], strict=True)):
+        assert mission.roles[i_on - 1] == "entry" and mission.segment[i_on - 1] == k
+        assert on.param1 == pytest.approx(trigger_distance_m(plan.footprint_m)) and on.param1 > 0
+        assert mission.roles[i_off - 1] == "exit" and mission.segment[i_off - 1] == k
+        assert off.param1 == 0.0
+
+
+def test_entry_and_exit_waypoints_sit_on_the_segment_ends_with_collinear_lead_in_and_out(plan, mission):
+    enu = {}
+    for it, role, seg in zip(mission.items, mission.roles, mission.segment, strict=True):
+        if it.has_position and seg >= 0:
+            p = plan.origin.to_enu(it.lat_deg, it.lon_deg)[:2]
+            enu[(role, seg)] = p
+    lead = lead_length_m(plan.turn_radius_m, TOL)
+    for k, s in enumerate(plan.segments):
+        u = (s.exit - s.entry) / s.length
+        assert np.allclose(enu[("entry", k)], s.entry, atol=0.02)
+        assert np.allclose(enu[("exit", k)], s.exit, atol=0.02)
+        assert np.allclose(enu[("lead_in", k)], s.entry - lead * u, atol=0.02)
+        assert np.allclose(enu[("lead_out", k)], s.exit + lead * u, atol=0.02)
+
+
+def test_every_waypoint_lies_within_the_chord_tolerance_of_the_planned_path(plan, mission):
+    path = LineString(plan.points(0.1)[:, :2])
+    for p in path_polyline(plan, mission):
+        assert path.distance(Point(p)) <= TOL + 0.02
+
+
+def test_flown_chords_stay_within_the_chord_tolerance_of_the_arcs(plan, mission):
+    """Both ways: no point of the straight-line mission is farther than tol from the Dubins path, and no
+    point of the Dubins path farther than tol from the mission's straight lines."""
+    flown = LineString(path_polyline(plan, mission))
+    planned = LineString(plan.points(0.1)[:, :2])
+    error = shapely.hausdorff_distance(flown, planned, densify=0.01)
+    assert error <= TOL + 0.05
+    assert error > 0.5 * TOL  # the arcs are really approximated, not sampled far more densely than needed
+
+
+def test_acceptance_radius_is_ten_metres_clipped_to_half_the_shorter_leg(plan, mission):
+    wps = [it for it in mission.items if it.command == NAV_WAYPOINT]
+    enu = plan.origin.to_enu([it.lat_deg for it in wps], [it.lon_deg for it in wps])[:, :2]
+    legs = np.hypot(*np.diff(enu, axis=0).T)
+    assert all(0 < it.param2 <= 10.0 for it in wps)
+    assert all(it.param2 <= 0.5 * leg + 0.01 for it, leg in zip(wps[1:], legs, strict=True))
+    assert legs.min() >= 5.0 - 0.01
+
+
+def test_rtl_finish_ends_with_return_to_launch(plan):
+    m = build_mission(plan, Home(0.0, 0.0, 0.0), options=MissionOptions(finish="rtl"))
+    assert m.items[-1].command == NAV_RETURN_TO_LAUNCH and m.roles[-1] == "rtl"
+
+
+def test_qgc_plan_round_trip_gives_the_same_items(plan, mission, tmp_path):
+    path = tmp_path / "m.plan"
+    write_qgc_plan(mission, path)
+    d = json.loads(path.read_text())
+    assert d["fileType"] == "Plan" and d["version"] == 1
+    assert d["mission"]["firmwareType"] == 12 and d["mission"]["vehicleType"] == 1
+    assert d["mission"]["cruiseSpeed"] == plan.cruise_speed_m_s
+    assert d["geoFence"]["polygons"][0]["inclusion"] is True
+    assert [j["doJumpId"] for j in d["mission"]["items"]] == list(range(1, len(mission.items) + 1))
+    back = read_qgc_plan(path)
+    assert back.items == mission.items
+    assert back.fence_items == mission.fence_items
+    assert back.home_deg == pytest.approx(mission.home_deg)
+    assert back == mission
+
+
+def test_qgc_plan_with_complex_items_is_refused(mission):
+    d = to_qgc_plan(mission)
+    d["mission"]["items"][3] = {"type": "ComplexItem", "complexItemType": "survey"}
+    with pytest.raises(InputError, match="only SimpleItem"):
+        from_qgc_plan(d)
+
+
+def test_geojson_has_regions_path_waypoints_and_fence_in_lon_lat(plan, mission):
+    fence = default_fence(plan)
+    g = to_geojson(plan, mission, fence)
+    kinds = [f["properties"]["kind"] for f in g["features"]]
+    assert kinds.count("region") == 1 and kinds.count("planned_path") == 1 and kinds.count("fence") == 1
+    assert kinds.count("waypoint") == sum(it.has_position for it in mission.items)
+    lon, lat = g["features"][1]["geometry"]["coordinates"][0]
+    assert abs(lat - plan.origin.lat_deg) < 0.05 and abs(lon - plan.origin.lon_deg) < 0.05
+
+
+def test_default_fence_contains_the_plan_with_two_turn_radii_and_fifty_metres_to_spare(plan):
+    fence = default_fence(plan)
+    path = LineString(plan.points(1.0)[:, :2])
+    margin = fence.polygon.exterior.distance(path)
+    assert margin >= 0.97 * (2 * plan.turn_radius_m + 50.0)
+    assert fence.max_altitude_m == plan.altitude_agl_m + 50.0
+    assert fence.first_outside(plan.points(1.0)[:, :2]) is None
+
+
+def test_fence_that_cuts_the_plan_is_refused_naming_the_offending_point(plan):
+    fence = Fence(np.array([[-100.0, -100.0], [400.0, -100.0], [400.0, 300.0], [-100.0, 300.0]]), 150.0, "test")
+    path = plan.points(1.0)
+    with pytest.raises(InputError, match=r"does not contain the planned path: point 0 at E -250\.0 m N -150\.0 m"):
+        require_inside(fence, path[:, :2], plan.origin, "planned path")
+
+
+def test_a_ceiling_below_the_altitude_is_refused(plan):
+    fence = default_fence(plan)
+    low = Fence(fence.polygon_enu, 80.0, "low")
+    pts = np.column_stack([plan.points(5.0)[:, :2], np.full(len(plan.points(5.0)), 100.0)])
+    with pytest.raises(InputError, match="above the ceiling, 100 m > 80 m"):
+        require_inside(low, pts, plan.origin, "planned path")
+
+
+SCENARIO = {
+    "name": "tiny", "origin": {"lat_deg": 50.432, "lon_deg": 13.807, "alt_amsl_m": 300.0},
+    "start": {"enu_m": [-250, -150], "heading_deg": 0.0}, "end": {"enu_m": [-250, -200], "heading_deg": 180.0},
+    "altitude_agl_m": 100.0, "footprint_m": 75.0,
+    "regions": [{"name": "field", "enu_m": [[0, 0], [300, 0], [300, 150], [0, 150]]}],
+}
+
+
+def test_scenario_fence_and_home_are_used_and_a_fence_too_small_is_refused(tmp_path):
+    from planner.plan import plan_scenario
+
+    d = dict(SCENARIO, home={"enu_m": [-300, -250], "heading_deg": 90.0},
+             fence={"enu_m": [[-900, -900], [900, -900], [900, 900], [-900, 900]], "max_altitude_m": 160})
+    scenario = scenario_from_dict(d)
+    plan = plan_scenario(scenario, workers=1)
+    mission, fence = mission_for_scenario(scenario, plan)
+    assert fence.source == "scenario" and fence.max_altitude_m == 160
+    takeoff = plan.origin.to_enu(mission.items[0].lat_deg, mission.items[0].lon_deg)
+    assert takeoff[:2] == pytest.approx([-300 + 2 * plan.turn_radius_m, -250], abs=0.05)
+    assert len(mission.fence_items) == 4
+    small = scenario_from_dict(dict(d, fence={"enu_m": [[-100, -100], [400, -100], [400, 300], [-100, 300]],
+                                             "max_altitude_m": 160}))
+    with pytest.raises(InputError, match="does not contain the planned path"):
+        mission_for_scenario(small, plan)
+
+
+def test_export_writes_a_qgc_plan_and_geojson(tmp_path, capsys):
+    scenario = tmp_path / "tiny.json"
+    scenario.write_text(json.dumps(SCENARIO))
+    out = tmp_path / "tiny.plan"
+    assert main(["export", str(scenario), "--format", "qgc", "--out", str(out), "--workers", "1"]) == 0
+    mission = read_qgc_plan(out)
+    assert mission.items[0].command == NAV_TAKEOFF and len(mission.fence_items) > 3
+    gj = tmp_path / "tiny.geojson"
+    assert main(["export", str(scenario), "--format", "geojson", "--out", str(gj), "--workers", "1"]) == 0
+    assert json.loads(gj.read_text())["type"] == "FeatureCollection"
+
+
+def test_export_of_an_unknown_scenario_exits_2(capsys):
+    assert main(["export", "no-such-scenario", "--format", "qgc"]) == 2
+    assert "unknown scenario" in capsys.readouterr().err
+
+
+def test_lead_length_is_the_tangent_that_stays_within_tolerance():
+    lead = lead_length_m(85.0, 2.0)
+    assert lead == pytest.approx(18.55, abs=0.01)
+    assert math.hypot(85.0, lead) - 85.0 == pytest.approx(2.0)
+
+
+def _free_udp_port() -> int:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.timeout(60)
+async def test_mavsdk_imports_the_exported_plan_as_the_same_items(plan, mission, tmp_path):
+    """MAVSDK's importer needs a System, so a pymavlink heartbeat plays a vehicle (nothing is uploaded)."""
+    import asyncio
+    import threading
+
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+    from pymavlink import mavutil
+
+    from harness.mission import MissionItem
+
+    path = tmp_path / "m.plan"
+    write_qgc_plan(mission, path)
+    port = _free_udp_port()
+    drone = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    await drone.add_any_connection(f"udpin://127.0.0.1:{port}")
+    stop = threading.Event()
+
+    def heartbeats() -> None:
+        link = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1, source_component=1)
+        while not stop.wait(0.2):
+            link.mav.heartbeat_send(1, 12, 0, 0, 0)  # fixed wing, PX4
+        link.close()
+
+    thread = threading.Thread(target=heartbeats, daemon=True)
+    thread.start()
+    try:
+        system = await asyncio.wait_for(drone.first_autopilot(10.0), 15.0)
+        assert system is not None
+        data = await MissionRawAsync(system).import_qgroundcontrol_mission(str(path))
+        assert tuple(MissionItem.from_mavsdk(it) for it in data.mission_items) == mission.items
+        assert tuple(MissionItem.from_mavsdk(it) for it in data.geofence_items) == mission.fence_items
+        assert [it.to_mavsdk().command for it in mission.items] == [it.command for it in data.mission_items]
+    finally:
+        stop.set()
+        thread.join(2.0)
+        drone.destroy()
