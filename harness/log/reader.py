@@ -1,0 +1,144 @@
+"""Flight log reader: every message of an MCAP, also of one whose writer was killed, and typed tracks.
+
+Reads by streaming (`mcap.stream_reader.StreamReader`) rather than through the summary, so a log cut off
+mid-flight (no summary, a half-written last chunk) yields everything up to its last complete chunk and
+is marked `truncated`.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.records import Channel, Footer, Message, Schema
+from mcap.stream_reader import StreamReader
+
+from harness.mission.build import Mission
+from harness.mission.fence import Fence
+from harness.mission.items import MissionItem
+from planner.errors import InputError
+from planner.plan import CoveragePlan
+
+_TRACK_KEYS = ("roll_rad", "pitch_rad", "heading_rad", "airspeed_m_s", "ground_speed_m_s", "throttle",
+               "electrical_power_w", "energy_used_j", "alt_agl_m")
+
+
+@dataclass(frozen=True)
+class Track:
+    """Ground truth as arrays over samples: time (s), ENU position (m), attitude, speeds, energy."""
+
+    t_s: np.ndarray
+    enu_m: np.ndarray
+    """(n, 3), about the scenario origin; z is height above the origin's ground."""
+    quat_wxyz: np.ndarray
+    """(n, 4), body FRD → NED."""
+    roll_rad: np.ndarray
+    pitch_rad: np.ndarray
+    heading_rad: np.ndarray
+    """0 = north, clockwise (as FdmState)."""
+    airspeed_m_s: np.ndarray
+    ground_speed_m_s: np.ndarray
+    throttle: np.ndarray
+    electrical_power_w: np.ndarray
+    energy_used_j: np.ndarray
+    alt_agl_m: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+    @classmethod
+    def from_messages(cls, msgs: list[dict[str, Any]]) -> Track:
+        def arr(key: str, width: int | None = None) -> np.ndarray:
+            a = np.array([m[key] for m in msgs], dtype=float)
+            return a.reshape(0, width) if width and not len(msgs) else a
+
+        return cls(arr("time_s"), arr("enu_m", 3), arr("quat_wxyz", 4), *(arr(k) for k in _TRACK_KEYS))
+
+
+@dataclass
+class FlightLog:
+    path: Path
+    channels: dict[str, str]
+    """topic → schema name."""
+    messages: dict[str, list[dict[str, Any]]]
+    log_times_ns: np.ndarray
+    """Log time of every message in file order."""
+    truncated: bool
+    truth: Track = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.truth = Track.from_messages(self.messages.get("/sim/truth", []))
+
+    def count(self, topic: str) -> int:
+        return len(self.messages.get(topic, []))
+
+    @property
+    def plan(self) -> CoveragePlan | None:
+        m = self.messages.get("/plan/coverage_plan")
+        return CoveragePlan.from_dict(m[-1]["plan"]) if m else None
+
+    @property
+    def mission(self) -> Mission | None:
+        m = self.messages.get("/plan/mission")
+        if not m:
+            return None
+        d = m[-1]
+        return Mission(tuple(MissionItem(**it) for it in d["items"]), tuple(d["home_deg"]), d["cruise_speed_m_s"],
+                       tuple(MissionItem(**it) for it in d["fence_items"]),
+                       tuple(MissionItem(**it) for it in d["rally_items"]), d["fence_max_altitude_m"],
+                       tuple(d["roles"]), tuple(d["segment"]))
+
+    @property
+    def fence(self) -> Fence | None:
+        m, plan = self.messages.get("/plan/fence"), self.plan
+        if not m or plan is None:
+            return None
+        feature = json.loads(m[-1]["geojson"])["features"][0]
+        lonlat = np.asarray(feature["geometry"]["coordinates"][0][:-1], dtype=float)
+        enu = plan.origin.to_enu(lonlat[:, 1], lonlat[:, 0])[:, :2]
+        return Fence(enu, float(feature["properties"]["max_altitude_m"]), str(feature["properties"]["source"]))
+
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        return self.messages.get("/events", [])
+
+    @property
+    def score(self) -> dict[str, Any] | None:
+        m = self.messages.get("/score")
+        return m[-1]["score"] if m else None
+
+
+def read_log(path: str | Path) -> FlightLog:
+    """All messages of a flight log, decoded; a log cut off mid-write reads up to its last whole chunk."""
+    path = Path(path)
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, int]] = {}
+    messages: dict[str, list[dict[str, Any]]] = {}
+    times: list[int] = []
+    truncated = True
+    try:
+        with open(path, "rb") as f:
+            for record in StreamReader(f, validate_crcs=True).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record.name
+                elif isinstance(record, Channel):
+                    channels[record.id] = (record.topic, record.schema_id)
+                    messages.setdefault(record.topic, [])
+                elif isinstance(record, Message):
+                    topic = channels[record.channel_id][0]
+                    messages[topic].append(json.loads(record.data))
+                    times.append(record.log_time)
+                elif isinstance(record, Footer):
+                    truncated = False
+    except FileNotFoundError:
+        raise InputError(f"no such log: {path}") from None
+    except (McapError, struct.error, EOFError, ValueError) as exc:
+        if not times and not channels:
+            raise InputError(f"{path}: not a readable MCAP log ({exc.__class__.__name__}: {exc})") from None
+    topics = {topic: schemas.get(sid, "") for topic, sid in channels.values()}
+    return FlightLog(path, topics, messages, np.array(times, dtype=np.int64), truncated)
