@@ -11,18 +11,22 @@ import json
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from mcap.exceptions import McapError
 from mcap.records import Channel, Footer, Message, Schema
 from mcap.stream_reader import StreamReader
 
+from harness.log.writer import truth_message
 from harness.mission.build import Mission
 from harness.mission.fence import Fence
 from harness.mission.items import MissionItem
 from planner.errors import InputError
 from planner.plan import CoveragePlan
+
+if TYPE_CHECKING:
+    from harness.sim.server import TruthSample
 
 _TRACK_KEYS = ("roll_rad", "pitch_rad", "heading_rad", "airspeed_m_s", "ground_speed_m_s", "throttle",
                "electrical_power_w", "energy_used_j", "alt_agl_m")
@@ -35,6 +39,8 @@ class Track:
     t_s: np.ndarray
     enu_m: np.ndarray
     """(n, 3), about the scenario origin; z is height above the origin's ground."""
+    vel_ned_m_s: np.ndarray
+    """(n, 3)."""
     quat_wxyz: np.ndarray
     """(n, 4), body FRD → NED."""
     roll_rad: np.ndarray
@@ -57,7 +63,13 @@ class Track:
             a = np.array([m[key] for m in msgs], dtype=float)
             return a.reshape(0, width) if width and not len(msgs) else a
 
-        return cls(arr("time_s"), arr("enu_m", 3), arr("quat_wxyz", 4), *(arr(k) for k in _TRACK_KEYS))
+        return cls(arr("time_s"), arr("enu_m", 3), arr("vel_ned_m_s", 3), arr("quat_wxyz", 4),
+                   *(arr(k) for k in _TRACK_KEYS))
+
+    @classmethod
+    def from_truth(cls, samples: list[TruthSample]) -> Track:
+        """The same arrays straight from the simulator's samples (live use, tests), without a log."""
+        return cls.from_messages([truth_message(s) for s in samples])
 
 
 @dataclass

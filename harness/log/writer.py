@@ -106,6 +106,21 @@ def mission_to_dict(mission: Mission) -> dict[str, Any]:
     }
 
 
+def truth_message(sample: TruthSample) -> dict[str, Any]:
+    """The /sim/truth message of one simulator sample."""
+    s = sample.state
+    t = to_ns(s.time_s)
+    return {
+        "timestamp": stamp(t), "time_s": s.time_s,
+        "lat_deg": s.lat_deg, "lon_deg": s.lon_deg, "alt_amsl_m": s.alt_amsl_m, "alt_agl_m": s.alt_agl_m,
+        "enu_m": [float(v) for v in sample.enu_m], "vel_ned_m_s": list(s.vel_ned_mps), "quat_wxyz": list(s.quat_wxyz),
+        "roll_rad": s.roll_rad, "pitch_rad": s.pitch_rad, "heading_rad": s.heading_rad,
+        "airspeed_m_s": s.airspeed_tas_mps, "ground_speed_m_s": s.ground_speed_mps, "throttle": s.throttle,
+        "electrical_power_w": s.electrical_power_w, "energy_used_j": s.energy_used_j,
+        "wind_ned_m_s": list(s.wind_ned_mps), "on_ground": bool(s.on_ground),
+    }
+
+
 class FlightLogWriter:
     """Writes one flight's MCAP incrementally (module docstring: crash safety, time stamps)."""
 
@@ -163,16 +178,8 @@ class FlightLogWriter:
         """One simulator ground-truth sample (/sim/truth; every `decimation`-th also location, pose, wind)."""
         s = sample.state
         t = to_ns(s.time_s)
-        enu = [float(v) for v in sample.enu_m]
-        self.write("/sim/truth", t, {
-            "timestamp": stamp(t), "time_s": s.time_s,
-            "lat_deg": s.lat_deg, "lon_deg": s.lon_deg, "alt_amsl_m": s.alt_amsl_m, "alt_agl_m": s.alt_agl_m,
-            "enu_m": enu, "vel_ned_m_s": list(s.vel_ned_mps), "quat_wxyz": list(s.quat_wxyz),
-            "roll_rad": s.roll_rad, "pitch_rad": s.pitch_rad, "heading_rad": s.heading_rad,
-            "airspeed_m_s": s.airspeed_tas_mps, "ground_speed_m_s": s.ground_speed_mps, "throttle": s.throttle,
-            "electrical_power_w": s.electrical_power_w, "energy_used_j": s.energy_used_j,
-            "wind_ned_m_s": list(s.wind_ned_mps), "on_ground": bool(s.on_ground),
-        })
+        message = truth_message(sample)
+        self.write("/sim/truth", t, message)
         self._truth_count += 1
         if (self._truth_count - 1) % self._decimation:
             return
@@ -183,7 +190,7 @@ class FlightLogWriter:
         qx, qy, qz, qw = quat_frd_ned_to_flu_enu(s.quat_wxyz)
         self.write("/sim/pose", t, {
             "timestamp": stamp(t), "frame_id": POSE_FRAME,
-            "pose": {"position": {"x": enu[0], "y": enu[1], "z": enu[2]},
+            "pose": {"position": dict(zip("xyz", message["enu_m"], strict=True)),
                      "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}},
         })
         self.write_wind(s.time_s, s.wind_ned_mps)

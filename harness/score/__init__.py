@@ -1,0 +1,8 @@
+"""Scores of flown tracks against planned Dubins paths: tracking, attitude-aware coverage, energy."""
+
+from harness.score.footprint import coverage, footprints, half_angle_tangents, imaged_area
+from harness.score.match import Match, PlanReference, ProgressMatcher
+from harness.score.score import Score, match_track, score_log, score_track
+
+__all__ = ["Match", "PlanReference", "ProgressMatcher", "Score", "coverage", "footprints", "half_angle_tangents",
+           "imaged_area", "match_track", "score_log", "score_track"]

@@ -1,0 +1,118 @@
+"""Progress-aware matching of a flown track to the planned path.
+
+Re-entry paths cross themselves, so the nearest planned point is ambiguous where they do: a sample on
+one pass would be matched to the other pass and score ~0 m. Instead each sample is matched to the
+nearest planned point within a window of arc length around the last matched progress, from a little
+behind it (corner cutting, noise) to WINDOW_FACTOR·π·R ahead. A path with turning radius ≥ R can come
+back to a point only after a closed loop, which is at least 2πR long (total curvature ≥ 2π at
+curvature ≤ 1/R), so a window shorter than that never reaches the other pass.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.plan import CoveragePlan
+
+REFERENCE_SPACING_M = 0.5
+WINDOW_FACTOR = 1.0
+"""Window ahead = π·R: half the shortest possible loop."""
+BACK_M = 10.0
+CAPTURE_M = 25.0
+"""Matching starts at the first sample this close to the start pose (≥ the 10 m acceptance radius plus
+tracking error in wind); before that the aircraft is taking off and climbing, which the plan omits."""
+END_M = 1.0
+
+
+@dataclass(frozen=True)
+class PlanReference:
+    """The planned path sampled every REFERENCE_SPACING_M: arc length, position, ENU heading, and the
+    coverage segment index of each sample (−1 on turns)."""
+
+    s_m: np.ndarray
+    xy_m: np.ndarray
+    heading_rad: np.ndarray
+    segment: np.ndarray
+
+    @property
+    def length_m(self) -> float:
+        return float(self.s_m[-1])
+
+    @classmethod
+    def from_plan(cls, plan: CoveragePlan, ds: float = REFERENCE_SPACING_M) -> PlanReference:
+        s_parts, pts, segs = [], [], []
+        offset = 0.0
+        for i, m in enumerate(plan.maneuvers):
+            n = max(1, math.ceil(m.length / ds))
+            s = np.linspace(0.0, m.length, n + 1)
+            p = m.poses_at(s)
+            s_parts.append(offset + s[:-1])
+            pts.append(p[:-1])
+            segs.append(np.full(n, -1))
+            offset += m.length
+            if i < len(plan.segments):
+                seg = plan.segments[i]
+                n = max(1, math.ceil(seg.length / ds))
+                t = np.linspace(0.0, 1.0, n + 1)[:-1, None]
+                xy = seg.entry + t * (seg.exit - seg.entry)
+                s_parts.append(offset + t[:, 0] * seg.length)
+                pts.append(np.column_stack([xy, np.full(n, seg.heading)]))
+                segs.append(np.full(n, i))
+                offset += seg.length
+        end = plan.end
+        s_parts.append([offset])
+        pts.append([[end.x, end.y, end.heading]])
+        segs.append([-1])
+        p = np.vstack(pts)
+        return cls(np.concatenate(s_parts), p[:, :2], p[:, 2], np.concatenate(segs).astype(int))
+
+
+@dataclass(frozen=True)
+class Match:
+    """One flown sample matched to the plan: progress (m), signed cross-track error (m, + = left of the
+    path), planned index, and the segment (−1 = turn)."""
+
+    s_m: float
+    xte_m: float
+    index: int
+    segment: int
+
+
+class ProgressMatcher:
+    """Incremental matcher (usable live, for a progress bar's cross-track error, and by the scorer)."""
+
+    def __init__(self, ref: PlanReference, window_m: float, back_m: float = BACK_M,
+                 capture_m: float = CAPTURE_M) -> None:
+        self.ref = ref
+        self._ahead = max(1, round(window_m / REFERENCE_SPACING_M))
+        self._back = max(0, round(back_m / REFERENCE_SPACING_M))
+        self._capture2 = capture_m ** 2
+        self.index: int | None = None
+        self.finished = False
+
+    @classmethod
+    def for_plan(cls, plan: CoveragePlan) -> ProgressMatcher:
+        return cls(PlanReference.from_plan(plan), WINDOW_FACTOR * math.pi * plan.turn_radius_m)
+
+    def update(self, x: float, y: float) -> Match | None:
+        """The match of a new sample; None before capture at the start pose and after the end."""
+        if self.finished:
+            return None
+        ref = self.ref
+        if self.index is None:
+            if (x - ref.xy_m[0, 0]) ** 2 + (y - ref.xy_m[0, 1]) ** 2 > self._capture2:
+                return None
+            self.index = 0
+        lo = max(0, self.index - self._back)
+        hi = min(len(ref.s_m), self.index + self._ahead + 1)
+        d = ref.xy_m[lo:hi] - (x, y)
+        j = lo + int(np.argmin(np.einsum("ij,ij->i", d, d)))
+        self.index = max(self.index, j)  # progress never goes back, only the search window does
+        th = ref.heading_rad[j]
+        xte = -(x - ref.xy_m[j, 0]) * math.sin(th) + (y - ref.xy_m[j, 1]) * math.cos(th)
+        if ref.s_m[j] >= ref.length_m - END_M:
+            self.finished = True
+        return Match(float(ref.s_m[j]), float(xte), j, int(ref.segment[j]))

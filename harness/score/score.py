@@ -1,0 +1,162 @@
+"""The score of a flown track against its plan: tracking, coverage, time, energy, fence, completion."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harness.log.reader import FlightLog, Track
+from harness.mission.fence import Fence
+from harness.score.footprint import coverage, footprints, half_angle_tangents, imaged_area, spaced
+from harness.score.match import Match, ProgressMatcher
+from planner.geometry import wrap_pi
+from planner.plan import CoveragePlan
+
+MATCH_RATE_HZ = 50.0
+"""Tracking errors are evaluated on the truth thinned to ≤ 50 Hz (0.3 m of flight between samples at
+15 m/s): denser samples change no statistic and cost time on 250 Hz logs."""
+
+
+@dataclass(frozen=True)
+class Score:
+    completed: bool
+    """The flown track reached the end of the planned path (matched progress within 1 m of its end)."""
+    progress_ratio: float
+    xte_segments_rms_m: float
+    xte_segments_p95_m: float
+    xte_segments_max_m: float
+    xte_turns_rms_m: float
+    xte_turns_p95_m: float
+    xte_turns_max_m: float
+    altitude_error_rms_m: float
+    altitude_error_max_m: float
+    heading_error_segments_rms_deg: float
+    """Ground course vs the segment's direction (what the camera strip follows, crab angle excluded)."""
+    coverage_ratio: dict[str, Any]
+    """{"overall": fraction, "regions": {name: fraction}}."""
+    flight_time_s: float
+    """Whole log: from the first truth sample to the last."""
+    path_time_s: float
+    """From capture at the start pose to the end of the plan (or of the log)."""
+    distance_m: float
+    energy_wh: float
+    fence_breaches: int
+    wall_time_s: float | None = None
+    real_time_factor: float | None = None
+    samples_scored: int = 0
+    mission_items_reached: int | None = None
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=1))
+
+
+def _stats(x: np.ndarray) -> tuple[float, float, float]:
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    a = np.abs(x)
+    return float(np.sqrt(np.mean(a * a))), float(np.percentile(a, 95)), float(a.max())
+
+
+def match_track(plan: CoveragePlan, track: Track, rate_hz: float = MATCH_RATE_HZ
+                ) -> tuple[np.ndarray, list[Match], ProgressMatcher]:
+    """Indices of the track samples that matched the plan, their matches (see harness.score.match), and the
+    matcher (`finished` once the track reached the plan's end)."""
+    idx = _thin(track.t_s, rate_hz)
+    matcher = ProgressMatcher.for_plan(plan)
+    used, matches = [], []
+    for i in idx:
+        m = matcher.update(track.enu_m[i, 0], track.enu_m[i, 1])
+        if m is not None:
+            used.append(i)
+            matches.append(m)
+        elif matcher.finished:
+            break
+    return np.array(used, dtype=int), matches, matcher
+
+
+def _thin(t_s: np.ndarray, rate_hz: float) -> np.ndarray:
+    if len(t_s) == 0:
+        return np.zeros(0, dtype=int)
+    bins = np.floor((t_s - t_s[0]) * rate_hz)
+    return np.flatnonzero(np.diff(bins, prepend=-1.0) > 0)
+
+
+def fence_breaches(fence: Fence | None, track: Track) -> int:
+    """Times the true track went from inside the fence (polygon and ceiling) to outside."""
+    if fence is None or len(track) == 0:
+        return 0
+    import shapely
+
+    outside = ~shapely.contains_xy(fence.polygon, track.enu_m[:, 0], track.enu_m[:, 1])
+    outside |= track.enu_m[:, 2] > fence.max_altitude_m
+    return int(np.count_nonzero(outside[1:] & ~outside[:-1]) + bool(outside[0]))
+
+
+def imaged(plan: CoveragePlan, track: Track, used: np.ndarray, matches: list[Match]):
+    """The ground imaged while the camera triggers (samples matched to a coverage segment)."""
+    on = np.array([i for i, m in zip(used, matches, strict=True) if m.segment >= 0], dtype=int)
+    if on.size == 0:
+        return imaged_area(np.zeros((0, 4, 2)))
+    on = on[spaced(track.enu_m[on, :2])]
+    tan_across, tan_along = half_angle_tangents(plan.footprint_m, plan.altitude_agl_m)
+    return imaged_area(footprints(track.enu_m[on], track.quat_wxyz[on], tan_across, tan_along))
+
+
+def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wall_time_s: float | None = None,
+                events: list[dict[str, Any]] | None = None) -> Score:
+    """Score a flown truth track against the plan (thinned to MATCH_RATE_HZ for tracking errors)."""
+    notes = []
+    used, matches, matcher = match_track(plan, track)
+    ref = matcher.ref
+    xte = np.array([m.xte_m for m in matches])
+    seg = np.array([m.segment for m in matches], dtype=int)
+    on_seg = seg >= 0
+    s_rms, s_p95, s_max = _stats(xte[on_seg])
+    t_rms, t_p95, t_max = _stats(xte[~on_seg])
+    if not matches:
+        notes.append(f"the track never came within capture distance of the start pose ({plan.start.x:.0f}, "
+                     f"{plan.start.y:.0f}) m")
+    alt_err = track.enu_m[used, 2] - plan.altitude_agl_m if used.size else np.zeros(0)
+    a_rms, _, a_max = _stats(alt_err)
+    if used.size:
+        course = np.arctan2(track.vel_ned_m_s[used, 0], track.vel_ned_m_s[used, 1])  # ENU heading of the track
+        planned = ref.heading_rad[[m.index for m in matches]]
+        h_rms = _stats(np.degrees(wrap_pi(course - planned))[on_seg])[0]
+        xy = track.enu_m[used[0]:used[-1] + 1, :2]
+        distance = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+        path_time = float(track.t_s[used[-1]] - track.t_s[used[0]])
+        progress = matches[-1].s_m / ref.length_m
+    else:
+        h_rms, distance, path_time, progress = math.nan, 0.0, 0.0, 0.0
+    completed = matcher.finished
+    overall, per_region = coverage(list(plan.regions), imaged(plan, track, used, matches))
+    flight_time = float(track.t_s[-1] - track.t_s[0]) if len(track) > 1 else 0.0
+    energy = float(track.energy_used_j[-1] - track.energy_used_j[0]) / 3600.0 if len(track) else 0.0
+    reached = None
+    if events:
+        reached = len({e.get("data", {}).get("seq") for e in events if e.get("name") == "item_reached"})
+    rtf = flight_time / wall_time_s if wall_time_s else None
+    return Score(completed, float(progress), s_rms, s_p95, s_max, t_rms, t_p95, t_max, a_rms, a_max, h_rms,
+                 {"overall": overall, "regions": per_region}, flight_time, path_time, distance, energy,
+                 fence_breaches(fence, track), wall_time_s, rtf, int(used.size), reached, notes)
+
+
+def score_log(log: FlightLog, wall_time_s: float | None = None) -> Score:
+    """Re-score a flight log from its own /plan channels; wall time from the log's last score if not given."""
+    from planner.errors import InputError
+
+    plan = log.plan
+    if plan is None:
+        raise InputError(f"{log.path}: the log has no /plan/coverage_plan message, nothing to score against")
+    if wall_time_s is None and log.score:
+        wall_time_s = log.score.get("wall_time_s")
+    return score_track(plan, log.truth, log.fence, wall_time_s, log.events)
