@@ -6,17 +6,20 @@ Layout (item count = 5 + turn samples + 6 per segment; turn samples ≈ turning 
 
 Choices and why:
 - Chord tolerance 2 m: PX4 flies straight lines between waypoints, so each Dubins arc of radius R
-  becomes chords with sagitta R(1 − cos(Δθ/2)) ≤ 2 m, i.e. Δθ ≤ 2·acos(1 − 2/R) (25° and 37 m chords
-  at R = 85 m, about 15 waypoints per full turn). 2 m is below the 5 m p95 tracking goal and a few
-  percent of the 75 m footprint, while keeping scenario 3 far below PX4's mission size limits.
+  becomes chords with sagitta R(1 − cos(Δθ/2)) ≤ 2 m; Δθ = 2·acos(R/(R + tol)) (24.6° and 36.6 m chords
+  at R = 85 m, about 15 waypoints per full turn; see `arc_step_rad` for why this Δθ). 2 m is below the
+  5 m p95 tracking goal and a few percent of the 75 m footprint, and keeps the thesis scenarios at about
+  100 items, far below PX4's mission size limits.
 - Lead-in / lead-out L = √((R + tol)² − R²) (18.6 m at R = 85 m, 2 m): a waypoint on the segment's line
   L before its entry and L after its exit, so that the last and first legs around a segment are
   collinear with it and the aircraft rolls out before the entry (1.2 s at 15 m/s ≥ 3 × PX4's roll time
   constant FW_R_TC = 0.4 s). The lead-in replaces the last L metres of the Dubins arc by its tangent;
   this L is the longest for which that tangent stays within the chord tolerance of the arc, so every
-  waypoint lies within `tol` of the planned path and the plan's length is kept.
+  waypoint lies within `tol` of the planned path and the plan's length is kept. Measured (Hausdorff
+  distance between the waypoint polyline and the Dubins path): ≤ 2.0 m on the thesis scenarios.
 - Acceptance radius (NAV_WAYPOINT param2) 10 m, clipped to half the shorter adjacent leg so a waypoint
-  can never be accepted before the previous one (≈ 9.3 m next to segments): PX4 switches to the next
+  can never be accepted before the previous one (≈ 9.3 m next to segments; ≥ 4.7 m on the thesis
+  scenarios, where an arc→straight boundary falls just after a lead-out): PX4 switches to the next
   waypoint inside this radius, so at a 25° chord corner it cuts in by ≤ 10·sin(12.5°) ≈ 2 m (the chord
   tolerance again); and it is twice the 5 m tracking goal, so a waypoint flown past in wind is not
   missed (which would make PX4 circle back). Around segments the legs are collinear, so the radius
@@ -28,8 +31,9 @@ Choices and why:
 - Takeoff towards a point 2·R ahead of home along the home heading, at the plan altitude: PX4's
   fixed-wing takeoff climbs along the line from home towards the takeoff waypoint until its altitude.
 - All positioned items at the plan altitude above home (frame 3, see items.py); yaw params 0 (ignored by
-  fixed-wing PX4). Turn samples closer than 5 m to their predecessor are dropped (a shorter leg would
-  need an acceptance radius under 2.5 m).
+  fixed-wing PX4). Turn waypoints next to a leg under 20 m are dropped where the merged leg still keeps
+  the tolerance, and never kept closer than 5 m to their predecessor (an acceptance radius under 2.5 m
+  would be missed in wind).
 - End: loiter at home with the plan's turning radius (default; the mission then finishes with the
   aircraft circling, the usual end state in SITL), or NAV_RETURN_TO_LAUNCH (PX4's RTL then loiters or
   lands as its RTL_* parameters say).
@@ -167,21 +171,62 @@ def trigger_distance_m(footprint_m: float, forward_overlap: float = FORWARD_OVER
     return ALONG_TRACK_RATIO * footprint_m * (1.0 - forward_overlap)
 
 
+def arc_step_rad(turn_radius_m: float, tol_m: float) -> float:
+    """Turning angle per chord: 2·acos(R / (R + tol)). Its sagitta R·tol/(R + tol) is just under `tol`, and
+    it is exactly the angle at which the second tangent from a lead-in/out point touches the arc, so the
+    leg between that point and the first arc waypoint stays within `tol` of the arc as well."""
+    return 2.0 * math.acos(turn_radius_m / (turn_radius_m + tol_m))
+
+
 def arc_samples(m: DubinsPath, a: float, b: float, tol_m: float) -> np.ndarray:
     """Arc lengths in the open interval (a, b) where the maneuver gets a waypoint: its part boundaries and
-    equal subdivisions of each arc part with sagitta R(1 − cos(Δθ/2)) ≤ tol."""
-    dtheta = 2.0 * math.acos(max(-1.0, 1.0 - tol_m / m.radius))
-    step = m.radius * dtheta
+    equal subdivisions of each whole arc part (counted from the part's own start, not from `a`, so that
+    the first waypoint after a lead-out lies within one chord of the arc's start)."""
+    step = m.radius * arc_step_rad(m.radius, tol_m)
     out: list[float] = []
     s0 = 0.0
     for kind, length in zip(m.word, m.lengths, strict=True):
-        lo, hi = max(s0, a), min(s0 + length, b)
-        if hi > lo:
-            n = 1 if kind == "S" else max(1, math.ceil((hi - lo) / step - 1e-9))
-            out.extend(np.linspace(lo, hi, n + 1)[1:])
+        n = 1 if kind == "S" else max(1, math.ceil(length / step - 1e-9))
+        out.extend(np.linspace(s0, s0 + length, n + 1)[1:])
         s0 += length
     s = np.array(out)
     return s[(s > a + 1e-9) & (s < b - 1e-9)]
+
+
+def _chord_error(m: DubinsPath, s0: float, s1: float, p0: np.ndarray, p1: np.ndarray) -> float:
+    """Largest distance from the path between arc lengths s0 and s1 to the straight leg p0 → p1."""
+    q = m.poses_at(np.linspace(s0, s1, 64))[:, :2]
+    d = p1 - p0
+    t = np.clip(((q - p0) @ d) / max(float(d @ d), 1e-12), 0.0, 1.0)
+    return float(np.hypot(*(q - p0 - t[:, None] * d).T).max())
+
+
+def turn_waypoints(m: DubinsPath, a: float, b: float, start_xy: np.ndarray, end_xy: np.ndarray,
+                   tol_m: float, short_leg_m: float = ACCEPTANCE_RADIUS_M) -> list[np.ndarray]:
+    """Waypoints of the maneuver between a lead-out point (standing for arc length `a`) and a lead-in point
+    (for `b`): `arc_samples`, then legs still farther than `tol` from the path (an S-bend right after a
+    lead-out, where the tangent argument of `arc_step_rad` does not hold) are halved in arc length, and
+    waypoints next to a leg shorter than 2·`short_leg_m` are dropped if the merged leg stays within `tol`."""
+    s = [a, *arc_samples(m, a, b, tol_m), b]
+    pts = [np.asarray(start_xy, dtype=float), *m.poses_at(np.array(s[1:-1]))[:, :2], np.asarray(end_xy, dtype=float)]
+    i = 0
+    while i < len(s) - 1:
+        if _chord_error(m, s[i], s[i + 1], pts[i], pts[i + 1]) > tol_m and s[i + 1] - s[i] > 2 * MIN_LEG_M:
+            mid = 0.5 * (s[i] + s[i + 1])
+            s.insert(i + 1, mid)
+            pts.insert(i + 1, m.poses_at(np.array([mid]))[0, :2])
+        else:
+            i += 1
+    # legs shorter than two acceptance radii force a small radius; drop their waypoints where the merged
+    # leg still stays within tol (typically an arc→straight boundary just after a lead-out)
+    j = 1
+    while j < len(s) - 1:
+        short = min(np.hypot(*(pts[j] - pts[j - 1])), np.hypot(*(pts[j + 1] - pts[j]))) < 2 * short_leg_m
+        if short and _chord_error(m, s[j - 1], s[j + 1], pts[j - 1], pts[j + 1]) <= tol_m:
+            del s[j], pts[j]
+        else:
+            j += 1
+    return pts[1:-1]
 
 
 def build_mission(plan: CoveragePlan, home: Home, fence: Fence | None = None,
@@ -208,24 +253,26 @@ def build_mission(plan: CoveragePlan, home: Home, fence: Fence | None = None,
     for i, m in enumerate(plan.maneuvers):
         a = lead if i > 0 else 0.0
         b = m.length - (lead if i < k else 0.0)
-        last = rows[-1][3]
-        for xy in m.poses_at(arc_samples(m, a, b, tol))[:, :2]:
-            if np.hypot(*(xy - last)) >= MIN_LEG_M:
-                wp(xy, "turn")
-                last = xy
         if i < k:
             s = plan.segments[i]
             u = (s.exit - s.entry) / s.length
-            if rows[-1][1] == "turn" and np.hypot(*(rows[-1][3] - (s.entry - lead * u))) < MIN_LEG_M:
-                rows.pop()
-            wp(s.entry - lead * u, "lead_in", i)
+            end_xy = s.entry - lead * u
+        else:
+            end_xy = np.array([plan.end.x, plan.end.y])
+        last = rows[-1][3]
+        for xy in turn_waypoints(m, a, b, last, end_xy, tol, opt.acceptance_radius_m):
+            if np.hypot(*(xy - last)) >= MIN_LEG_M:
+                wp(xy, "turn")
+                last = xy
+        if rows[-1][1] == "turn" and np.hypot(*(rows[-1][3] - end_xy)) < MIN_LEG_M:
+            rows.pop()
+        if i < k:
+            wp(end_xy, "lead_in", i)
             wp(s.entry, "entry", i)
             rows.append(("do", "camera_on", i, trigger_distance_m(plan.footprint_m, opt.forward_overlap)))
             wp(s.exit, "exit", i)
             rows.append(("do", "camera_off", i, 0.0))
             wp(s.exit + lead * u, "lead_out", i)
-    if rows[-1][1] == "turn" and np.hypot(*(rows[-1][3] - (plan.end.x, plan.end.y))) < MIN_LEG_M:
-        rows.pop()
     wp((plan.end.x, plan.end.y), "end")
 
     origin = plan.origin

@@ -282,3 +282,19 @@ async def test_mavsdk_imports_the_exported_plan_as_the_same_items(plan, mission,
         stop.set()
         thread.join(2.0)
         drone.destroy()
+
+
+@pytest.mark.parametrize("name", ["scenario1", "scenario2"])
+def test_thesis_scenario_missions_keep_the_chord_tolerance_and_usable_acceptance_radii(name):
+    from planner.plan import plan_scenario
+    from planner.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    plan = plan_scenario(scenario, workers=1)
+    mission, fence = mission_for_scenario(scenario, plan)
+    flown = LineString(path_polyline(plan, mission))
+    error = shapely.hausdorff_distance(flown, LineString(plan.points(0.1)[:, :2]), densify=0.01)
+    assert error <= TOL + 0.01  # + lat/lon quantisation of 1e-7°
+    assert min(it.param2 for it in mission.items if it.command == NAV_WAYPOINT) >= 4.5
+    assert len(mission.items) < 150
+    assert fence.first_outside(plan.points(1.0)[:, :2]) is None
