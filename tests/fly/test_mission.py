@@ -60,6 +60,13 @@ def path_polyline(plan, mission):
     return enu[roles.index("start"):roles.index("end") + 1, :2]
 
 
+def two_way_error(flown: LineString, planned: LineString, step: float = 0.2) -> float:
+    """Hausdorff distance of two polylines, both densified to `step` (vectorised, fast on 5 km paths)."""
+    a = shapely.points(np.asarray(shapely.segmentize(flown, step).coords))
+    b = shapely.points(np.asarray(shapely.segmentize(planned, step).coords))
+    return float(max(shapely.distance(a, planned).max(), shapely.distance(b, flown).max()))
+
+
 def test_mission_flies_takeoff_start_segments_end_then_loiters_at_home(plan, mission):
     items, roles = mission.items, mission.roles
     assert [it.seq for it in items] == list(range(len(items)))
@@ -111,7 +118,7 @@ def test_flown_chords_stay_within_the_chord_tolerance_of_the_arcs(plan, mission)
     point of the Dubins path farther than tol from the mission's straight lines."""
     flown = LineString(path_polyline(plan, mission))
     planned = LineString(plan.points(0.1)[:, :2])
-    error = shapely.hausdorff_distance(flown, planned, densify=0.01)
+    error = two_way_error(flown, planned)
     assert error <= TOL + 0.05
     assert error > 0.5 * TOL  # the arcs are really approximated, not sampled far more densely than needed
 
@@ -293,7 +300,7 @@ def test_thesis_scenario_missions_keep_the_chord_tolerance_and_usable_acceptance
     plan = plan_scenario(scenario, workers=1)
     mission, fence = mission_for_scenario(scenario, plan)
     flown = LineString(path_polyline(plan, mission))
-    error = shapely.hausdorff_distance(flown, LineString(plan.points(0.1)[:, :2]), densify=0.01)
+    error = two_way_error(flown, LineString(plan.points(0.5)[:, :2]))
     assert error <= TOL + 0.01  # + lat/lon quantisation of 1e-7°
     assert min(it.param2 for it in mission.items if it.command == NAV_WAYPOINT) >= 4.5
     assert len(mission.items) < 150
