@@ -20,6 +20,7 @@ from mcap.reader import make_reader
 from harness.log import CHANNELS, FlightLogWriter, Telemetry, read_log
 from harness.log.writer import DECIMATION, quat_frd_ned_to_flu_enu
 from harness.mission import Home, build_mission, default_fence
+from harness.score import score_log
 from planner.errors import InputError
 
 RATE_HZ = 250
@@ -96,6 +97,7 @@ def test_plan_mission_and_fence_come_back_from_the_log(flight_log):
     assert log.fence.max_altitude_m == fence.max_altitude_m
     assert log.score == {"completed": True}
     assert log.events[1]["name"] == "item_reached" and log.events[1]["data"] == {"seq": 9}
+    assert score_log(log).mission_items_reached == 1
 
 
 def test_truth_track_arrays_are_typed_and_shaped(flight_log):
@@ -165,6 +167,8 @@ def test_a_writer_killed_mid_flight_leaves_a_readable_log(tmp_path):
     assert 20000 - 32 * 1024 // 300 <= n < 250 * 600   # all but (at most) the last unfinished chunk
     assert np.allclose(log.truth.t_s, np.arange(n) / 250.0)
     assert np.all(np.diff(log.log_times_ns) >= 0)
+    score = score_log(log)  # a cut-off log still scores: here it never reached the start pose
+    assert not score.completed and score.notes
     with open(path, "rb") as f, pytest.raises(Exception):  # noqa: B017 — the summary-based reader cannot
         list(make_reader(f).iter_messages())
 

@@ -305,3 +305,20 @@ def test_thesis_scenario_missions_keep_the_chord_tolerance_and_usable_acceptance
     assert min(it.param2 for it in mission.items if it.command == NAV_WAYPOINT) >= 4.5
     assert len(mission.items) < 150
     assert fence.first_outside(plan.points(1.0)[:, :2]) is None
+
+
+def test_mavsdk_items_convert_both_ways_unchanged(mission):
+    assert tuple(type(it).from_mavsdk(it.to_mavsdk()) for it in mission.items) == mission.items
+
+
+def test_the_fence_feeds_the_simulators_geofence_monitor(plan):
+    from harness.sim.geofence import GeofenceMonitor
+
+    fence = default_fence(plan)
+    o = plan.origin
+    monitor = GeofenceMonitor.from_latlon(fence.vertices_deg(o), fence.max_altitude_m, o.lat_deg, o.lon_deg,
+                                          o.alt_amsl_m)
+    path = plan.points(5.0)
+    assert not any(monitor.check_enu(0.0, x, y, plan.altitude_agl_m) for x, y, _ in path)
+    far = fence.polygon_enu[:, 0].max() + 10.0
+    assert [b.limit for b in monitor.check_enu(1.0, far, 0.0, plan.altitude_agl_m)] == ["polygon"]
