@@ -22,8 +22,12 @@ WINDOW_FACTOR = 1.0
 """Window ahead = π·R: half the shortest possible loop."""
 BACK_M = 10.0
 CAPTURE_M = 25.0
-"""Matching starts at the first sample this close to the start pose (≥ the 10 m acceptance radius plus
-tracking error in wind); before that the aircraft is taking off and climbing, which the plan omits."""
+"""Matching starts at the first sample this close to the first window of the plan (from the start pose
+on: ≥ the 10 m acceptance radius plus tracking error in wind, and an aircraft that joins the path a little
+after its start is still caught) and at CAPTURE_ALTITUDE_RATIO of the plan altitude or above (a climb-out
+crossing the path's beginning low is not the path). Before that the aircraft takes off and climbs, which
+the plan omits."""
+CAPTURE_ALTITUDE_RATIO = 0.75
 END_M = 1.0
 
 
@@ -97,19 +101,21 @@ class ProgressMatcher:
     def for_plan(cls, plan: CoveragePlan) -> ProgressMatcher:
         return cls(PlanReference.from_plan(plan), WINDOW_FACTOR * math.pi * plan.turn_radius_m)
 
-    def update(self, x: float, y: float) -> Match | None:
-        """The match of a new sample; None before capture at the start pose and after the end."""
+    def update(self, x: float, y: float, height_ratio: float = 1.0) -> Match | None:
+        """The match of a new sample (`height_ratio`: its height over the plan altitude); None before capture
+        and after the end of the plan."""
         if self.finished:
             return None
         ref = self.ref
-        if self.index is None:
-            if (x - ref.xy_m[0, 0]) ** 2 + (y - ref.xy_m[0, 1]) ** 2 > self._capture2:
-                return None
-            self.index = 0
-        lo = max(0, self.index - self._back)
-        hi = min(len(ref.s_m), self.index + self._ahead + 1)
+        lo = 0 if self.index is None else max(0, self.index - self._back)
+        hi = min(len(ref.s_m), (self.index or 0) + self._ahead + 1)
         d = ref.xy_m[lo:hi] - (x, y)
-        j = lo + int(np.argmin(np.einsum("ij,ij->i", d, d)))
+        d2 = np.einsum("ij,ij->i", d, d)
+        j = lo + int(np.argmin(d2))
+        if self.index is None:
+            if d2[j - lo] > self._capture2 or height_ratio < CAPTURE_ALTITUDE_RATIO:
+                return None
+            self.index = j
         self.index = max(self.index, j)  # progress never goes back, only the search window does
         th = ref.heading_rad[j]
         xte = -(x - ref.xy_m[j, 0]) * math.sin(th) + (y - ref.xy_m[j, 1]) * math.cos(th)

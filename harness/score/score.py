@@ -50,6 +50,8 @@ class Score:
     real_time_factor: float | None = None
     samples_scored: int = 0
     mission_items_reached: int | None = None
+    mission_finished: bool | None = None
+    """The autopilot reported the mission's last item reached (None: no mission events in the log)."""
     notes: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
@@ -74,7 +76,7 @@ def match_track(plan: CoveragePlan, track: Track, rate_hz: float = MATCH_RATE_HZ
     matcher = ProgressMatcher.for_plan(plan)
     used, matches = [], []
     for i in idx:
-        m = matcher.update(track.enu_m[i, 0], track.enu_m[i, 1])
+        m = matcher.update(track.enu_m[i, 0], track.enu_m[i, 1], track.enu_m[i, 2] / plan.altitude_agl_m)
         if m is not None:
             used.append(i)
             matches.append(m)
@@ -112,8 +114,10 @@ def imaged(plan: CoveragePlan, track: Track, used: np.ndarray, matches: list[Mat
 
 
 def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wall_time_s: float | None = None,
-                events: list[dict[str, Any]] | None = None) -> Score:
-    """Score a flown truth track against the plan (thinned to MATCH_RATE_HZ for tracking errors)."""
+                events: list[dict[str, Any]] | None = None, last_item_seq: int | None = None) -> Score:
+    """Score a flown truth track against the plan (thinned to MATCH_RATE_HZ for tracking errors); `events`
+    as on /events ("item_reached" events carry data.seq) and the mission's last sequence number give
+    `mission_items_reached` and `mission_finished`."""
     notes = []
     used, matches, matcher = match_track(plan, track)
     ref = matcher.ref
@@ -123,8 +127,8 @@ def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wa
     s_rms, s_p95, s_max = _stats(xte[on_seg])
     t_rms, t_p95, t_max = _stats(xte[~on_seg])
     if not matches:
-        notes.append(f"the track never came within capture distance of the start pose ({plan.start.x:.0f}, "
-                     f"{plan.start.y:.0f}) m")
+        notes.append(f"the track never joined the path near its start ({plan.start.x:.0f}, {plan.start.y:.0f}) m "
+                     "at altitude")
     alt_err = track.enu_m[used, 2] - plan.altitude_agl_m if used.size else np.zeros(0)
     a_rms, _, a_max = _stats(alt_err)
     if used.size:
@@ -141,13 +145,16 @@ def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wa
     overall, per_region = coverage(list(plan.regions), imaged(plan, track, used, matches))
     flight_time = float(track.t_s[-1] - track.t_s[0]) if len(track) > 1 else 0.0
     energy = float(track.energy_used_j[-1] - track.energy_used_j[0]) / 3600.0 if len(track) else 0.0
-    reached = None
+    reached, finished = None, None
     if events:
-        reached = len({e.get("data", {}).get("seq") for e in events if e.get("name") == "item_reached"})
+        seqs = {e.get("data", {}).get("seq") for e in events if e.get("name") == "item_reached"}
+        reached = len(seqs)
+        if last_item_seq is not None:
+            finished = last_item_seq in seqs
     rtf = flight_time / wall_time_s if wall_time_s else None
     return Score(completed, float(progress), s_rms, s_p95, s_max, t_rms, t_p95, t_max, a_rms, a_max, h_rms,
                  {"overall": overall, "regions": per_region}, flight_time, path_time, distance, energy,
-                 fence_breaches(fence, track), wall_time_s, rtf, int(used.size), reached, notes)
+                 fence_breaches(fence, track), wall_time_s, rtf, int(used.size), reached, finished, notes)
 
 
 def score_log(log: FlightLog, wall_time_s: float | None = None) -> Score:
@@ -159,4 +166,6 @@ def score_log(log: FlightLog, wall_time_s: float | None = None) -> Score:
         raise InputError(f"{log.path}: the log has no /plan/coverage_plan message, nothing to score against")
     if wall_time_s is None and log.score:
         wall_time_s = log.score.get("wall_time_s")
-    return score_track(plan, log.truth, log.fence, wall_time_s, log.events)
+    mission = log.mission
+    return score_track(plan, log.truth, log.fence, wall_time_s, log.events,
+                       mission.items[-1].seq if mission is not None and mission.items else None)
