@@ -41,6 +41,8 @@ def print_score(console: Console, name: str, score: Score) -> None:
                   f"{_m(score.xte_turns_rms_m)} / {_m(score.xte_turns_p95_m)} / {_m(score.xte_turns_max_m)}")
     table.add_row("altitude error RMS / max", f"{_m(score.altitude_error_rms_m)} / {_m(score.altitude_error_max_m)}")
     table.add_row("course error on segments RMS", _m(score.heading_error_segments_rms_deg, "°"))
+    table.add_row("airspeed mean / min", f"{_m(score.airspeed_mean_m_s, 'm/s')} / {_m(score.airspeed_min_m_s, 'm/s')}")
+    table.add_row("bank max", _m(score.bank_max_deg, "°"))
     regions = ", ".join(f"{n} {100 * c:.2f} %" for n, c in score.coverage_ratio["regions"].items())
     table.add_row("coverage", f"{100 * score.coverage_ratio['overall']:.2f} % ({regions})")
     table.add_row("flight time / path time", f"{score.flight_time_s:.1f} s / {score.path_time_s:.1f} s")

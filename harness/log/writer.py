@@ -32,6 +32,9 @@ from planner.plan import CoveragePlan
 if TYPE_CHECKING:
     from harness.sim.server import TruthSample
 
+EVENT_KINDS = ("mode", "armed", "disarmed", "item_reached", "mission_finished", "fence_breach", "timeout",
+               "error")
+"""Event names on /events (foxglove.Log `name`); "item_reached" carries data.seq, which the score reads."""
 CHUNK_SIZE = 32 * 1024
 DECIMATION = 25
 """Every 25th truth sample (10 Hz at the 250 Hz exchange rate) also goes to /sim/location, /sim/pose and
@@ -209,6 +212,8 @@ class FlightLogWriter:
 
     def write_event(self, t_s: float, kind: str, message: str, level: str = "info", **data: Any) -> None:
         """An event (mode change, item reached, fence breach, error …) on /events as a foxglove.Log."""
+        if kind not in EVENT_KINDS:
+            raise ValueError(f"unknown event kind {kind!r}; known: {', '.join(EVENT_KINDS)}")
         t = to_ns(t_s)
         self.write("/events", t, {"timestamp": stamp(t), "level": LEVELS[level], "message": message, "name": kind,
                                   "file": "", "line": 0, "data": data})

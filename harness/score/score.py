@@ -37,6 +37,10 @@ class Score:
     altitude_error_max_m: float
     heading_error_segments_rms_deg: float
     """Ground course vs the segment's direction (what the camera strip follows, crab angle excluded)."""
+    airspeed_mean_m_s: float
+    airspeed_min_m_s: float
+    bank_max_deg: float
+    """Largest |roll| on the scored part (the Maja's limit is 30°)."""
     coverage_ratio: dict[str, Any]
     """{"overall": fraction, "regions": {name: fraction}}."""
     flight_time_s: float
@@ -135,12 +139,16 @@ def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wa
         course = np.arctan2(track.vel_ned_m_s[used, 0], track.vel_ned_m_s[used, 1])  # ENU heading of the track
         planned = ref.heading_rad[[m.index for m in matches]]
         h_rms = _stats(np.degrees(wrap_pi(course - planned))[on_seg])[0]
+        air = track.airspeed_m_s[used]
+        air_mean, air_min = float(air.mean()), float(air.min())
+        bank_max = float(np.degrees(np.abs(track.roll_rad[used]).max()))
         xy = track.enu_m[used[0]:used[-1] + 1, :2]
         distance = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
         path_time = float(track.t_s[used[-1]] - track.t_s[used[0]])
         progress = matches[-1].s_m / ref.length_m
     else:
         h_rms, distance, path_time, progress = math.nan, 0.0, 0.0, 0.0
+        air_mean = air_min = bank_max = math.nan
     completed = matcher.finished
     overall, per_region = coverage(list(plan.regions), imaged(plan, track, used, matches))
     flight_time = float(track.t_s[-1] - track.t_s[0]) if len(track) > 1 else 0.0
@@ -153,6 +161,7 @@ def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wa
             finished = last_item_seq in seqs
     rtf = flight_time / wall_time_s if wall_time_s else None
     return Score(completed, float(progress), s_rms, s_p95, s_max, t_rms, t_p95, t_max, a_rms, a_max, h_rms,
+                 air_mean, air_min, bank_max,
                  {"overall": overall, "regions": per_region}, flight_time, path_time, distance, energy,
                  fence_breaches(fence, track), wall_time_s, rtf, int(used.size), reached, finished, notes)
 

@@ -119,6 +119,11 @@ def test_a_finished_log_also_reads_through_mcap_summary(flight_log):
         assert sum(1 for _ in reader.iter_messages(topics=["/sim/truth"])) == log.count("/sim/truth")
 
 
+def test_events_of_unknown_kinds_are_refused(tmp_path):
+    with FlightLogWriter(tmp_path / "e.mcap") as log, pytest.raises(ValueError, match="unknown event kind"):
+        log.write_event(0.0, "itemreached", "typo")
+
+
 def test_pose_quaternion_is_flu_in_enu():
     # nose north (heading 0), wings level: FLU x (forward) points ENU north → a +90° yaw about ENU z
     x, y, z, w = quat_frd_ned_to_flu_enu((1.0, 0.0, 0.0, 0.0))

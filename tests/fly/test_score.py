@@ -144,6 +144,8 @@ def test_a_30_degree_bank_on_a_strip_lowers_its_coverage_to_the_overlap_that_is_
     expected = (37.5 - near) / 75.0
     assert banked.coverage_ratio["overall"] == pytest.approx(expected, abs=0.01)
     assert banked.xte_segments_max_m < 1e-6  # same track: only the footprint moved
+    assert banked.bank_max_deg == pytest.approx(30.0) and level.bank_max_deg == pytest.approx(0.0)
+    assert banked.airspeed_mean_m_s == pytest.approx(15.0)
 
 
 def test_fence_breaches_count_each_exit():
