@@ -1,8 +1,9 @@
 """CoveragePlan → mission items: the single source of the MissionRaw upload and the QGC `.plan` file.
 
-Layout (item count = 5 + turn samples + 6 per segment; turn samples ≈ turning angle / Δθ):
-  NAV_TAKEOFF · start lead-in · start pose · [turn samples · lead-in · entry · CAM ON · exit · CAM OFF ·
-  lead-out]×K · turn samples · end pose · NAV_LOITER_UNLIM at home (or NAV_RETURN_TO_LAUNCH).
+Layout (item count = 5 + approach and turn samples + 6 per segment; samples ≈ turning angle / Δθ):
+  NAV_TAKEOFF · approach samples · start lead-in · start pose ·
+  [turn samples · lead-in · entry · CAM ON · exit · CAM OFF · lead-out]×K · turn samples · end pose ·
+  NAV_LOITER_UNLIM at home (or NAV_RETURN_TO_LAUNCH).
 
 Choices and why:
 - Chord tolerance 2 m: PX4 flies straight lines between waypoints, so each Dubins arc of radius R
@@ -28,8 +29,12 @@ Choices and why:
 - Camera: DO_SET_CAM_TRIGG_DIST after each entry (distance h·(1 − 0.75), h = 0.75·f the along-track
   footprint of a 4:3 sensor with its long side across track, 75 % forward overlap: 14 m at f = 75 m),
   0 after each exit. PX4 runs DO items when the preceding waypoint is accepted.
-- Takeoff towards a point 2·R ahead of home along the home heading, at the plan altitude: PX4's
-  fixed-wing takeoff climbs along the line from home towards the takeoff waypoint until its altitude.
+- Takeoff towards a point 3·z ahead of home along the home heading, at the plan altitude z: PX4's
+  fixed-wing takeoff climbs along the line from home towards the takeoff waypoint until its altitude,
+  and 1:3 is its default maximum climb (FW_T_CLMB_MAX 5 m/s) at the Maja's 15 m/s, so the takeoff item
+  ends about there. From that pose to the start pose the mission flies the shortest Dubins path
+  ("approach" waypoints, sampled like the turns) into the start's lead-in, so the aircraft arrives on
+  the start heading instead of reversing over a few metres.
 - All positioned items at the plan altitude above home (frame 3, see items.py); yaw params 0 (ignored by
   fixed-wing PX4). Turn waypoints next to a leg under 20 m are dropped where the merged leg still keeps
   the tolerance, and never kept closer than 5 m to their predecessor (an acceptance radius under 2.5 m
@@ -62,7 +67,7 @@ from harness.mission.items import (
     deg_to_e7,
     renumber,
 )
-from planner.dubins import DubinsPath
+from planner.dubins import DubinsPath, shortest_path
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
 from planner.geometry import Pose, compass_deg_to_enu_rad
@@ -72,6 +77,7 @@ from planner.scenario import Scenario
 CHORD_TOLERANCE_M = 2.0
 ACCEPTANCE_RADIUS_M = 10.0
 MIN_LEG_M = 5.0
+TAKEOFF_RUN_PER_ALTITUDE = 3.0
 FORWARD_OVERLAP = 0.75
 ALONG_TRACK_RATIO = 0.75
 """Along-track / across-track footprint of a 4:3 sensor mounted with its long side across track."""
@@ -133,7 +139,7 @@ class MissionOptions:
 class Mission:
     """Mission, fence and rally items as uploaded, plus what the .plan file needs around them.
 
-    `roles` (one per mission item: takeoff, start_lead_in, start, turn, lead_in, entry, camera_on, exit,
+    `roles` (one per mission item: takeoff, approach, start_lead_in, start, turn, lead_in, entry, camera_on, exit,
     camera_off, lead_out, end, loiter, rtl) and `segment` (the coverage segment index an item belongs
     to, −1 otherwise) are known only to missions built here, not to ones read back from files.
     """
@@ -246,8 +252,16 @@ def build_mission(plan: CoveragePlan, home: Home, fence: Fence | None = None,
         return np.array([p.x + d * math.cos(p.heading), p.y + d * math.sin(p.heading)])
 
     home_pose = Pose(home.x, home.y, home.heading)
-    takeoff_xy = along(home_pose, 2.0 * plan.turn_radius_m)
-    wp(along(plan.start, -lead), "start_lead_in")
+    takeoff_xy = along(home_pose, TAKEOFF_RUN_PER_ALTITUDE * alt)
+    approach = shortest_path(Pose(*takeoff_xy, home.heading), plan.start, plan.turn_radius_m)
+    start_lead_in = along(plan.start, -lead)
+    last = takeoff_xy
+    for xy in turn_waypoints(approach, 0.0, approach.length - lead, takeoff_xy, start_lead_in, tol,
+                             opt.acceptance_radius_m):
+        if np.hypot(*(xy - last)) >= MIN_LEG_M and np.hypot(*(xy - start_lead_in)) >= MIN_LEG_M:
+            wp(xy, "approach")
+            last = xy
+    wp(start_lead_in, "start_lead_in")
     wp((plan.start.x, plan.start.y), "start")
     k = len(plan.segments)
     for i, m in enumerate(plan.maneuvers):

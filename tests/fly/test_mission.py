@@ -73,11 +73,13 @@ def test_mission_flies_takeoff_start_segments_end_then_loiters_at_home(plan, mis
     assert items[0].current == 1 and all(it.current == 0 for it in items[1:])
     assert items[0].command == NAV_TAKEOFF and items[-1].command == NAV_LOITER_UNLIM
     assert items[-1].param3 == plan.turn_radius_m
-    assert roles[1:3] == ("start_lead_in", "start") and roles[-2:] == ("end", "loiter")
+    n_approach = roles.count("approach")
+    assert roles[1:1 + n_approach] == ("approach",) * n_approach and n_approach > 0
+    assert roles[1 + n_approach:3 + n_approach] == ("start_lead_in", "start") and roles[-2:] == ("end", "loiter")
     per_segment = [r for r in roles if r in ("lead_in", "entry", "camera_on", "exit", "camera_off", "lead_out")]
     assert per_segment == ["lead_in", "entry", "camera_on", "exit", "camera_off", "lead_out"] * 2
     turns = roles.count("turn")
-    assert len(items) == 5 + turns + 6 * len(plan.segments)
+    assert len(items) == 5 + n_approach + turns + 6 * len(plan.segments)
     positioned = [it for it in items if it.has_position]
     assert all(it.frame == FRAME_GLOBAL_RELATIVE_ALT and it.z == plan.altitude_agl_m for it in positioned)
 
@@ -130,6 +132,25 @@ def test_acceptance_radius_is_ten_metres_clipped_to_half_the_shorter_leg(plan, m
     assert all(0 < it.param2 <= 10.0 for it in wps)
     assert all(it.param2 <= 0.5 * leg + 0.01 for it, leg in zip(wps[1:], legs, strict=True))
     assert legs.min() >= 5.0 - 0.01
+
+
+def test_the_approach_flies_a_dubins_path_from_the_climb_out_into_the_start_heading(plan, mission):
+    from planner.dubins import shortest_path
+    from planner.geometry import Pose
+
+    enu = mission.positions_enu(plan.origin)[:, :2]
+    roles = [r for r, it in zip(mission.roles, mission.items, strict=True) if it.has_position]
+    home = Home(plan.end.x, plan.end.y, plan.end.heading)
+    takeoff = np.array([home.x + 300 * math.cos(home.heading), home.y + 300 * math.sin(home.heading)])
+    assert enu[0] == pytest.approx(takeoff, abs=0.05)
+    # exact takeoff point, not the 1e-7° one: this U-turn's LSL and RSR tie, a centimetre picks the side
+    approach = shortest_path(Pose(*takeoff, home.heading), plan.start, plan.turn_radius_m)
+    line = LineString(approach.sample(0.1)[:, :2])
+    i_start = roles.index("start")
+    for p in enu[1:i_start + 1]:
+        assert line.distance(Point(p)) <= TOL + 0.02
+    last_leg = enu[i_start] - enu[i_start - 1]
+    assert math.atan2(last_leg[1], last_leg[0]) == pytest.approx(plan.start.heading, abs=1e-3)
 
 
 def test_rtl_finish_ends_with_return_to_launch(plan):
@@ -212,7 +233,7 @@ def test_scenario_fence_and_home_are_used_and_a_fence_too_small_is_refused(tmp_p
     mission, fence = mission_for_scenario(scenario, plan)
     assert fence.source == "scenario" and fence.max_altitude_m == 160
     takeoff = plan.origin.to_enu(mission.items[0].lat_deg, mission.items[0].lon_deg)
-    assert takeoff[:2] == pytest.approx([-300 + 2 * plan.turn_radius_m, -250], abs=0.05)
+    assert takeoff[:2] == pytest.approx([-300 + 3 * plan.altitude_agl_m, -250], abs=0.05)  # 1:3 climb, east
     assert len(mission.fence_items) == 4
     small = scenario_from_dict(dict(d, fence={"enu_m": [[-100, -100], [400, -100], [400, 300], [-100, 300]],
                                              "max_altitude_m": 160}))
