@@ -28,7 +28,8 @@ Choices and why:
   which the last image still covers (its footprint reaches h/2 ≈ 28 m ahead at 100 m AGL).
 - Camera: DO_SET_CAM_TRIGG_DIST after each entry (distance h·(1 − 0.75), h = 0.75·f the along-track
   footprint of a 4:3 sensor with its long side across track, 75 % forward overlap: 14 m at f = 75 m),
-  0 after each exit. PX4 runs DO items when the preceding waypoint is accepted.
+  0 after each exit; param3 = 1 on both ("trigger once now"), so each strip has an image at its entry
+  and at its exit. PX4 runs DO items when the preceding waypoint is accepted.
 - Takeoff towards a point 3·z ahead of home along the home heading, at the plan altitude z: PX4's
   fixed-wing takeoff climbs along the line from home towards the takeoff waypoint until its altitude,
   and 1:3 is its default maximum climb (FW_T_CLMB_MAX 5 m/s) at the Maja's 15 m/s, so the takeoff item

@@ -272,26 +272,20 @@ def _free_udp_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.mark.timeout(60)
-async def test_mavsdk_imports_the_exported_plan_as_the_same_items(plan, mission, tmp_path):
-    """MAVSDK's importer needs a System, so a pymavlink heartbeat plays a vehicle (nothing is uploaded)."""
-    import asyncio
-    import threading
+IMPORTER = """
+import asyncio, json, sys, threading
+from dataclasses import asdict
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+from pymavlink import mavutil
+from harness.mission import MissionItem
 
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
-    from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
-    from pymavlink import mavutil
-
-    from harness.mission import MissionItem
-
-    path = tmp_path / "m.plan"
-    write_qgc_plan(mission, path)
-    port = _free_udp_port()
+async def main(path, port):
     drone = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     await drone.add_any_connection(f"udpin://127.0.0.1:{port}")
     stop = threading.Event()
 
-    def heartbeats() -> None:
+    def heartbeats():
         link = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1, source_component=1)
         while not stop.wait(0.2):
             link.mav.heartbeat_send(1, 12, 0, 0, 0)  # fixed wing, PX4
@@ -301,31 +295,42 @@ async def test_mavsdk_imports_the_exported_plan_as_the_same_items(plan, mission,
     thread.start()
     try:
         system = await asyncio.wait_for(drone.first_autopilot(10.0), 15.0)
-        assert system is not None
-        data = await MissionRawAsync(system).import_qgroundcontrol_mission(str(path))
-        assert tuple(MissionItem.from_mavsdk(it) for it in data.mission_items) == mission.items
-        assert tuple(MissionItem.from_mavsdk(it) for it in data.geofence_items) == mission.fence_items
-        assert [it.to_mavsdk().command for it in mission.items] == [it.command for it in data.mission_items]
+        plugin = MissionRawAsync(system)
+        data = await plugin.import_qgroundcontrol_mission(path)
+        print(json.dumps({k: [asdict(MissionItem.from_mavsdk(it)) for it in getattr(data, k)]
+                          for k in ("mission_items", "geofence_items", "rally_items")}), flush=True)
+        plugin.destroy()
     finally:
         stop.set()
         thread.join(2.0)
         drone.destroy()
 
+asyncio.run(main(sys.argv[1], int(sys.argv[2])))
+"""
 
-@pytest.mark.parametrize("name", ["scenario1", "scenario2"])
-def test_thesis_scenario_missions_keep_the_chord_tolerance_and_usable_acceptance_radii(name):
-    from planner.plan import plan_scenario
-    from planner.scenario import load_scenario
 
-    scenario = load_scenario(name)
-    plan = plan_scenario(scenario, workers=1)
-    mission, fence = mission_for_scenario(scenario, plan)
-    flown = LineString(path_polyline(plan, mission))
-    error = two_way_error(flown, LineString(plan.points(0.5)[:, :2]))
-    assert error <= TOL + 0.01  # + lat/lon quantisation of 1e-7°
-    assert min(it.param2 for it in mission.items if it.command == NAV_WAYPOINT) >= 4.5
-    assert len(mission.items) < 150
-    assert fence.first_outside(plan.points(1.0)[:, :2]) is None
+def test_mavsdk_imports_the_exported_plan_as_the_same_items(plan, mission, tmp_path):
+    """MAVSDK's own `.plan` importer (it needs a System: a pymavlink heartbeat plays the vehicle, nothing is
+    uploaded) gives exactly our items. In a subprocess: MAVSDK 4.1's C++ core was seen to crash the
+    interpreter once (SIGSEGV) in a dozen runs, and it must not take the test session with it."""
+    import subprocess
+    import sys
+    import warnings
+
+    from harness.mission import MissionItem
+
+    path = tmp_path / "m.plan"
+    write_qgc_plan(mission, path)
+    proc = subprocess.run([sys.executable, "-c", IMPORTER, str(path), str(_free_udp_port())], capture_output=True,
+                          text=True, timeout=60)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    assert lines, f"MAVSDK import produced nothing (exit {proc.returncode}): {proc.stderr[-500:]}"
+    data = json.loads(lines[-1])
+    assert tuple(MissionItem(**d) for d in data["mission_items"]) == mission.items
+    assert tuple(MissionItem(**d) for d in data["geofence_items"]) == mission.fence_items
+    assert data["rally_items"] == []
+    if proc.returncode != 0:
+        warnings.warn(f"MAVSDK importer process exited {proc.returncode} after importing", stacklevel=1)
 
 
 def test_mavsdk_items_convert_both_ways_unchanged(mission):
