@@ -23,6 +23,7 @@ from harness.mission.build import Mission
 from harness.mission.fence import Fence
 from harness.mission.items import MissionItem
 from planner.errors import InputError
+from planner.geodesy import GeodeticOrigin
 from planner.plan import CoveragePlan
 
 if TYPE_CHECKING:
@@ -38,7 +39,7 @@ class Track:
 
     t_s: np.ndarray
     enu_m: np.ndarray
-    """(n, 3), about the scenario origin; z is height above the origin's ground."""
+    """(n, 3), about the plan's origin; z is height above the origin's ground (flat ground)."""
     vel_ned_m_s: np.ndarray
     """(n, 3)."""
     quat_wxyz: np.ndarray
@@ -58,18 +59,20 @@ class Track:
         return len(self.t_s)
 
     @classmethod
-    def from_messages(cls, msgs: list[dict[str, Any]]) -> Track:
+    def from_messages(cls, msgs: list[dict[str, Any]], origin: GeodeticOrigin) -> Track:
+        """Arrays from /sim/truth messages; positions recomputed from lat/lon/alt about the plan's origin,
+        since the simulator's own ENU is about its home, which need not be the origin."""
         def arr(key: str, width: int | None = None) -> np.ndarray:
             a = np.array([m[key] for m in msgs], dtype=float)
             return a.reshape(0, width) if width and not len(msgs) else a
 
-        return cls(arr("time_s"), arr("enu_m", 3), arr("vel_ned_m_s", 3), arr("quat_wxyz", 4),
-                   *(arr(k) for k in _TRACK_KEYS))
+        enu = origin.to_enu(arr("lat_deg"), arr("lon_deg"), arr("alt_amsl_m")).reshape(-1, 3)
+        return cls(arr("time_s"), enu, arr("vel_ned_m_s", 3), arr("quat_wxyz", 4), *(arr(k) for k in _TRACK_KEYS))
 
     @classmethod
-    def from_truth(cls, samples: list[TruthSample]) -> Track:
+    def from_truth(cls, samples: list[TruthSample], origin: GeodeticOrigin) -> Track:
         """The same arrays straight from the simulator's samples (live use, tests), without a log."""
-        return cls.from_messages([truth_message(s) for s in samples])
+        return cls.from_messages([truth_message(s) for s in samples], origin)
 
 
 @dataclass
@@ -82,9 +85,19 @@ class FlightLog:
     """Log time of every message in file order."""
     truncated: bool
     truth: Track = field(init=False)
+    """ENU about the plan's origin (or, in a log without a plan, about the first sample's ground point)."""
 
     def __post_init__(self) -> None:
-        self.truth = Track.from_messages(self.messages.get("/sim/truth", []))
+        msgs = self.messages.get("/sim/truth", [])
+        plan = self.plan
+        if plan is not None:
+            origin = plan.origin
+        elif msgs:
+            first = msgs[0]
+            origin = GeodeticOrigin(first["lat_deg"], first["lon_deg"], first["alt_amsl_m"] - first["alt_agl_m"])
+        else:
+            origin = GeodeticOrigin(0.0, 0.0)
+        self.truth = Track.from_messages(msgs, origin)
 
     def count(self, topic: str) -> int:
         return len(self.messages.get(topic, []))

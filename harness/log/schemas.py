@@ -48,13 +48,14 @@ LOG = _obj("foxglove.Log", {
 TRUTH = _obj("coverage_harness.Truth", {
     "timestamp": _TIME, "time_s": _NUM,
     "lat_deg": _NUM, "lon_deg": _NUM, "alt_amsl_m": _NUM, "alt_agl_m": _NUM,
-    "enu_m": _VEC3, "vel_ned_m_s": _VEC3,
+    "enu_home_m": {**_VEC3, "description": "ENU about the simulator's home (not necessarily the plan origin)"},
+    "vel_ned_m_s": _VEC3,
     "quat_wxyz": {"type": "array", "items": _NUM, "minItems": 4, "maxItems": 4,
                   "description": "rotation body FRD → NED, scalar first"},
     "roll_rad": _NUM, "pitch_rad": _NUM, "heading_rad": {"type": "number", "description": "0 north, clockwise"},
     "airspeed_m_s": _NUM, "ground_speed_m_s": _NUM, "throttle": _NUM,
     "electrical_power_w": _NUM, "energy_used_j": _NUM, "wind_ned_m_s": _VEC3, "on_ground": {"type": "boolean"},
-}, "Simulator ground truth at the exchange rate; ENU about the scenario origin")
+}, "Simulator ground truth at the exchange rate")
 
 TELEMETRY = _obj("coverage_harness.Telemetry", {
     "timestamp": _TIME,

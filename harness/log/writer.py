@@ -53,8 +53,8 @@ CHANNELS: dict[str, dict[str, Any]] = {
     "/events": schemas.LOG,
     "/score": schemas.SCORE,
 }
-POSE_FRAME = "enu"
-"""/sim/pose frame: ENU about the scenario origin, body axes FLU (Foxglove's and ROS's convention)."""
+POSE_FRAME = "home_enu"
+"""/sim/pose frame: ENU about the simulator's home, body axes FLU (Foxglove's and ROS's convention)."""
 
 LEVELS = {"debug": 1, "info": 2, "warning": 3, "error": 4, "fatal": 5}
 _NED_TO_ENU = Rotation.from_matrix([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -116,7 +116,8 @@ def truth_message(sample: TruthSample) -> dict[str, Any]:
     return {
         "timestamp": stamp(t), "time_s": s.time_s,
         "lat_deg": s.lat_deg, "lon_deg": s.lon_deg, "alt_amsl_m": s.alt_amsl_m, "alt_agl_m": s.alt_agl_m,
-        "enu_m": [float(v) for v in sample.enu_m], "vel_ned_m_s": list(s.vel_ned_mps), "quat_wxyz": list(s.quat_wxyz),
+        "enu_home_m": [float(v) for v in sample.enu_m], "vel_ned_m_s": list(s.vel_ned_mps),
+        "quat_wxyz": list(s.quat_wxyz),
         "roll_rad": s.roll_rad, "pitch_rad": s.pitch_rad, "heading_rad": s.heading_rad,
         "airspeed_m_s": s.airspeed_tas_mps, "ground_speed_m_s": s.ground_speed_mps, "throttle": s.throttle,
         "electrical_power_w": s.electrical_power_w, "energy_used_j": s.energy_used_j,
@@ -193,7 +194,7 @@ class FlightLogWriter:
         qx, qy, qz, qw = quat_frd_ned_to_flu_enu(s.quat_wxyz)
         self.write("/sim/pose", t, {
             "timestamp": stamp(t), "frame_id": POSE_FRAME,
-            "pose": {"position": dict(zip("xyz", message["enu_m"], strict=True)),
+            "pose": {"position": dict(zip("xyz", message["enu_home_m"], strict=True)),
                      "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}},
         })
         self.write_wind(s.time_s, s.wind_ned_mps)

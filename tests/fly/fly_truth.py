@@ -13,8 +13,10 @@ from planner.geodesy import GeodeticOrigin
 
 
 def truth_samples(origin: GeodeticOrigin, t_s: np.ndarray, enu_m: np.ndarray, roll_rad: np.ndarray | float = 0.0,
-                  power_w: float = 60.0) -> list[TruthSample]:
-    """Samples at the given times and ENU positions, heading along the track, wings level unless `roll_rad`."""
+                  power_w: float = 60.0, home_enu_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+                  ) -> list[TruthSample]:
+    """Samples at the given times and ENU positions (about `origin`), heading along the track, wings level
+    unless `roll_rad`; the samples' own `enu_m` is about a simulator home at `home_enu_m`, as in the sim."""
     t_s = np.asarray(t_s, dtype=float)
     enu_m = np.asarray(enu_m, dtype=float)
     roll = np.broadcast_to(np.asarray(roll_rad, dtype=float), t_s.shape)
@@ -35,6 +37,6 @@ def truth_samples(origin: GeodeticOrigin, t_s: np.ndarray, enu_m: np.ndarray, ro
             air_density_kgpm3=1.2, wind_ned_mps=(0.0, -5.0, 0.0), electrical_power_w=power_w,
             energy_used_j=power_w * float(t), throttle=0.5, on_ground=False,
         )
-        out.append(TruthSample(state, (float(enu_m[i, 0]), float(enu_m[i, 1]), float(enu_m[i, 2])),
+        out.append(TruthSample(state, tuple(float(v) for v in enu_m[i] - np.asarray(home_enu_m)),
                                SurfaceCommands(0.0, 0.0, 0.0, 0.5, True)))
     return out

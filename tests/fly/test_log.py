@@ -110,6 +110,19 @@ def test_truth_track_arrays_are_typed_and_shaped(flight_log):
     assert np.allclose(tr.heading_rad, math.pi / 2)
 
 
+def test_truth_positions_are_about_the_plan_origin_even_when_the_simulator_home_is_elsewhere(tmp_path):
+    plan = two_strip_plan()
+    t, enu = straight_track(duration_s=1.0)
+    path = tmp_path / "home.mcap"
+    with FlightLogWriter(path) as log:
+        log.write_plan(0.0, plan)
+        for s in truth_samples(plan.origin, t, enu, home_enu_m=(120.0, -80.0, 0.0)):
+            log.write_truth(s)
+    back = read_log(path)
+    assert np.allclose(back.truth.enu_m, enu, atol=1e-6)
+    assert back.messages["/sim/truth"][0]["enu_home_m"] == pytest.approx([-120.0, 80.0 + 37.5, 100.0])
+
+
 def test_a_finished_log_also_reads_through_mcap_summary(flight_log):
     *_, log = flight_log
     with open(log.path, "rb") as f:

@@ -37,7 +37,8 @@ def fly(plan, offset_m: float = 0.0, roll_rad: float = 0.0, lead_m: float = 0.0,
                                         np.full(len(back), plan.start.heading)]), p])
     xy = p[:, :2] + offset_m * np.column_stack([-np.sin(p[:, 2]), np.cos(p[:, 2])])
     t = np.r_[0.0, np.cumsum(np.hypot(*np.diff(xy, axis=0).T))] / SPEED
-    return Track.from_truth(truth_samples(plan.origin, t, np.column_stack([xy, np.full(len(xy), ALT)]), roll_rad))
+    return Track.from_truth(truth_samples(plan.origin, t, np.column_stack([xy, np.full(len(xy), ALT)]), roll_rad),
+                            plan.origin)
 
 
 def test_a_track_parallel_to_the_plan_at_10_m_scores_10_m_cross_track_error():
@@ -67,9 +68,9 @@ def test_flying_exactly_the_plan_wings_level_images_100_percent_and_completes():
     assert score.xte_segments_max_m < 1e-6 and score.xte_turns_max_m < 0.01
     assert score.coverage_ratio["overall"] >= 0.9999 and score.coverage_ratio["regions"]["field"] >= 0.9999
     assert score.heading_error_segments_rms_deg < 0.1
-    # scoring runs from capture, CAPTURE_M before the start pose, to END_M before the end
-    assert score.path_time_s == pytest.approx((plan.total_length_m + CAPTURE_M) / SPEED, abs=0.1)
-    assert score.distance_m == pytest.approx(plan.total_length_m + CAPTURE_M - END_M, abs=0.5)
+    # scoring runs from capture, CAPTURE_M before the start pose, to END_M before the end (track: 0.5 m steps)
+    assert score.path_time_s == pytest.approx((plan.total_length_m + CAPTURE_M - END_M) / SPEED, abs=0.05)
+    assert score.distance_m == pytest.approx(plan.total_length_m + CAPTURE_M - END_M, abs=0.6)  # ± one sample
     assert score.energy_wh == pytest.approx(60.0 * (plan.total_length_m + 100.0) / SPEED / 3600.0, rel=0.01)
 
 
