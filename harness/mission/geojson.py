@@ -1,4 +1,5 @@
-"""GeoJSON (RFC 7946, [lon, lat]) of a mission: regions, planned path, mission waypoints, fence."""
+"""GeoJSON (RFC 7946, [lon, lat]) of a mission: regions, planned path, mission waypoints (as points and as
+the straight-line path PX4 flies through them), fence."""
 
 from __future__ import annotations
 
@@ -36,6 +37,9 @@ def to_geojson(plan: CoveragePlan, mission: Mission | None = None, fence: Fence 
                                  "altitude_agl_m": plan.altitude_agl_m},
                   "geometry": {"type": "LineString", "coordinates": _lonlat(o, plan.points(PATH_SPACING_M))}})
     if mission is not None:
+        flown = [[it.lon_deg, it.lat_deg] for it in mission.items if it.has_position]
+        feats.append({"type": "Feature", "properties": {"kind": "mission_path", "items": len(mission.items)},
+                      "geometry": {"type": "LineString", "coordinates": flown}})
         roles = mission.roles or ("",) * len(mission.items)
         for it, role in zip(mission.items, roles, strict=True):
             if it.has_position:

@@ -186,6 +186,7 @@ def test_geojson_has_regions_path_waypoints_and_fence_in_lon_lat(plan, mission):
     g = to_geojson(plan, mission, fence)
     kinds = [f["properties"]["kind"] for f in g["features"]]
     assert kinds.count("region") == 1 and kinds.count("planned_path") == 1 and kinds.count("fence") == 1
+    assert kinds.count("mission_path") == 1
     assert kinds.count("waypoint") == sum(it.has_position for it in mission.items)
     lon, lat = g["features"][1]["geometry"]["coordinates"][0]
     assert abs(lat - plan.origin.lat_deg) < 0.05 and abs(lon - plan.origin.lon_deg) < 0.05
@@ -348,3 +349,18 @@ def test_the_fence_feeds_the_simulators_geofence_monitor(plan):
     assert not any(monitor.check_enu(0.0, x, y, plan.altitude_agl_m) for x, y, _ in path)
     far = fence.polygon_enu[:, 0].max() + 10.0
     assert [b.limit for b in monitor.check_enu(1.0, far, 0.0, plan.altitude_agl_m)] == ["polygon"]
+
+
+@pytest.mark.parametrize("name", ["scenario1", "scenario2"])
+def test_thesis_scenario_missions_keep_the_chord_tolerance_and_usable_acceptance_radii(name):
+    from planner.plan import plan_scenario
+    from planner.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    plan = plan_scenario(scenario, workers=1)
+    mission, fence = mission_for_scenario(scenario, plan)
+    error = two_way_error(LineString(path_polyline(plan, mission)), LineString(plan.points(0.5)[:, :2]))
+    assert error <= TOL + 0.01  # + lat/lon quantisation of 1e-7°
+    assert min(it.param2 for it in mission.items if it.command == NAV_WAYPOINT) >= 4.5
+    assert len(mission.items) < 150
+    assert fence.first_outside(plan.points(1.0)[:, :2]) is None
