@@ -156,6 +156,14 @@ class Mission:
     roles: tuple[str, ...] = field(default=(), compare=False)
     segment: tuple[int, ...] = field(default=(), compare=False)
 
+    def mavsdk_items(self) -> list:
+        """Mission items for `MissionRawAsync.upload_mission`."""
+        return [it.to_mavsdk() for it in self.items]
+
+    def mavsdk_fence_items(self) -> list:
+        """Fence items for `MissionRawAsync.upload_geofence` (the ceiling is PX4's GF_MAX_VER_DIST)."""
+        return [it.to_mavsdk() for it in self.fence_items]
+
     def positions_deg(self) -> np.ndarray:
         """(n, 3) lat, lon, relative alt of the mission items that have a position, in order."""
         return np.array([(it.lat_deg, it.lon_deg, it.z) for it in self.items if it.frame != FRAME_MISSION])

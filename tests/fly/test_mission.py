@@ -335,7 +335,11 @@ def test_mavsdk_imports_the_exported_plan_as_the_same_items(plan, mission, tmp_p
 
 
 def test_mavsdk_items_convert_both_ways_unchanged(mission):
-    assert tuple(type(it).from_mavsdk(it.to_mavsdk()) for it in mission.items) == mission.items
+    from harness.mission import MissionItem
+
+    assert tuple(MissionItem.from_mavsdk(it) for it in mission.mavsdk_items()) == mission.items
+    assert tuple(MissionItem.from_mavsdk(it) for it in mission.mavsdk_fence_items()) == mission.fence_items
+    assert type(mission.mavsdk_items()[0]).__module__.startswith("mavsdk.")
 
 
 def test_the_fence_feeds_the_simulators_geofence_monitor(plan):

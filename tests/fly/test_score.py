@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from fly_plans import crossing_plan, make_plan, two_strip_plan
 from fly_truth import truth_samples
+from shapely.geometry import LineString
 
 from harness.cli import main
 from harness.log import FlightLogWriter, read_log
@@ -227,3 +228,23 @@ def test_mission_finished_comes_from_the_last_item_reached_event():
     assert score_track(plan, track, events=events, last_item_seq=4).mission_finished is True
     assert score_track(plan, track, events=events[:-1], last_item_seq=4).mission_finished is False
     assert score_track(plan, track).mission_finished is None
+
+
+def test_flying_the_mission_waypoints_as_straight_lines_keeps_the_plan_within_the_chord_tolerance():
+    """Mission → track → score, without an autopilot: the aircraft flies exactly PX4's straight legs
+    through the waypoints; the score against the Dubins plan then sees the conversion's own error."""
+    plan = two_strip_plan()
+    mission = build_mission(plan, Home(plan.end.x, plan.end.y, plan.end.heading))
+    enu = mission.positions_enu(plan.origin)[:, :2]
+    roles = [r for r, it in zip(mission.roles, mission.items, strict=True) if it.has_position]
+    legs = enu[roles.index("start_lead_in"):roles.index("end") + 1]
+    line = LineString(legs)
+    xy = np.array([line.interpolate(d).coords[0] for d in np.arange(0.0, line.length, 0.5)])
+    t = np.arange(len(xy)) * 0.5 / SPEED
+    track = Track.from_truth(truth_samples(plan.origin, t, np.column_stack([xy, np.full(len(xy), ALT)])),
+                             plan.origin)
+    score = score_track(plan, track)
+    assert score.completed
+    assert score.xte_segments_max_m < 0.05  # segments are flown on their own lines
+    assert score.xte_turns_max_m <= 2.0 + 0.05  # the chord tolerance
+    assert score.coverage_ratio["overall"] >= 0.9999
