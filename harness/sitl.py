@@ -33,8 +33,6 @@ class SitlOptions:
     home: tuple[float, float, float] = THESIS_HOME
     """lat_deg, lon_deg, alt_amsl_m of the launch point."""
     heading_deg: float = 68.0
-    enu_origin: tuple[float, float, float] | None = None
-    """lat, lon, alt AMSL of the ENU frame of the simulator's truth and fence (a scenario's origin)."""
     wind: WindSettings = field(default_factory=WindSettings)
     seed: int = 0
     fence: FenceSpec | None = None
@@ -65,8 +63,8 @@ class Sitl:
         lat, lon, alt = options.home
         self.simulator = Simulator(SimConfig(
             instance=options.instance, home_lat_deg=lat, home_lon_deg=lon, home_alt_amsl_m=alt,
-            heading_deg=options.heading_deg, enu_origin=options.enu_origin, wind=options.wind, seed=options.seed,
-            fence=options.fence, speed_factor=options.speed_factor,
+            heading_deg=options.heading_deg, wind=options.wind, seed=options.seed, fence=options.fence,
+            speed_factor=options.speed_factor,
             exchange_rate_hz=options.exchange_rate_hz or EXCHANGE_RATE_HZ[options.autopilot],
             start_alt_agl_m=options.air_start_agl_m, start_airspeed_mps=15.0 if options.air_start_agl_m else 0.0,
         ))

@@ -66,8 +66,6 @@ class SimConfig:
     home_lat_deg: float = THESIS_HOME[0]
     home_lon_deg: float = THESIS_HOME[1]
     home_alt_amsl_m: float = THESIS_HOME[2]
-    enu_origin: tuple[float, float, float] | None = None
-    """lat, lon, alt AMSL of the ENU frame of truth and fence (a scenario's origin); None: home."""
     heading_deg: float = 68.0
     wind: WindSettings = field(default_factory=WindSettings)
     seed: int = 0
@@ -100,10 +98,6 @@ class SimConfig:
         return BASE_PORT + self.instance
 
     @property
-    def origin(self) -> tuple[float, float, float]:
-        return self.enu_origin or (self.home_lat_deg, self.home_lon_deg, self.home_alt_amsl_m)
-
-    @property
     def substeps(self) -> int:
         return round(1.0 / FDM_DT_S) // self.exchange_rate_hz
 
@@ -114,7 +108,7 @@ class TruthSample:
 
     state: FdmState
     enu_m: tuple[float, float, float]
-    """Position about the configured ENU origin (x east, y north, z up); home unless set."""
+    """Position about home (x east, y north, z up)."""
     commands: SurfaceCommands
 
 
@@ -142,7 +136,8 @@ class Simulator:
         self.sensors = SensorModel(config.seed, config.home_lat_deg, config.home_lon_deg,
                                    config.home_alt_amsl_m, config.noise)
         self.fence = (GeofenceMonitor.from_latlon(config.fence.vertices_deg, config.fence.max_alt_m,
-                                                  *config.origin)
+                                                  config.home_lat_deg, config.home_lon_deg,
+                                                  config.home_alt_amsl_m)
                       if config.fence else None)
         self.events: list[SimEvent] = []
         self.error: Exception | None = None
@@ -352,7 +347,8 @@ class Simulator:
         self.fdm.step(c.substeps)
         self.wind.update(self.fdm, self.fdm.time_s)
         state = self.fdm.state()
-        e, n, u = pymap3d.geodetic2enu(state.lat_deg, state.lon_deg, state.alt_amsl_m, *c.origin)
+        e, n, u = pymap3d.geodetic2enu(state.lat_deg, state.lon_deg, state.alt_amsl_m,
+                                       c.home_lat_deg, c.home_lon_deg, c.home_alt_amsl_m)
         enu = (float(e), float(n), float(u))
         if self.fence is not None:
             for b in self.fence.check_enu(state.time_s, *enu):

@@ -1,0 +1,66 @@
+"""`harness fly SCENARIO`: plan it, fly it in SITL against the JSBSim Maja with wind and a geofence,
+log to MCAP and print the score against the planned path."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+from harness.commands.plan import add_planning_arguments, plan_from_args, print_plan
+from harness.commands.score import print_score
+from harness.commands.sitl import add_wind_arguments, wind_from_args
+from harness.fly import Flight, FlightStatus, check_wind
+from harness.mission import mission_for_scenario
+from harness.sitl import MAJA_PARAMS
+from planner.errors import InputError
+
+DEFAULT_OUT = Path(__file__).resolve().parent.parent.parent / "flightlogs"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("fly", help="plan a scenario and fly it in SITL with wind and a geofence; log and score",
+                       description=__doc__)
+    p.add_argument("scenario", help="a scenario name in missions/ (e.g. scenario3) or a path to a scenario JSON")
+    add_wind_arguments(p)
+    p.add_argument("--autopilot", choices=("embedded",), default="embedded",
+                   help="the autopilot flying the mission (the real-PX4 backend is separate work)")
+    p.add_argument("--instance", type=int, default=0, help="SITL instance: ports 4560+N, 14540+N (default 0)")
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
+                   help="where the .mcap, .score.json and .png go (default flightlogs/)")
+    add_planning_arguments(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from harness.autopilot.params import parse_param_file
+
+    console = Console()
+    err = Console(stderr=True)
+    wind = wind_from_args(args)
+    scenario, plan = plan_from_args(args, err)
+    print_plan(console, scenario, plan)
+    params = {name: value for name, (value, _) in parse_param_file(MAJA_PARAMS).items()}
+    for warning in check_wind(wind, plan, params):
+        err.print(f"[yellow]warning:[/] {warning}")
+    mission, fence = mission_for_scenario(scenario, plan)
+    columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"), TimeElapsedColumn())
+    with Progress(*columns, console=err, transient=True) as bar:
+        task = bar.add_task(f"flying {scenario.name}", total=len(mission.items), info="starting SITL")
+
+        def status(s: FlightStatus) -> None:
+            xte = "—" if s.xte_m is None else f"{s.xte_m:+.1f} m"
+            bar.update(task, completed=s.item, info=f"sim {s.sim_time_s:6.0f} s | item {s.item}/{s.items} | "
+                                                   f"XTE {xte} | {s.mode}")
+
+        flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, args.instance, args.autopilot,
+                        status=status)
+        result = flight.run()
+    if result.score is not None:
+        print_score(console, scenario.name, result.score)
+    console.print(f"log: {result.log_path} (score and plot beside it)")
+    if not result.completed:
+        raise InputError(f"flight not completed: {result.reason}; the log is kept at {result.log_path}")
+    return 0

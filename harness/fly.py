@@ -1,0 +1,261 @@
+"""`harness fly`'s orchestrator: plan → mission → SITL flight → MCAP → score, the thesis's
+computed-vs-flown comparison automated.
+
+It starts the SITL instance (simulator thread + autopilot process), logs the simulator's truth and
+events to MCAP as they happen, flies the mission through unmodified MAVSDK exactly as a ground
+station would (upload mission and fence, arm, start), waits on simulation time for the mission to end,
+stops everything and scores the flown track. Whatever happens, the log is closed and readable.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import datetime as dt
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from harness.gcs import ground_station, route_mavsdk_logs, wait_armable
+from harness.log import FlightLogWriter
+from harness.log.writer import Telemetry
+from harness.mission import Fence, Mission, fence_items, home_from_scenario
+from harness.score import Score, score_track
+from harness.score.match import ProgressMatcher
+from harness.sim.server import FenceSpec, TruthSample
+from harness.sim.wind import WindSettings
+from harness.sitl import Sitl, SitlOptions
+from planner.errors import InputError
+from planner.plan import CoveragePlan
+from planner.scenario import Scenario
+
+GRAVITY_M_S2 = 9.80665
+GROUND_SPEED_MARGIN_M_S = 3.0
+"""The aircraft must still make this much ground speed flying straight into the wind at trim airspeed."""
+
+
+@dataclass(frozen=True)
+class FlightStatus:
+    """What the progress bar shows."""
+
+    sim_time_s: float
+    item: int
+    items: int
+    xte_m: float | None
+    mode: str
+
+
+@dataclass
+class FlightResult:
+    log_path: Path
+    score: Score | None
+    completed: bool
+    reason: str
+    wall_time_s: float
+    warnings: list[str] = field(default_factory=list)
+
+
+def check_wind(wind: WindSettings, plan: CoveragePlan, params: dict[str, float]) -> list[str]:
+    """Refuse wind the Maja cannot fly in; warn where the planned turns cannot be held.
+
+    Refused: a steady wind that leaves less than `GROUND_SPEED_MARGIN_M_S` of ground speed upwind at
+    FW_AIRSPD_TRIM. Warned: downwind, a turn at ground speed V + W with the bank limit FW_R_LIM has radius
+    (V + W)² / (g·tan φ); above the plan's radius the autopilot cannot hold the Dubins arcs.
+    """
+    trim = params["FW_AIRSPD_TRIM"]
+    limit = trim - GROUND_SPEED_MARGIN_M_S
+    if wind.speed_mps >= limit:
+        raise InputError(f"wind {wind.speed_mps:g} m/s is beyond what the Maja can fly: at its trim airspeed "
+                         f"FW_AIRSPD_TRIM = {trim:g} m/s it needs wind below {limit:g} m/s to keep "
+                         f"{GROUND_SPEED_MARGIN_M_S:g} m/s of ground speed upwind")
+    warnings = []
+    bank = math.radians(params["FW_R_LIM"])
+    radius = (trim + wind.speed_mps) ** 2 / (GRAVITY_M_S2 * math.tan(bank))
+    if radius > plan.turn_radius_m:
+        warnings.append(f"downwind the tightest turn at FW_R_LIM = {params['FW_R_LIM']:g}° is {radius:.0f} m, "
+                        f"wider than the planned {plan.turn_radius_m:g} m: expect the turns to be flown wide")
+    return warnings
+
+
+def _level(mavsdk_level: str) -> str:
+    return {"warn": "warning", "err": "error"}.get(mavsdk_level, mavsdk_level)
+
+
+def log_name(scenario: str, now: dt.datetime | None = None) -> str:
+    now = now or dt.datetime.now(dt.UTC)
+    return f"{scenario}-{now.strftime('%Y%m%dT%H%M%SZ')}"
+
+
+class Flight:
+    """One flight of a mission in SITL, logged and scored."""
+
+    def __init__(self, scenario: Scenario, plan: CoveragePlan, mission: Mission, fence: Fence, wind: WindSettings,
+                 seed: int, out_dir: Path, instance: int = 0, autopilot: str = "embedded",
+                 sim_timeout_s: float | None = None, status: Callable[[FlightStatus], None] | None = None):
+        self.scenario, self.plan, self.mission, self.fence = scenario, plan, mission, fence
+        self.wind, self.seed, self.instance, self.autopilot = wind, seed, instance, autopilot
+        self.out_dir = out_dir
+        self.sim_timeout_s = sim_timeout_s or 3.0 * plan.flight_time_s + 600.0
+        self.status = status
+        self.samples: list[TruthSample] = []
+        self.events: list[dict] = []
+        self._latest: TruthSample | None = None
+        self._lock = threading.Lock()
+        self.autopilot_pid: int | None = None
+
+    def run(self) -> FlightResult:
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        stem = self.out_dir / log_name(self.scenario.name)
+        log_path = stem.with_suffix(".mcap")
+        origin = self.plan.origin
+        home = home_from_scenario(self.scenario)
+        lat, lon, _ = origin.to_geodetic(home.x, home.y)
+        options = SitlOptions(
+            instance=self.instance, home=(float(lat), float(lon), origin.alt_amsl_m),
+            heading_deg=math.degrees(math.pi / 2 - home.heading) % 360.0,
+            wind=self.wind, seed=self.seed,
+            fence=FenceSpec(self.fence.vertices_deg(origin), self.fence.max_altitude_m), autopilot=self.autopilot,
+            console_log=stem.with_suffix(".autopilot.log"),
+        )
+        wall0 = time.monotonic()
+        reason, completed = "not started", False
+        with FlightLogWriter(log_path) as writer:
+            writer.write_plan(0.0, self.plan, self.mission, self.fence)
+            writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": self.wind.speed_mps, "from_deg": self.wind.from_deg,
+                                                     "turbulence": self.wind.turbulence, "seed": self.seed})
+            try:
+                with Sitl(options) as sitl:
+                    self.autopilot_pid = sitl.process.pid if sitl.process else None
+                    sitl.simulator.subscribe(lambda s: self._on_truth(writer, s))
+                    completed, reason = asyncio.run(self._fly(sitl, writer))
+                    self._drain_sim_events(sitl, writer)
+            except (RuntimeError, OSError) as exc:
+                reason = f"SITL failed: {exc}"
+                self._event(writer, "error", reason, "error")
+            except KeyboardInterrupt:
+                reason = "interrupted"
+                self._event(writer, "error", "interrupted by the user", "error")
+                raise
+            finally:
+                wall = time.monotonic() - wall0
+                score = self._score(writer, stem, wall) if len(self.samples) > 1 else None
+        return FlightResult(log_path, score, completed, reason, wall)
+
+    def _on_truth(self, writer: FlightLogWriter, sample: TruthSample) -> None:
+        writer.write_truth(sample)
+        with self._lock:
+            self.samples.append(sample)
+            self._latest = sample
+
+    def _event(self, writer: FlightLogWriter, kind: str, message: str, level: str = "info", **data) -> None:
+        t = self._latest.state.time_s if self._latest else 0.0
+        writer.write_event(t, kind, message, level, **data)
+        self.events.append({"name": kind, "message": message, "data": data, "t": t})
+
+    def _drain_sim_events(self, sitl: Sitl, writer: FlightLogWriter) -> None:
+        seen = getattr(self, "_sim_events_seen", 0)
+        for ev in sitl.simulator.events[seen:]:
+            if ev.kind in ("fence_breach", "timeout", "error"):
+                self._event(writer, ev.kind, ev.message, "warning" if ev.kind == "fence_breach" else "error")
+        self._sim_events_seen = len(sitl.simulator.events)
+
+    def _sim_time(self) -> float:
+        return self._latest.state.time_s if self._latest else 0.0
+
+    async def _fly(self, sitl: Sitl, writer: FlightLogWriter) -> tuple[bool, str]:
+        from mavsdk.asyncio.plugins.action.action import ActionAsync
+        from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
+        from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+
+        route_mavsdk_logs(lambda level, message: self._event(writer, "gcs", message, _level(level)))
+        try:
+            async with ground_station(sitl.options.mavsdk_address) as system:
+                await wait_armable(system, self._sim_time, sitl.autopilot_alive)
+                mission_raw = MissionRawAsync(system)
+                await mission_raw.upload_geofence([i.to_mavsdk() for i in fence_items(self.fence, self.plan.origin)])
+                await mission_raw.upload_mission([i.to_mavsdk() for i in self.mission.items])
+                await ActionAsync(system).arm()
+                self._event(writer, "armed", "armed through MAVSDK")
+                await mission_raw.start_mission()
+                return await self._watch(sitl, writer, TelemetryAsync(system), mission_raw)
+        except RuntimeError as exc:
+            self._event(writer, "error", str(exc), "error")
+            return False, str(exc)
+
+    async def _watch(self, sitl: Sitl, writer: FlightLogWriter, telemetry, mission_raw) -> tuple[bool, str]:
+        last_item = len(self.mission.items) - 1
+        state = {"mode": "", "current": 0, "reached": set()}
+
+        async def modes() -> None:
+            async for mode in telemetry.subscribe_flight_mode():
+                if mode.name != state["mode"]:
+                    state["mode"] = mode.name
+                    self._event(writer, "mode", f"flight mode {mode.name}", mode=mode.name)
+
+        async def progress() -> None:
+            async for p in mission_raw.subscribe_mission_progress():
+                if p.current > state["current"]:
+                    for seq in range(state["current"], min(p.current, p.total)):
+                        if seq not in state["reached"]:
+                            state["reached"].add(seq)
+                            self._event(writer, "item_reached", f"mission item {seq} reached", seq=seq)
+                    state["current"] = p.current
+
+        async def positions() -> None:
+            async for pos in telemetry.subscribe_position():
+                writer.write_telemetry(self._sim_time(), Telemetry(
+                    lat_deg=pos.latitude_deg, lon_deg=pos.longitude_deg, rel_alt_m=pos.relative_altitude_m,
+                    abs_alt_m=pos.absolute_altitude_m, flight_mode=state["mode"] or None,
+                    mission_current=state["current"], mission_total=len(self.mission.items)))
+
+        tasks = [asyncio.ensure_future(f()) for f in (modes, progress, positions)]
+        matcher = ProgressMatcher.for_plan(self.plan)
+        deadline = self._sim_time() + self.sim_timeout_s
+        try:
+            while True:
+                await asyncio.sleep(0.1)
+                self._drain_sim_events(sitl, writer)
+                xte = None
+                if self._latest is not None:
+                    s = self._latest.state
+                    x, y, z = self.plan.origin.to_enu(s.lat_deg, s.lon_deg, s.alt_amsl_m)
+                    match = matcher.update(x, y, z / self.plan.altitude_agl_m)
+                    xte = match.xte_m if match else None
+                if self.status:
+                    self.status(FlightStatus(self._sim_time(), state["current"], len(self.mission.items), xte,
+                                             state["mode"]))
+                if await mission_raw.is_mission_finished() or last_item in state["reached"]:
+                    if last_item not in state["reached"]:
+                        state["reached"].add(last_item)
+                        self._event(writer, "item_reached", f"mission item {last_item} reached", seq=last_item)
+                    self._event(writer, "mission_finished", "the autopilot reported the last mission item")
+                    return True, "mission finished"
+                if not sitl.autopilot_alive():
+                    message = f"the autopilot process died at t = {self._sim_time():.1f} s of sim time"
+                    self._event(writer, "error", message, "error")
+                    return False, message
+                if sitl.simulator.error:
+                    message = f"the simulator stopped: {sitl.simulator.error}"
+                    self._event(writer, "error", message, "error")
+                    return False, message
+                if self._sim_time() > deadline:
+                    message = f"the mission did not finish within {self.sim_timeout_s:.0f} s of sim time"
+                    self._event(writer, "timeout", message, "error")
+                    return False, message
+        finally:
+            for task in tasks:
+                task.cancel()
+
+    def _score(self, writer: FlightLogWriter, stem: Path, wall_time_s: float) -> Score:
+        from harness.log import Track
+        from harness.score.plot import plot_flight
+
+        with self._lock:
+            track = Track.from_truth(self.samples, self.plan.origin)
+        score = score_track(self.plan, track, self.fence, wall_time_s, self.events, len(self.mission.items) - 1)
+        writer.write_score(track.t_s[-1], score.to_dict())
+        score.save(stem.with_suffix(".score.json"))
+        plot_flight(self.plan, track, score, stem.with_suffix(".png"))
+        return score

@@ -1,0 +1,151 @@
+"""`harness fly` flight-test cards: plan → MAVSDK mission → SITL (JSBSim Maja, embedded autopilot) →
+MCAP → score, end to end with real components; and what must happen on bad input or faults."""
+
+import json
+import math
+import os
+import signal
+import threading
+
+import pytest
+
+from harness.cli import main
+from harness.fly import Flight, check_wind
+from harness.log import read_log
+from harness.mission import mission_for_scenario
+from harness.sim.wind import WindSettings
+from planner.errors import InputError
+from planner.plan import plan_scenario
+from planner.scenario import load_scenario
+from tests.autopilot.sitl import free_instance
+
+MAJA = {"FW_AIRSPD_TRIM": 15.0, "FW_R_LIM": 30.0}
+
+
+def fly(name: str, tmp_path, wind_mps: float = 0.0, **kwargs):
+    scenario = load_scenario(name)
+    plan = plan_scenario(scenario)
+    mission, fence = mission_for_scenario(scenario, plan)
+    wind = WindSettings(wind_mps, 270.0, seed=1)
+    flight = Flight(scenario, plan, mission, fence, wind, 1, tmp_path, free_instance(), **kwargs)
+    return flight, flight.run()
+
+
+@pytest.fixture(scope="module")
+def scenario1_calm(tmp_path_factory):
+    return fly("scenario1", tmp_path_factory.mktemp("s1"))
+
+
+@pytest.fixture(scope="module")
+def scenario3_wind5(tmp_path_factory):
+    return fly("scenario3", tmp_path_factory.mktemp("s3"), wind_mps=5.0)
+
+
+def test_card_scenario1_in_calm_air_completes_and_images_the_field(scenario1_calm):
+    _, result = scenario1_calm
+    s = result.score
+    assert result.completed, result.reason
+    assert s.mission_finished and s.fence_breaches == 0
+    assert s.coverage_ratio["overall"] >= 0.995
+    assert s.xte_segments_rms_m <= 3.0 and s.xte_segments_p95_m <= 7.0
+    assert s.bank_max_deg <= 32.0 and abs(s.airspeed_mean_m_s - 15.0) < 1.0
+    assert s.altitude_error_rms_m < 2.0
+
+
+def test_card_scenario3_with_5_mps_wind_completes_and_images_every_field(scenario3_wind5):
+    _, result = scenario3_wind5
+    s = result.score
+    assert result.completed, result.reason
+    assert s.fence_breaches == 0
+    assert min(s.coverage_ratio["regions"].values()) >= 0.995
+    assert s.xte_segments_rms_m <= 3.5 and s.xte_segments_p95_m <= 8.0
+    assert s.real_time_factor > 10.0
+
+
+def test_the_log_reads_back_with_every_channel_and_monotonic_sim_time(scenario3_wind5):
+    _, result = scenario3_wind5
+    log = read_log(result.log_path)
+    for topic in ("/sim/truth", "/sim/location", "/sim/pose", "/sim/wind", "/gcs/telemetry", "/plan/coverage_plan",
+                  "/plan/path", "/plan/mission", "/plan/fence", "/events", "/score"):
+        assert log.count(topic) > 0, topic
+    assert log.channels["/sim/location"] == "foxglove.LocationFix"
+    assert log.channels["/sim/pose"] == "foxglove.PoseInFrame"
+    times = log.log_times_ns
+    assert (times[1:] >= times[:-1]).all()
+    duration = (times.max() - times.min()) / 1e9
+    assert log.count("/sim/truth") == pytest.approx(duration * 25, rel=0.02)
+    assert {e["name"] for e in log.events} >= {"armed", "mode", "item_reached", "mission_finished"}
+    assert log.score["xte_segments_rms_m"] == pytest.approx(result.score.xte_segments_rms_m)
+
+
+def test_the_flown_mission_is_the_exported_qgc_plan(scenario3_wind5, tmp_path):
+    _, result = scenario3_wind5
+    out = tmp_path / "scenario3.plan"
+    assert main(["export", "scenario3", "--format", "qgc", "--out", str(out)]) == 0
+    from harness.mission import read_qgc_plan
+
+    exported = read_qgc_plan(out)
+    flown = read_log(result.log_path).mission
+    assert [(i.command, i.x, i.y, i.z, i.param1) for i in exported.items] == \
+           [(i.command, i.x, i.y, i.z, i.param1) for i in flown.items]
+
+
+def test_score_json_beside_the_log_has_the_agreed_keys(scenario3_wind5):
+    _, result = scenario3_wind5
+    data = json.loads(result.log_path.with_suffix(".score.json").read_text())
+    for key in ("completed", "xte_segments_rms_m", "xte_segments_p95_m", "xte_segments_max_m", "xte_turns_rms_m",
+                "coverage_ratio", "flight_time_s", "energy_wh", "fence_breaches", "wall_time_s", "real_time_factor"):
+        assert key in data
+    assert result.log_path.with_suffix(".png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_wind_the_maja_cannot_fly_is_refused_before_flying():
+    plan = plan_scenario(load_scenario("scenario1"))
+    with pytest.raises(InputError, match="beyond what the Maja can fly"):
+        check_wind(WindSettings(12.0, 0.0), plan, MAJA)
+    assert check_wind(WindSettings(5.0, 0.0), plan, MAJA) == []
+    assert "wider than the planned" in check_wind(WindSettings(8.0, 0.0), plan, MAJA)[0]
+
+
+@pytest.mark.parametrize(("argv", "fragment"), [
+    (["fly", "nowhere"], "unknown scenario"),
+    (["fly", "scenario1", "--wind", "14"], "beyond what the Maja can fly"),
+    (["fly", "scenario1", "--turn-radius", "-1"], "--turn-radius must be a positive"),
+])
+def test_bad_input_is_one_line_and_exit_2_before_any_flight(capsys, argv, fragment):
+    assert main(argv) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and fragment in err[0]
+
+
+def test_a_fence_that_does_not_contain_the_plan_is_refused_with_the_offending_point(tmp_path, capsys):
+    data = json.loads(json.dumps(load_scenario("scenario1").raw))
+    data["fence"] = {"enu_m": [[0, 0], [300, 0], [300, 300], [0, 300]], "max_altitude_m": 150.0}
+    path = tmp_path / "fenced.json"
+    path.write_text(json.dumps(data))
+    assert main(["fly", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "outside" in err and "E" in err
+
+
+def test_the_autopilot_dying_mid_flight_is_reported_and_the_log_is_kept(tmp_path):
+    scenario = load_scenario("scenario1")
+    plan = plan_scenario(scenario)
+    mission, fence = mission_for_scenario(scenario, plan)
+    killed = threading.Event()
+
+    def kill_once_airborne(status):
+        if status.item >= 3 and not killed.is_set():
+            killed.set()
+            os.kill(flight_ref[0].autopilot_pid, signal.SIGKILL)
+
+    flight = Flight(scenario, plan, mission, fence, WindSettings(), 1, tmp_path, free_instance(),
+                    status=kill_once_airborne)
+    flight_ref = [flight]
+    result = flight.run()
+    assert killed.is_set()
+    assert not result.completed and "autopilot process died" in result.reason
+    log = read_log(result.log_path)
+    assert log.count("/sim/truth") > 100
+    assert any(e["name"] == "error" and "died" in e["message"] for e in log.events)
+    assert math.isfinite(result.score.flight_time_s)
