@@ -221,7 +221,8 @@ class Flight:
                 if self._latest is not None:
                     s = self._latest.state
                     x, y, z = self.plan.origin.to_enu(s.lat_deg, s.lon_deg, s.alt_amsl_m)
-                    match = matcher.update(x, y, z / self.plan.altitude_agl_m)
+                    course = math.atan2(s.vel_ned_mps[0], s.vel_ned_mps[1])
+                    match = matcher.update(x, y, z / self.plan.altitude_agl_m, course)
                     xte = match.xte_m if match else None
                 if self.status:
                     self.status(FlightStatus(self._sim_time(), state["current"], len(self.mission.items), xte,

@@ -28,7 +28,12 @@ after its start is still caught) and at CAPTURE_ALTITUDE_RATIO of the plan altit
 crossing the path's beginning low is not the path). Before that the aircraft takes off and climbs, which
 the plan omits."""
 CAPTURE_ALTITUDE_RATIO = 0.75
-END_M = 1.0
+CAPTURE_COURSE_RAD = math.radians(45.0)
+"""At capture the ground course must also agree with the path's heading: a climb-out or approach loop
+that crosses the beginning of the path at altitude flies across it, not along it."""
+END_M = 10.0
+"""The track has reached the end of the plan once matched this close to it: the autopilot switches to the
+next item within its acceptance radius (10 m), so it never flies the last few metres to the end pose."""
 
 
 @dataclass(frozen=True)
@@ -101,9 +106,9 @@ class ProgressMatcher:
     def for_plan(cls, plan: CoveragePlan) -> ProgressMatcher:
         return cls(PlanReference.from_plan(plan), WINDOW_FACTOR * math.pi * plan.turn_radius_m)
 
-    def update(self, x: float, y: float, height_ratio: float = 1.0) -> Match | None:
-        """The match of a new sample (`height_ratio`: its height over the plan altitude); None before capture
-        and after the end of the plan."""
+    def update(self, x: float, y: float, height_ratio: float = 1.0, course: float | None = None) -> Match | None:
+        """The match of a new sample (`height_ratio`: its height over the plan altitude; `course`: its ENU
+        ground course, checked at capture when given); None before capture and after the end of the plan."""
         if self.finished:
             return None
         ref = self.ref
@@ -114,6 +119,9 @@ class ProgressMatcher:
         j = lo + int(np.argmin(d2))
         if self.index is None:
             if d2[j - lo] > self._capture2 or height_ratio < CAPTURE_ALTITUDE_RATIO:
+                return None
+            off_course = course is not None and abs(math.remainder(course - ref.heading_rad[j], 2 * math.pi))
+            if off_course and off_course > CAPTURE_COURSE_RAD:
                 return None
             self.index = j
         self.index = max(self.index, j)  # progress never goes back, only the search window does

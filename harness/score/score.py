@@ -80,7 +80,8 @@ def match_track(plan: CoveragePlan, track: Track, rate_hz: float = MATCH_RATE_HZ
     matcher = ProgressMatcher.for_plan(plan)
     used, matches = [], []
     for i in idx:
-        m = matcher.update(track.enu_m[i, 0], track.enu_m[i, 1], track.enu_m[i, 2] / plan.altitude_agl_m)
+        course = math.atan2(track.vel_ned_m_s[i, 0], track.vel_ned_m_s[i, 1])
+        m = matcher.update(track.enu_m[i, 0], track.enu_m[i, 1], track.enu_m[i, 2] / plan.altitude_agl_m, course)
         if m is not None:
             used.append(i)
             matches.append(m)

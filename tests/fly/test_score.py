@@ -65,7 +65,7 @@ def test_the_cross_track_error_is_signed_left_positive():
 def test_flying_exactly_the_plan_wings_level_images_100_percent_and_completes():
     plan = two_strip_plan()
     score = score_track(plan, fly(plan, lead_m=100.0))
-    assert score.completed and score.progress_ratio == pytest.approx(1.0, abs=1e-3)
+    assert score.completed and score.progress_ratio == pytest.approx(1.0, abs=0.01)
     assert score.xte_segments_max_m < 1e-6 and score.xte_turns_max_m < 0.01
     assert score.coverage_ratio["overall"] >= 0.9999 and score.coverage_ratio["regions"]["field"] >= 0.9999
     assert score.heading_error_segments_rms_deg < 0.1
@@ -208,17 +208,18 @@ def test_a_track_joining_the_path_after_its_start_is_captured_there():
 
 
 def test_a_climb_out_below_three_quarters_of_the_altitude_is_not_matched():
+    """And the path's end, flown back past its start the other way, is not taken for its start."""
     plan = two_strip_plan()
     track = fly(plan)
     low = track.enu_m.copy()
-    low[:600, 2] = np.linspace(0.0, 70.0, 600)  # still climbing over the first 300 m of the path
+    low[:300, 2] = np.linspace(0.0, 70.0, 300)  # still climbing over the first 150 m of the path
     climbing = Track(track.t_s, low, *(getattr(track, k) for k in ("vel_ned_m_s", "quat_wxyz", "roll_rad",
                                                                     "pitch_rad", "heading_rad", "airspeed_m_s",
                                                                     "ground_speed_m_s", "throttle",
                                                                     "electrical_power_w", "energy_used_j",
                                                                     "alt_agl_m")))
     used, _, _ = match_track(plan, climbing)
-    assert low[used[0], 2] >= 0.75 * ALT
+    assert used.size and used[0] >= 300 and low[used[0], 2] >= 0.75 * ALT
 
 
 def test_mission_finished_comes_from_the_last_item_reached_event():
