@@ -18,6 +18,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from harness.gcs import ground_station, route_mavsdk_logs, wait_armable
 from harness.log import FlightLogWriter
 from harness.log.writer import Telemetry
@@ -32,6 +34,7 @@ from planner.plan import CoveragePlan
 from planner.scenario import Scenario
 
 GRAVITY_M_S2 = 9.80665
+FENCE_CYLINDER_MARGIN_M = 10.0
 GROUND_SPEED_MARGIN_M_S = 3.0
 """The aircraft must still make this much ground speed flying straight into the wind at trim airspeed."""
 
@@ -173,6 +176,7 @@ class Flight:
         try:
             async with ground_station(sitl.options.mavsdk_address) as system:
                 await wait_armable(system, self._sim_time, sitl.autopilot_alive)
+                await self._configure_fence(system, writer)
                 mission_raw = MissionRawAsync(system)
                 await mission_raw.upload_geofence([i.to_mavsdk() for i in fence_items(self.fence, self.plan.origin)])
                 await mission_raw.upload_mission([i.to_mavsdk() for i in self.mission.items])
@@ -183,6 +187,20 @@ class Flight:
         except RuntimeError as exc:
             self._event(writer, "error", str(exc), "error")
             return False, str(exc)
+
+    async def _configure_fence(self, system, writer: FlightLogWriter) -> None:
+        """The uploaded polygon is this flight's fence: PX4's own cylinder (GF_MAX_HOR_DIST about home,
+        GF_MAX_VER_DIST) is set to enclose it, so that a parameter file made for another site cannot end the
+        mission early with its own, smaller limit."""
+        from mavsdk.asyncio.plugins.param.param import ParamAsync
+
+        home = home_from_scenario(self.scenario)
+        reach = float(np.hypot(*(self.fence.polygon_enu - (home.x, home.y)).T).max()) + FENCE_CYLINDER_MARGIN_M
+        params = ParamAsync(system)
+        await params.set_param_float("GF_MAX_HOR_DIST", reach)
+        await params.set_param_float("GF_MAX_VER_DIST", float(self.fence.max_altitude_m))
+        self._event(writer, "gcs", f"GF_MAX_HOR_DIST {reach:.0f} m, GF_MAX_VER_DIST "
+                                   f"{self.fence.max_altitude_m:.0f} m: around the uploaded fence polygon")
 
     async def _watch(self, sitl: Sitl, writer: FlightLogWriter, telemetry, mission_raw) -> tuple[bool, str]:
         last_item = len(self.mission.items) - 1
@@ -255,7 +273,9 @@ class Flight:
 
         with self._lock:
             track = Track.from_truth(self.samples, self.plan.origin)
-        score = score_track(self.plan, track, self.fence, wall_time_s, self.events, len(self.mission.items) - 1)
+        start = self.mission.roles.index("start") if "start" in self.mission.roles else None
+        score = score_track(self.plan, track, self.fence, wall_time_s, self.events, len(self.mission.items) - 1,
+                            start)
         writer.write_score(track.t_s[-1], score.to_dict())
         score.save(stem.with_suffix(".score.json"))
         plot_flight(self.plan, track, score, stem.with_suffix(".png"))

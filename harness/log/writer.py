@@ -33,8 +33,9 @@ if TYPE_CHECKING:
     from harness.sim.server import TruthSample
 
 EVENT_KINDS = ("mode", "armed", "disarmed", "item_reached", "mission_finished", "fence_breach", "timeout",
-               "error")
-"""Event names on /events (foxglove.Log `name`); "item_reached" carries data.seq, which the score reads."""
+               "error", "gcs")
+"""Event names on /events (foxglove.Log `name`); "item_reached" carries data.seq, which the score reads;
+"gcs" is what the ground station did or was told (parameters set, MAVSDK's own warnings)."""
 CHUNK_SIZE = 32 * 1024
 DECIMATION = 25
 """Every 25th truth sample (10 Hz at the 250 Hz exchange rate) also goes to /sim/location, /sim/pose and

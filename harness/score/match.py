@@ -22,11 +22,14 @@ WINDOW_FACTOR = 1.0
 """Window ahead = π·R: half the shortest possible loop."""
 BACK_M = 10.0
 CAPTURE_M = 25.0
-"""Matching starts at the first sample this close to the first window of the plan (from the start pose
-on: ≥ the 10 m acceptance radius plus tracking error in wind, and an aircraft that joins the path a little
-after its start is still caught) and at CAPTURE_ALTITUDE_RATIO of the plan altitude or above (a climb-out
-crossing the path's beginning low is not the path). Before that the aircraft takes off and climbs, which
-the plan omits."""
+"""Matching starts at the first sample this close to the beginning of the plan (≥ the 10 m acceptance
+radius plus tracking error in wind) and at CAPTURE_ALTITUDE_RATIO of the plan altitude or above (a
+climb-out crossing the path's beginning low is not the path). Before that the aircraft takes off and
+climbs, which the plan omits."""
+CAPTURE_ALONG_M = 50.0
+"""Capture looks only at the path's first CAPTURE_ALONG_M: the mission flies through the start pose (a
+waypoint), whereas an approach that runs beside the first maneuver would otherwise be captured ahead of
+the aircraft, and the matcher, unable to go back, would be stranded there."""
 CAPTURE_ALTITUDE_RATIO = 0.75
 CAPTURE_COURSE_RAD = math.radians(45.0)
 """At capture the ground course must also agree with the path's heading: a climb-out or approach loop
@@ -99,6 +102,7 @@ class ProgressMatcher:
         self._ahead = max(1, round(window_m / REFERENCE_SPACING_M))
         self._back = max(0, round(back_m / REFERENCE_SPACING_M))
         self._capture2 = capture_m ** 2
+        self._capture_along = max(1, round(CAPTURE_ALONG_M / REFERENCE_SPACING_M))
         self.index: int | None = None
         self.finished = False
 
@@ -113,7 +117,8 @@ class ProgressMatcher:
             return None
         ref = self.ref
         lo = 0 if self.index is None else max(0, self.index - self._back)
-        hi = min(len(ref.s_m), (self.index or 0) + self._ahead + 1)
+        ahead = self._capture_along if self.index is None else self._ahead
+        hi = min(len(ref.s_m), (self.index or 0) + ahead + 1)
         d = ref.xy_m[lo:hi] - (x, y)
         d2 = np.einsum("ij,ij->i", d, d)
         j = lo + int(np.argmin(d2))

@@ -72,11 +72,13 @@ def _stats(x: np.ndarray) -> tuple[float, float, float]:
     return float(np.sqrt(np.mean(a * a))), float(np.percentile(a, 95)), float(a.max())
 
 
-def match_track(plan: CoveragePlan, track: Track, rate_hz: float = MATCH_RATE_HZ
+def match_track(plan: CoveragePlan, track: Track, rate_hz: float = MATCH_RATE_HZ, start_after_s: float | None = None
                 ) -> tuple[np.ndarray, list[Match], ProgressMatcher]:
     """Indices of the track samples that matched the plan, their matches (see harness.score.match), and the
-    matcher (`finished` once the track reached the plan's end)."""
+    matcher (`finished` once the track reached the plan's end); no capture before `start_after_s`."""
     idx = _thin(track.t_s, rate_hz)
+    if start_after_s is not None:
+        idx = idx[track.t_s[idx] >= start_after_s]
     matcher = ProgressMatcher.for_plan(plan)
     used, matches = [], []
     for i in idx:
@@ -119,12 +121,16 @@ def imaged(plan: CoveragePlan, track: Track, used: np.ndarray, matches: list[Mat
 
 
 def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wall_time_s: float | None = None,
-                events: list[dict[str, Any]] | None = None, last_item_seq: int | None = None) -> Score:
+                events: list[dict[str, Any]] | None = None, last_item_seq: int | None = None,
+                start_item_seq: int | None = None) -> Score:
     """Score a flown truth track against the plan (thinned to MATCH_RATE_HZ for tracking errors); `events`
     as on /events ("item_reached" events carry data.seq) and the mission's last sequence number give
-    `mission_items_reached` and `mission_finished`."""
+    `mission_items_reached` and `mission_finished`. With the start pose's item (`start_item_seq`) reached in
+    `events`, the path is captured only from then on: an approach that loops near the start pose before
+    flying through it is not the path."""
     notes = []
-    used, matches, matcher = match_track(plan, track)
+    start_after = _event_time(events or [], start_item_seq) if start_item_seq is not None else None
+    used, matches, matcher = match_track(plan, track, start_after_s=None if start_after is None else start_after - 2.0)
     ref = matcher.ref
     xte = np.array([m.xte_m for m in matches])
     seg = np.array([m.segment for m in matches], dtype=int)
@@ -167,6 +173,18 @@ def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wa
                  fence_breaches(fence, track), wall_time_s, rtf, int(used.size), reached, finished, notes)
 
 
+def _event_time(events: list[dict[str, Any]], seq: int) -> float | None:
+    """Sim time of the "item_reached" event of mission item `seq` (live events carry "t", logged ones a
+    foxglove timestamp)."""
+    for e in events:
+        if e.get("name") == "item_reached" and e.get("data", {}).get("seq") == seq:
+            if "t" in e:
+                return float(e["t"])
+            stamp = e.get("timestamp", {})
+            return stamp.get("sec", 0) + 1e-9 * stamp.get("nsec", 0)
+    return None
+
+
 def score_log(log: FlightLog, wall_time_s: float | None = None) -> Score:
     """Re-score a flight log from its own /plan channels; wall time from the log's last score if not given."""
     from planner.errors import InputError
@@ -177,5 +195,6 @@ def score_log(log: FlightLog, wall_time_s: float | None = None) -> Score:
     if wall_time_s is None and log.score:
         wall_time_s = log.score.get("wall_time_s")
     mission = log.mission
-    return score_track(plan, log.truth, log.fence, wall_time_s, log.events,
-                       mission.items[-1].seq if mission is not None and mission.items else None)
+    last = mission.items[-1].seq if mission is not None and mission.items else None
+    start = mission.roles.index("start") if mission is not None and "start" in mission.roles else None
+    return score_track(plan, log.truth, log.fence, wall_time_s, log.events, last, start)

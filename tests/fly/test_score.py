@@ -196,14 +196,14 @@ def test_score_of_a_missing_log_exits_2(tmp_path, capsys):
     assert "no such log" in capsys.readouterr().err
 
 
-def test_a_track_joining_the_path_after_its_start_is_captured_there():
+def test_a_track_joining_the_path_just_after_its_start_is_captured_there():
     plan = two_strip_plan()
     full = fly(plan, offset_m=15.0)
-    joined = Track(*(a[400:] for a in (full.t_s, full.enu_m, full.vel_ned_m_s, full.quat_wxyz, full.roll_rad,
-                                      full.pitch_rad, full.heading_rad, full.airspeed_m_s, full.ground_speed_m_s,
-                                      full.throttle, full.electrical_power_w, full.energy_used_j, full.alt_agl_m)))
+    joined = Track(*(a[60:] for a in (full.t_s, full.enu_m, full.vel_ned_m_s, full.quat_wxyz, full.roll_rad,
+                                     full.pitch_rad, full.heading_rad, full.airspeed_m_s, full.ground_speed_m_s,
+                                     full.throttle, full.electrical_power_w, full.energy_used_j, full.alt_agl_m)))
     _, matches, _ = match_track(plan, joined)
-    assert matches[0].s_m == pytest.approx(400 * 0.5, abs=0.5)  # the track's sample i is offset from plan sample i
+    assert matches[0].s_m == pytest.approx(60 * 0.5, abs=0.5)  # the track's sample i is offset from plan sample i
     assert score_track(plan, joined).xte_segments_rms_m == pytest.approx(15.0, abs=1e-6)
 
 
@@ -212,14 +212,14 @@ def test_a_climb_out_below_three_quarters_of_the_altitude_is_not_matched():
     plan = two_strip_plan()
     track = fly(plan)
     low = track.enu_m.copy()
-    low[:300, 2] = np.linspace(0.0, 70.0, 300)  # still climbing over the first 150 m of the path
+    low[:40, 2] = np.linspace(0.0, 70.0, 40)  # still climbing over the first 20 m of the path
     climbing = Track(track.t_s, low, *(getattr(track, k) for k in ("vel_ned_m_s", "quat_wxyz", "roll_rad",
                                                                     "pitch_rad", "heading_rad", "airspeed_m_s",
                                                                     "ground_speed_m_s", "throttle",
                                                                     "electrical_power_w", "energy_used_j",
                                                                     "alt_agl_m")))
     used, _, _ = match_track(plan, climbing)
-    assert used.size and used[0] >= 300 and low[used[0], 2] >= 0.75 * ALT
+    assert used.size and used[0] >= 40 and low[used[0], 2] >= 0.75 * ALT
 
 
 def test_mission_finished_comes_from_the_last_item_reached_event():
