@@ -7,6 +7,7 @@ events, or nowhere), so that tables and progress bars stay readable.
 from __future__ import annotations
 
 import asyncio
+import time
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from typing import Any
@@ -42,15 +43,20 @@ async def ground_station(address: str, timeout_s: float = 30.0) -> AsyncIterator
 
 
 async def wait_armable(system: Any, sim_time: Callable[[], float], alive: Callable[[], bool],
-                       sim_timeout_s: float = 120.0) -> None:
-    """Until the autopilot reports it can arm (its pre-arm checks on the simulator's sensors)."""
+                       sim_timeout_s: float = 120.0, wall_minimum_s: float = 15.0) -> None:
+    """Until the autopilot reports it can arm (its pre-arm checks on the simulator's sensors).
+
+    Bounded by sim time, but never by less than `wall_minimum_s` of wall time: one pre-arm check, a
+    ground-station heartbeat, runs on MAVSDK's wall clock (1 Hz), and at 100× real time 120 s of sim time
+    pass in about a second."""
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
     telemetry = TelemetryAsync(system)
     deadline = sim_time() + sim_timeout_s
+    wall_deadline = time.monotonic() + wall_minimum_s
     while not (await telemetry.health()).is_armable:
         if not alive():
             raise RuntimeError("the autopilot process died before it was armable")
-        if sim_time() > deadline:
+        if sim_time() > deadline and time.monotonic() > wall_deadline:
             raise RuntimeError(f"the autopilot never became armable within {sim_timeout_s:g} s of sim time")
         await asyncio.sleep(0.05)

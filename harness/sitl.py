@@ -43,8 +43,6 @@ class SitlOptions:
     """Where the autopilot process's stdout/stderr go (beside the flight log); None discards them."""
     exchange_rate_hz: int | None = None
     """Simulator ↔ autopilot exchange rate; None: the autopilot's own (EXCHANGE_RATE_HZ)."""
-    air_start_agl_m: float = 0.0
-    """Start flying level at this height and trim airspeed instead of on the gear (benchmarks, tests)."""
 
     @property
     def mavsdk_address(self) -> str:
@@ -66,7 +64,6 @@ class Sitl:
             heading_deg=options.heading_deg, wind=options.wind, seed=options.seed, fence=options.fence,
             speed_factor=options.speed_factor,
             exchange_rate_hz=options.exchange_rate_hz or EXCHANGE_RATE_HZ[options.autopilot],
-            start_alt_agl_m=options.air_start_agl_m, start_airspeed_mps=15.0 if options.air_start_agl_m else 0.0,
         ))
         self.process: subprocess.Popen | None = None
         self._console = None

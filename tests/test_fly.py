@@ -47,7 +47,8 @@ def test_card_scenario1_in_calm_air_completes_and_images_the_field(scenario1_cal
     assert result.completed, result.reason
     assert s.mission_finished and s.fence_breaches == 0
     assert s.coverage_ratio["overall"] >= 0.995
-    assert s.xte_segments_rms_m <= 3.0 and s.xte_segments_p95_m <= 7.0
+    assert s.xte_segments_rms_m <= 2.0 and s.xte_segments_p95_m <= 5.0
+    assert s.xte_turns_rms_m <= 5.0
     assert s.bank_max_deg <= 32.0 and abs(s.airspeed_mean_m_s - 15.0) < 1.0
     assert s.altitude_error_rms_m < 2.0
 
@@ -58,7 +59,9 @@ def test_card_scenario3_with_5_mps_wind_completes_and_images_every_field(scenari
     assert result.completed, result.reason
     assert s.fence_breaches == 0
     assert min(s.coverage_ratio["regions"].values()) >= 0.995
-    assert s.xte_segments_rms_m <= 3.5 and s.xte_segments_p95_m <= 8.0
+    # the goal at 5 m/s: RMS ≤ 2 m, p95 ≤ 5 m on coverage segments, coverage ≥ 99.5 %
+    assert s.xte_segments_rms_m <= 2.0 and s.xte_segments_p95_m <= 5.0
+    assert s.xte_turns_rms_m <= 5.0
     assert s.real_time_factor > 10.0
 
 

@@ -48,8 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     lk.set_defaults(run=run_lkh)
     sim = targets.add_parser("sim", help="simulator side: JSBSim step, protocol cost, TCP lockstep loop")
     sim.set_defaults(run=run_sim)
-    loop = targets.add_parser("loop", help="real-time factor of the whole SITL loop (simulator + embedded "
-                                           "autopilot), loitering after an air start, with and without MAVSDK")
+    loop = targets.add_parser("loop", help="real-time factor of the SITL lockstep loop (simulator + embedded "
+                                           "autopilot) with and without a MAVSDK client")
     loop.add_argument("--rate", type=int, nargs="+", default=[25, 50], help="exchange rates to measure (Hz)")
     loop.add_argument("--sim-seconds", type=float, default=300.0)
     loop.add_argument("--instance", type=int, default=31)
@@ -57,24 +57,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_loop(args: argparse.Namespace) -> int:
+    """The lockstep loop's own cost: the aircraft on its gear, the autopilot running its loops and telemetry,
+    with and without a MAVSDK client streaming. In-flight figures come from `harness fly` (its score's
+    real-time factor), which adds guidance, logging and scoring."""
     import asyncio
 
-    from harness.gcs import ground_station, route_mavsdk_logs, wait_armable
+    from harness.gcs import ground_station, route_mavsdk_logs
     from harness.sitl import Sitl, SitlOptions
 
-    async def loiter(sitl: Sitl, until_s: float | None) -> None:
-        """Arm and Hold (loiter) through MAVSDK; stay attached, streaming telemetry, until `until_s`."""
-        from mavsdk.asyncio.plugins.action.action import ActionAsync
+    async def attached(sitl: Sitl, until_s: float) -> None:
         from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
         async with ground_station(sitl.options.mavsdk_address) as system:
-            await wait_armable(system, lambda: sitl.simulator.sim_time_s, sitl.autopilot_alive)
-            action = ActionAsync(system)
-            await action.arm()
-            await action.hold()
-            if until_s is None:
-                return
-
             async def drain() -> None:
                 async for _ in TelemetryAsync(system).subscribe_position():
                     pass
@@ -88,18 +82,15 @@ def run_loop(args: argparse.Namespace) -> int:
     print(_machine())
     print("| exchange rate | MAVSDK client attached | sim s | wall s | real-time factor |\n|---|---|---|---|---|")
     for rate in args.rate:
-        for attached in (False, True):
-            with Sitl(SitlOptions(instance=args.instance, exchange_rate_hz=rate, air_start_agl_m=150.0)) as sitl:
-                asyncio.run(loiter(sitl, None))
+        for with_client in (False, True):
+            with Sitl(SitlOptions(instance=args.instance, exchange_rate_hz=rate)) as sitl:
                 t0, s0 = time.monotonic(), sitl.simulator.sim_time_s
-                if attached:
-                    asyncio.run(loiter(sitl, s0 + args.sim_seconds))
+                if with_client:
+                    asyncio.run(attached(sitl, s0 + args.sim_seconds))
                 else:
                     sitl.simulator.wait_for_sim_time(s0 + args.sim_seconds, wall_guard_s=600.0)
                 wall, sim = time.monotonic() - t0, sitl.simulator.sim_time_s - s0
-                state = sitl.simulator.state
-                assert state is not None and state.alt_agl_m > 20.0, "the aircraft did not keep flying"
-            print(f"| {rate} Hz | {'yes' if attached else 'no'} | {sim:.0f} | {wall:.1f} | {sim / wall:.0f}× |",
+            print(f"| {rate} Hz | {'yes' if with_client else 'no'} | {sim:.0f} | {wall:.1f} | {sim / wall:.0f}× |",
                   flush=True)
     return 0
 

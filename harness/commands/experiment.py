@@ -64,9 +64,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.kind in ("heading-contour", "solver-table"):
         rows = []
+        contours: dict[tuple[str, bool], ex.Contour] = {}
         for solver in args.solver:
             for no_reentry in _modes(args):
-                c = contour(solver, no_reentry)
+                c = contours[solver, no_reentry] = contour(solver, no_reentry)
                 a, b, best = c.best()
                 png = args.out / f"contour-{solver}-{'no-reentry' if no_reentry else 'reentry'}.png"
                 title = f"{_label(solver, no_reentry)}: {distance:g} m apart, R = {args.turn_radius:g} m"
@@ -80,6 +81,12 @@ def run(args: argparse.Namespace) -> int:
         for label, best, worst, mean, t, a, b, png in rows:
             report.append(f"| {label} | {best:.0f} | {worst:.0f} | {mean:.0f} | {t:.0f} | ({a:.0f}°, {b:.0f}°) "
                           f"| {png} |")
+        for no_reentry in _modes(args):
+            if ("lkh", no_reentry) in contours and ("ilp", no_reentry) in contours:
+                gap = contours["lkh", no_reentry].lengths / contours["ilp", no_reentry].lengths - 1.0
+                report.append(f"\nLKH against the ILP{'' if no_reentry else ' with re-entries'}, per heading pair: "
+                              f"{int((gap > 1e-6).sum())} of {gap.size} longer, worst {100 * gap.max():.3f} %, "
+                              f"LKH shorter (ILP not proven within its time limit) on {int((gap < -1e-6).sum())}.")
     else:
         pairs = {}
         for no_reentry in _modes(args):
