@@ -30,6 +30,7 @@ from harness.sim.server import FenceSpec, TruthSample
 from harness.sim.wind import WindSettings
 from harness.sitl import Sitl, SitlOptions
 from planner.errors import InputError
+from planner.geometry import enu_rad_to_compass_deg
 from planner.plan import CoveragePlan
 from planner.scenario import Scenario
 
@@ -117,7 +118,7 @@ class Flight:
         lat, lon, _ = origin.to_geodetic(home.x, home.y)
         options = SitlOptions(
             instance=self.instance, home=(float(lat), float(lon), origin.alt_amsl_m),
-            heading_deg=math.degrees(math.pi / 2 - home.heading) % 360.0,
+            heading_deg=enu_rad_to_compass_deg(home.heading),
             wind=self.wind, seed=self.seed,
             fence=FenceSpec(self.fence.vertices_deg(origin), self.fence.max_altitude_m), autopilot=self.autopilot,
             console_log=stem.with_suffix(".autopilot.log"),

@@ -102,6 +102,17 @@ def test_score_json_beside_the_log_has_the_agreed_keys(scenario3_wind5):
     assert result.log_path.with_suffix(".png").read_bytes()[:4] == b"\x89PNG"
 
 
+def test_gusts_from_the_command_line_blow_from_the_wind_direction():
+    from harness.cli import build_parser
+    from harness.commands.sitl import wind_from_args
+
+    args = build_parser().parse_args(["fly", "scenario1", "--wind", "5", "--wind-dir", "90", "--gust", "4@120",
+                                      "--gust", "6@300+9"])
+    wind = wind_from_args(args)
+    assert [(g.speed_mps, g.start_s, g.from_deg, g.rise_s + g.hold_s + g.fall_s) for g in wind.gusts] == \
+           [(4.0, 120.0, 90.0, pytest.approx(6.0)), (6.0, 300.0, 90.0, pytest.approx(9.0))]
+
+
 def test_wind_the_maja_cannot_fly_is_refused_before_flying():
     plan = plan_scenario(load_scenario("scenario1"))
     with pytest.raises(InputError, match="beyond what the Maja can fly"):
@@ -114,6 +125,7 @@ def test_wind_the_maja_cannot_fly_is_refused_before_flying():
     (["fly", "nowhere"], "unknown scenario"),
     (["fly", "scenario1", "--wind", "14"], "beyond what the Maja can fly"),
     (["fly", "scenario1", "--turn-radius", "-1"], "--turn-radius must be a positive"),
+    (["fly", "scenario1", "--gust", "4at120"], "--gust takes M/S@T"),
 ])
 def test_bad_input_is_one_line_and_exit_2_before_any_flight(capsys, argv, fragment):
     assert main(argv) == 2

@@ -6,10 +6,11 @@ from __future__ import annotations
 import argparse
 import signal
 import threading
+from dataclasses import replace
 
 from rich.console import Console
 
-from harness.sim.wind import TURBULENCE_LEVELS, WindSettings
+from harness.sim.wind import TURBULENCE_LEVELS, CosineGust, WindSettings
 from harness.sitl import MAVSDK_BASE_PORT, QGC_PORT, Sitl, SitlOptions
 from planner.errors import InputError
 
@@ -32,6 +33,9 @@ def add_wind_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--wind", type=float, default=0.0, metavar="M/S", help="steady wind speed (default 0)")
     g.add_argument("--wind-dir", type=float, default=270.0, metavar="DEG",
                    help="compass bearing the wind comes from (default 270, westerly)")
+    g.add_argument("--gust", action="append", default=[], metavar="M/S@T[+S]",
+                   help="a 1-cosine gust of M/S from the wind direction starting at sim time T s, lasting S s "
+                        "(default 6); repeatable, e.g. --gust 4@120 --gust 6@300+10")
     g.add_argument("--turbulence", choices=sorted(TURBULENCE_LEVELS), default="none")
     g.add_argument("--seed", type=int, default=1, help="seed of turbulence and sensor noise (default 1)")
 
@@ -39,7 +43,22 @@ def add_wind_arguments(p: argparse.ArgumentParser) -> None:
 def wind_from_args(args: argparse.Namespace) -> WindSettings:
     if not 0.0 <= args.wind < 100.0:
         raise InputError(f"--wind must be in [0, 100) m/s, got {args.wind:g}")
-    return WindSettings(args.wind, args.wind_dir % 360.0, turbulence=args.turbulence, seed=args.seed)
+    gusts = tuple(_gust(text, args.wind_dir % 360.0) for text in args.gust)
+    return WindSettings(args.wind, args.wind_dir % 360.0, gusts=gusts, turbulence=args.turbulence, seed=args.seed)
+
+
+def _gust(text: str, from_deg: float) -> CosineGust:
+    """M/S@T[+S]: rise, hold and fall take a third of S each."""
+    try:
+        speed, rest = text.split("@")
+        start, _, duration = rest.partition("+")
+        speed_mps, start_s, duration_s = float(speed), float(start), float(duration or 6.0)
+    except ValueError:
+        raise InputError(f"--gust takes M/S@T or M/S@T+S (e.g. 4@120+6), not {text!r}") from None
+    if not (0.0 < speed_mps < 50.0 and start_s >= 0.0 and duration_s > 0.0):
+        raise InputError(f"--gust {text!r}: speed must be in (0, 50) m/s, start ≥ 0 s and duration > 0 s")
+    third = duration_s / 3.0
+    return CosineGust(start_s, speed_mps, from_deg, third, third, third)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -53,18 +72,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+def _scenario_site(name: str) -> dict:
+    """Home (and the scenario's own fence, if it has one) for a SITL instance."""
+    from harness.mission import home_from_scenario, scenario_fence
+    from harness.sim.server import FenceSpec
+    from planner.geometry import enu_rad_to_compass_deg
+    from planner.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    home = home_from_scenario(scenario)
+    lat, lon, _ = scenario.origin.to_geodetic(home.x, home.y)
+    site = {"home": (float(lat), float(lon), scenario.origin.alt_amsl_m),
+            "heading_deg": enu_rad_to_compass_deg(home.heading)}
+    fence = scenario_fence(scenario)
+    if fence is not None:
+        site["fence"] = FenceSpec(fence.vertices_deg(scenario.origin), fence.max_altitude_m)
+    return site
+
+
 def run(args: argparse.Namespace) -> int:
     options = SitlOptions(instance=args.instance, wind=wind_from_args(args), seed=args.seed,
                           speed_factor=args.speed_factor)
     if args.scenario:
-        from harness.mission import home_from_scenario
-        from planner.scenario import load_scenario
-
-        scenario = load_scenario(args.scenario)
-        home = home_from_scenario(scenario)
-        lat, lon, _ = scenario.origin.to_geodetic(home.x, home.y)
-        options = SitlOptions(**{**options.__dict__, "home": (float(lat), float(lon), scenario.origin.alt_amsl_m),
-                                 "heading_deg": home.heading_deg})
+        options = replace(options, **_scenario_site(args.scenario))
     console = Console()
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
