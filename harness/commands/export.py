@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.commands.plan import add_planning_arguments, plan_from_args
+from harness.commands.plan import add_planning_arguments, add_scenario_argument, plan_from_args
 from harness.mission import MissionOptions, mission_for_scenario, to_geojson, write_qgc_plan
 from harness.mission.build import FINISHES
 
@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Plan a scenario and write the mission the harness would fly (takeoff, planned path as "
         "waypoints, camera triggering on the coverage segments, loiter or RTL at home) with its geofence.",
     )
-    p.add_argument("scenario", help="a scenario name in missions/ (e.g. scenario3) or a path to a scenario JSON")
+    add_scenario_argument(p)
     p.add_argument("--format", choices=tuple(SUFFIX), default="qgc", help="qgc (.plan, default) or geojson")
     p.add_argument("--out", metavar="FILE", help="output file (default: <scenario>.plan / .geojson here)")
     p.add_argument("--finish", choices=FINISHES, default="loiter",

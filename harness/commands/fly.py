@@ -9,7 +9,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-from harness.commands.plan import add_planning_arguments, plan_from_args, print_plan
+from harness.commands.plan import add_planning_arguments, add_scenario_argument, plan_from_args, print_plan
 from harness.commands.score import print_score
 from harness.commands.sitl import add_wind_arguments, wind_from_args
 from harness.fly import Flight, FlightStatus, check_wind
@@ -23,7 +23,7 @@ DEFAULT_OUT = Path(__file__).resolve().parent.parent.parent / "flightlogs"
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fly", help="plan a scenario and fly it in SITL with wind and a geofence; log and score",
                        description=__doc__)
-    p.add_argument("scenario", help="a scenario name in missions/ (e.g. scenario3) or a path to a scenario JSON")
+    add_scenario_argument(p)
     add_wind_arguments(p)
     p.add_argument("--autopilot", choices=("embedded",), default="embedded",
                    help="the autopilot flying the mission (the real-PX4 backend is separate work)")

@@ -25,11 +25,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Plan the shortest Dubins coverage path over a scenario's regions (the thesis's method: "
         "segments per region and heading, GTSP solved with LKH, best heading combination).",
     )
-    p.add_argument("scenario", help="a scenario name in missions/ (e.g. scenario3) or a path to a scenario JSON")
+    add_scenario_argument(p)
     add_planning_arguments(p)
     p.add_argument("--out", metavar="PLAN.json", help="write the plan (with the path sampled at 1 m) here")
     p.add_argument("--plot", metavar="PLAN.png", help="write a PNG of regions, segments and path here")
     p.set_defaults(run=run)
+
+
+def add_scenario_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="a scenario name in missions/ (e.g. scenario3) or a path to a scenario JSON")
 
 
 def add_planning_arguments(p: argparse.ArgumentParser) -> None:
