@@ -43,6 +43,10 @@ class SolverOptions:
     max_trials: int = 300
     seed: int = 1
     ilp_time_limit_s: float = 60.0
+    final_runs: int = 10
+    final_trials: int = 1000
+    """The winning combination is solved once more with this LKH effort: on the 29-node instances of
+    docs/EXPERIMENTS.md 3 x 300 missed the ILP optimum by up to 0.9 %, 10 x 1000 never (docs/BENCHMARKS.md)."""
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,16 @@ class Problem:
     def instance(self, headings: Iterable[float]) -> tuple[Instance, np.ndarray]:
         inst = build_instance(self.segments(headings), Pose(*self.start), Pose(*self.end))
         return inst, cost_matrix(inst, self.turn_radius_m)
+
+    def final(self, best: tuple[float, Tour, tuple[float, ...]]) -> tuple[float, Tour, tuple[float, ...]]:
+        """The winning combination re-solved with the final LKH effort, if that finds a shorter tour."""
+        o = self.options
+        if o.solver != "lkh":
+            return best
+        inst, d = self.instance(best[2])
+        tour = solve_lkh(d, inst.cluster_region, self.no_reentry, o.formulation, o.final_runs, o.final_trials, o.seed)
+        length = float(inst.segment_lengths.sum() + tour.turn_length)
+        return (length, tour, best[2]) if length < best[0] - 1e-9 else best
 
     def solve(self, headings: tuple[float, ...], screen: bool = False) -> tuple[float, Tour]:
         """Total length (coverage + turns) and tour of one heading combination; `screen` asks LKH for
@@ -176,8 +190,8 @@ def exhaustive(
     combos = list(itertools.product(grid.tolist(), repeat=len(problem.regions)))
     results = evaluate(problem, combos, workers, progress)
     best = min(range(len(combos)), key=lambda i: results[i][0])
-    length, tour = results[best]
-    return SearchResult(combos[best], tour, length, "exhaustive", step_deg, len(combos), len(combos),
+    length, tour, headings = problem.final((*results[best], combos[best]))
+    return SearchResult(headings, tour, length, "exhaustive", step_deg, len(combos), len(combos),
                         time.perf_counter() - t0)
 
 
@@ -236,6 +250,7 @@ def bounded(
             flush()
         assert best is not None
         best, refined = _refine(pool, best, step_deg, refine_step_deg)
+        best = problem.final(best)
     if progress:
         progress(order.size, order.size)
     return SearchResult(best[2], best[1], best[0], "bounded", step_deg, order.size, solved + refined,

@@ -30,7 +30,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--footprint", type=float, default=75.0, metavar="M")
     p.add_argument("--distance", type=float, default=None, metavar="M",
                    help="distance between the regions (default 50 m; 250 m for the radius sweep)")
+    p.add_argument("--contour-distance", type=float, default=50.0, metavar="M",
+                   help="sweeps fix each variant's headings at its best pair on the contour at this distance "
+                        "(default 50 m, the thesis's initial setup)")
     p.add_argument("--ilp-time-limit", type=float, default=60.0, metavar="S")
+    p.add_argument("--lkh-runs", type=int, default=3, metavar="N", help="LKH runs per combination (default 3)")
+    p.add_argument("--lkh-trials", type=int, default=300, metavar="N", help="LKH max trials per run (default 300)")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     p.add_argument("--out", type=Path, default=Path("out/experiments"), help="folder for PNGs and Markdown")
     p.set_defaults(run=run)
@@ -38,6 +43,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _modes(args: argparse.Namespace) -> list[bool]:
     return [True] if args.no_reentry else [False, True]
+
+
+def _options(args: argparse.Namespace, solver: str) -> SolverOptions:
+    if args.lkh_runs < 1 or args.lkh_trials < 1:
+        raise InputError("--lkh-runs and --lkh-trials must be ≥ 1")
+    return SolverOptions(solver=solver, runs=args.lkh_runs, max_trials=args.lkh_trials,
+                         ilp_time_limit_s=args.ilp_time_limit)
 
 
 def _label(solver: str, no_reentry: bool) -> str:
@@ -57,8 +69,8 @@ def run(args: argparse.Namespace) -> int:
     distance = args.distance if args.distance is not None else (250.0 if args.kind == "radius-sweep" else 50.0)
     base = ex.two_squares(distance, args.turn_radius, args.footprint)
 
-    def contour(solver: str, no_reentry: bool, scenario=base) -> ex.Contour:
-        options = SolverOptions(solver=solver, ilp_time_limit_s=args.ilp_time_limit)
+    def contour(solver: str, no_reentry: bool, scenario: ex.Scenario = base) -> ex.Contour:
+        options = _options(args, solver)
         with progress_bar(console, f"{_label(solver, no_reentry)} contour", "combinations") as update:
             return ex.heading_contour(scenario, options, no_reentry, args.step, args.workers, update)
 
@@ -89,8 +101,9 @@ def run(args: argparse.Namespace) -> int:
                               f"LKH shorter (ILP not proven within its time limit) on {int((gap < -1e-6).sum())}.")
     else:
         pairs = {}
+        at = ex.two_squares(args.contour_distance, args.turn_radius, args.footprint)
         for no_reentry in _modes(args):
-            a, b, _ = contour("lkh", no_reentry).best()
+            a, b, _ = contour("lkh", no_reentry, at).best()
             pairs[no_reentry] = (a, b)
         if args.kind == "distance-sweep":
             xs = np.arange(50.0, 400.0 + 1e-9, 5.0)
@@ -102,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
             xlabel, marker = "turning radius [m]", args.turn_radius
         curves = {}
         for solver in args.solver:
-            options = SolverOptions(solver=solver, ilp_time_limit_s=args.ilp_time_limit)
+            options = _options(args, solver)
             for no_reentry in _modes(args):
                 for a, b in pairs.values():
                     label = f"{_label(solver, no_reentry)} at ({ex.compass(a):.0f}°, {ex.compass(b):.0f}°)"
@@ -110,8 +123,15 @@ def run(args: argparse.Namespace) -> int:
                         curves[label] = ex.sweep(scenarios, (a, b), options, no_reentry, args.workers, update)
         png = args.out / f"{args.kind}.png"
         ex.plot_curves(xs, curves, png, xlabel, f"{args.kind}: two 500 m squares", marker)
+        for label, lkh in curves.items():
+            exact = curves.get(label.replace("LKH", "ILP"))
+            if label.startswith("LKH") and exact is not None:
+                gap = lkh / exact - 1.0
+                report.insert(1, f"{label}: LKH above the ILP at {int((gap > 1e-6).sum())} of {gap.size} points, "
+                                 f"worst {100 * gap.max():.3f} %")
+        apart = "" if args.kind == "distance-sweep" else f", regions {distance:g} m apart"
         report.append(f"{args.kind}: headings fixed at each variant's best pair on the {args.step:g}° contour "
-                      f"at {distance:g} m, R = {args.turn_radius:g} m. Plot: {png.name}\n")
+                      f"at {args.contour_distance:g} m, R = {args.turn_radius:g} m{apart}. Plot: {png.name}\n")
         report.append("| " + xlabel + " | " + " | ".join(curves) + " |")
         report.append("|---" * (len(curves) + 1) + "|")
         for i, x in enumerate(xs):
