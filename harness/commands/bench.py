@@ -37,8 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--no-reentry", action="store_true")
     pl.add_argument("--repeats", type=int, default=1)
     pl.set_defaults(run=run_planning)
-    lk = targets.add_parser("lkh", help="LKH against Held-Karp on a scenario's own instances, per setting")
-    lk.add_argument("scenario")
+    lk = targets.add_parser("lkh", help="LKH against an exact solver on a scenario's own instances, per setting")
+    lk.add_argument("scenario", help="a scenario, or two-squares@D for the experiments' layout D m apart")
+    lk.add_argument("--exact", choices=("held-karp", "ilp"), default="held-karp",
+                    help="the reference: Held-Karp (≤ 18 segments) or the HiGHS ILP (proven optima only)")
     lk.add_argument("--heading-step", type=int, default=10)
     lk.add_argument("--max-segments", type=int, default=17, help="skip combinations with more (Held-Karp cost)")
     lk.add_argument("--no-reentry", action="store_true")
@@ -150,7 +152,14 @@ def run_planning(args: argparse.Namespace) -> int:
 
 
 def run_lkh(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario)
+    from planner.ilp import solve_ilp
+
+    if args.scenario.startswith("two-squares@"):
+        from harness.experiments import two_squares
+
+        scenario = two_squares(float(args.scenario.split("@", 1)[1]))
+    else:
+        scenario = load_scenario(args.scenario)
     grid = [math.radians(h) for h in range(0, 180, args.heading_step)]
     instances = []
     for combo in itertools.product(grid, repeat=len(scenario.regions)):
@@ -160,13 +169,22 @@ def run_lkh(args: argparse.Namespace) -> int:
         if inst.clusters <= args.max_segments:
             instances.append((inst, cost_matrix(inst, scenario.turn_radius_m)))
     t0 = time.perf_counter()
-    exact = np.array([solve_exact(d, i.cluster_region, args.no_reentry).turn_length for i, d in instances])
+    if args.exact == "ilp":
+        results = [solve_ilp(d, i.cluster_region, args.no_reentry, 120.0,
+                             solve_lkh(d, i.cluster_region, args.no_reentry)) for i, d in instances]
+        keep = [k for k, r in enumerate(results) if r.proven_optimal]
+        instances = [instances[k] for k in keep]
+        exact = np.array([results[k].tour.turn_length for k in keep])
+    else:
+        exact = np.array([solve_exact(d, i.cluster_region, args.no_reentry).turn_length for i, d in instances])
     exact_ms = (time.perf_counter() - t0) / len(instances) * 1e3
+    coverage = np.array([i.segment_lengths.sum() for i, _ in instances])
     sizes = [i.clusters for i, _ in instances]
     print(_machine())
     print(f"{scenario.name}{' no-reentry' if args.no_reentry else ''}: {len(instances)} heading combinations "
-          f"({args.heading_step}° grid, {min(sizes)}-{max(sizes)} segments); Held-Karp {exact_ms:.0f} ms each")
-    print("| formulation | runs | max trials | ms per GTSP | misses | worst miss [m] |\n|---|---|---|---|---|---|")
+          f"({args.heading_step}° grid, {min(sizes)}-{max(sizes)} segments); {args.exact} {exact_ms:.0f} ms each")
+    print("| formulation | runs | max trials | ms per GTSP | misses | worst miss [m] | worst miss [% of path] |\n"
+          "|---|---|---|---|---|---|---|")
     for setting in args.settings:
         formulation, runs, trials = setting.split(":")
         if formulation not in FORMULATIONS:
@@ -177,5 +195,6 @@ def run_lkh(args: argparse.Namespace) -> int:
         ms = (time.perf_counter() - t0) / len(instances) * 1e3
         gap = got - exact
         print(f"| {formulation} | {runs} | {trials if int(trials) else 'default'} | {ms:.1f} | "
-              f"{int((gap > 1e-3).sum())} of {len(instances)} | {gap.max():.1f} |", flush=True)
+              f"{int((gap > 1e-3).sum())} of {len(instances)} | {gap.max():.1f} | "
+              f"{100 * (gap / (exact + coverage)).max():.3f} |", flush=True)
     return 0
