@@ -22,7 +22,16 @@ from scipy.optimize import linear_sum_assignment
 
 from planner.dubins import length_matrix
 from planner.geometry import Pose
-from planner.gtsp import Instance, Tour, build_instance, cells_of, cost_matrix, solve_exact, solve_lkh
+from planner.gtsp import (
+    FORMULATIONS,
+    Instance,
+    Tour,
+    build_instance,
+    cells_of,
+    cost_matrix,
+    solve_exact,
+    solve_lkh,
+)
 from planner.ilp import solve_ilp
 from planner.scenario import Scenario
 from planner.segments import RegionSegments, region_segments
@@ -45,8 +54,9 @@ class SolverOptions:
     ilp_time_limit_s: float = 60.0
     final_runs: int = 10
     final_trials: int = 1000
-    """The winning combination is solved once more with this LKH effort: on the 29-node instances of
-    docs/EXPERIMENTS.md 3 x 300 missed the ILP optimum by up to 0.9 %, 10 x 1000 never (docs/BENCHMARKS.md)."""
+    """The winning combination is solved once more with this LKH effort, in both formulations: on the
+    29-node instances of docs/EXPERIMENTS.md 3 x 300 missed the ILP optimum by up to 0.9 %, and the two
+    formulations get stuck on different instances (docs/EXPERIMENTS.md)."""
 
 
 @dataclass(frozen=True)
@@ -82,9 +92,13 @@ class Problem:
         if o.solver != "lkh":
             return best
         inst, d = self.instance(best[2])
-        tour = solve_lkh(d, inst.cluster_region, self.no_reentry, o.formulation, o.final_runs, o.final_trials, o.seed)
-        length = float(inst.segment_lengths.sum() + tour.turn_length)
-        return (length, tour, best[2]) if length < best[0] - 1e-9 else best
+        for formulation in FORMULATIONS:
+            tour = solve_lkh(d, inst.cluster_region, self.no_reentry, formulation, o.final_runs, o.final_trials,
+                             o.seed)
+            length = float(inst.segment_lengths.sum() + tour.turn_length)
+            if length < best[0] - 1e-9:
+                best = (length, tour, best[2])
+        return best
 
     def solve(self, headings: tuple[float, ...], screen: bool = False) -> tuple[float, Tour]:
         """Total length (coverage + turns) and tour of one heading combination; `screen` asks LKH for

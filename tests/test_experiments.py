@@ -51,3 +51,21 @@ def test_solver_table_writes_markdown_and_contour_plots(tmp_path, capsys):
 def test_bad_experiment_parameters_are_one_line_errors(capsys):
     assert main(["experiment", "solver-table", "--step", "0"]) == 2
     assert "--step must be > 0" in capsys.readouterr().err
+
+
+def test_the_final_re_solve_escapes_where_one_lkh_formulation_sticks():
+    """Two squares 120 m apart, no re-entries, both headings east: the symmetric form sticks 1.5 % above the
+    proven ILP optimum at its search effort; the final re-solve (both forms, 10 x 1000) reaches it."""
+    from planner.gtsp import solve_lkh
+    from planner.ilp import solve_ilp
+    from planner.search import Problem
+
+    problem = Problem.from_scenario(two_squares(120.0), True, SolverOptions())
+    inst, d = problem.instance((0.0, 0.0))
+    exact = solve_ilp(d, inst.cluster_region, True, 60, solve_lkh(d, inst.cluster_region, True))
+    assert exact.proven_optimal
+    optimum = inst.segment_lengths.sum() + exact.tour.turn_length
+    length, tour = problem.solve((0.0, 0.0))
+    assert length > optimum * 1.01
+    final, _, _ = problem.final((length, tour, (0.0, 0.0)))
+    assert final == pytest.approx(optimum, rel=1e-6)
