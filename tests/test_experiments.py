@@ -69,3 +69,15 @@ def test_the_final_re_solve_escapes_where_one_lkh_formulation_sticks():
     assert length > optimum * 1.01
     final, _, _ = problem.final((length, tour, (0.0, 0.0)))
     assert final == pytest.approx(optimum, rel=1e-6)
+
+
+@pytest.mark.parametrize("no_reentry", [False, True], ids=["reentries", "no-reentry"])
+def test_the_planners_heading_search_matches_the_exhaustive_contour_on_two_squares(no_reentry):
+    from planner.plan import plan_scenario
+
+    scenario = two_squares(50.0)
+    grid = heading_contour(scenario, SolverOptions(), no_reentry, 10.0, workers=2)
+    a, b, best = grid.best()
+    plan = plan_scenario(scenario, no_reentry, "bounded", 5.0)
+    assert plan.total_length_m <= best + 1e-6
+    assert plan.headings == pytest.approx((a, b), abs=1e-9)
