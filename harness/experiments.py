@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -84,19 +84,16 @@ def sweep(
     return np.array(out)
 
 
-def compass(rho: float) -> float:
-    return coverage_heading_to_compass_deg(rho)
-
-
 def plot_contour(contour: Contour, path: Path, title: str) -> None:
-    deg = np.array([compass(h) for h in contour.headings])
+    deg = np.array([coverage_heading_to_compass_deg(h) for h in contour.headings])
     order = np.argsort(deg)
     fig, ax = plt.subplots(figsize=(6.5, 5.5), dpi=120)
     z = contour.lengths[np.ix_(order, order)]
     cs = ax.contourf(deg[order], deg[order], z.T, levels=30, cmap="viridis")
     fig.colorbar(cs, ax=ax, label="path length [m]")
     a, b, best = contour.best()
-    ax.plot(compass(a), compass(b), "r*", ms=12, label=f"best {best:.0f} m")
+    ax.plot(coverage_heading_to_compass_deg(a), coverage_heading_to_compass_deg(b), "r*", ms=12,
+            label=f"best {best:.0f} m")
     ax.set_xlabel("coverage heading, west region [° compass]")
     ax.set_ylabel("coverage heading, east region [° compass]")
     ax.set_title(title)
@@ -121,7 +118,3 @@ def plot_curves(x: np.ndarray, curves: dict[str, np.ndarray], path: Path, xlabel
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
-
-
-def with_radius(scenario: Scenario, radius: float) -> Scenario:
-    return replace(scenario, turn_radius_m=radius)

@@ -15,7 +15,7 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +58,6 @@ class FlightResult:
     completed: bool
     reason: str
     wall_time_s: float
-    warnings: list[str] = field(default_factory=list)
 
 
 def check_wind(wind: WindSettings, plan: CoveragePlan, params: dict[str, float]) -> list[str]:
@@ -108,6 +107,7 @@ class Flight:
         self._latest: TruthSample | None = None
         self._lock = threading.Lock()
         self.autopilot_pid: int | None = None
+        self._sim_events_seen = 0
 
     def run(self) -> FlightResult:
         self.out_dir.mkdir(parents=True, exist_ok=True)
@@ -159,8 +159,7 @@ class Flight:
         self.events.append({"name": kind, "message": message, "data": data, "t": t})
 
     def _drain_sim_events(self, sitl: Sitl, writer: FlightLogWriter) -> None:
-        seen = getattr(self, "_sim_events_seen", 0)
-        for ev in sitl.simulator.events[seen:]:
+        for ev in sitl.simulator.events[self._sim_events_seen:]:
             if ev.kind in ("fence_breach", "timeout", "error"):
                 self._event(writer, ev.kind, ev.message, "warning" if ev.kind == "fence_breach" else "error")
         self._sim_events_seen = len(sitl.simulator.events)

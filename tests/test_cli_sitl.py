@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 
+from harness.gcs import ground_station
 from tests.autopilot.sitl import GCS_BASE_PORT, free_instance, stop_process
 
 
@@ -16,18 +17,13 @@ def _autopilot_running(instance: int) -> bool:
 
 
 async def test_card_harness_sitl_serves_mavsdk_and_stops_cleanly_on_ctrl_c():
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
     instance = free_instance()
     proc = subprocess.Popen([sys.executable, "-m", "harness.cli", "sitl", "--instance", str(instance),
                              "--speed-factor", "4"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-        async with Mavsdk(cfg) as sdk:
-            await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
-            system = await sdk.first_autopilot(timeout_s=30.0)
-            assert system is not None
+        async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 30.0) as system:
             assert (await system.autopilot_type()).name == "PX4"
             assert (await system.vehicle_type()).name == "FIXED_WING"
             telemetry = TelemetryAsync(system)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,8 @@ from rich.console import Console
 from harness import experiments as ex
 from harness.progress import progress_bar
 from planner.errors import InputError
+from planner.geometry import coverage_heading_to_compass_deg as compass
+from planner.scenario import Scenario
 from planner.search import SolverOptions
 
 KINDS = ("heading-contour", "distance-sweep", "radius-sweep", "solver-table")
@@ -69,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     distance = args.distance if args.distance is not None else (250.0 if args.kind == "radius-sweep" else 50.0)
     base = ex.two_squares(distance, args.turn_radius, args.footprint)
 
-    def contour(solver: str, no_reentry: bool, scenario: ex.Scenario = base) -> ex.Contour:
+    def contour(solver: str, no_reentry: bool, scenario: Scenario = base) -> ex.Contour:
         options = _options(args, solver)
         with progress_bar(console, f"{_label(solver, no_reentry)} contour", "combinations") as update:
             return ex.heading_contour(scenario, options, no_reentry, args.step, args.workers, update)
@@ -85,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
                 title = f"{_label(solver, no_reentry)}: {distance:g} m apart, R = {args.turn_radius:g} m"
                 ex.plot_contour(c, png, title)
                 rows.append((_label(solver, no_reentry), best, c.lengths.max(), c.lengths.mean(), c.elapsed_s,
-                             ex.compass(a), ex.compass(b), png.name))
+                             compass(a), compass(b), png.name))
         report.append(f"Two 500 m squares {distance:g} m apart, R = {args.turn_radius:g} m, f = {args.footprint:g} m, "
                       f"{args.step:g}° heading grid ({len(c.headings) ** 2} combinations per row).\n")
         report.append("| solver | best [m] | worst [m] | mean [m] | time [s] | best headings (compass) | plot |")
@@ -111,14 +114,14 @@ def run(args: argparse.Namespace) -> int:
             xlabel, marker = "distance between the regions [m]", None
         else:
             xs = np.arange(1.0, 150.0 + 1e-9, 1.0)
-            scenarios = [ex.with_radius(base, x) for x in xs]
+            scenarios = [replace(base, turn_radius_m=x) for x in xs]
             xlabel, marker = "turning radius [m]", args.turn_radius
         curves = {}
         for solver in args.solver:
             options = _options(args, solver)
             for no_reentry in _modes(args):
                 for a, b in pairs.values():
-                    label = f"{_label(solver, no_reentry)} at ({ex.compass(a):.0f}°, {ex.compass(b):.0f}°)"
+                    label = f"{_label(solver, no_reentry)} at ({compass(a):.0f}°, {compass(b):.0f}°)"
                     with progress_bar(console, label, "cases") as update:
                         curves[label] = ex.sweep(scenarios, (a, b), options, no_reentry, args.workers, update)
         png = args.out / f"{args.kind}.png"

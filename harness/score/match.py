@@ -125,8 +125,8 @@ class ProgressMatcher:
         if self.index is None:
             if d2[j - lo] > self._capture2 or height_ratio < CAPTURE_ALTITUDE_RATIO:
                 return None
-            off_course = course is not None and abs(math.remainder(course - ref.heading_rad[j], 2 * math.pi))
-            if off_course and off_course > CAPTURE_COURSE_RAD:
+            if course is not None and abs(math.remainder(course - ref.heading_rad[j], 2 * math.pi)) \
+                    > CAPTURE_COURSE_RAD:
                 return None
             self.index = j
         self.index = max(self.index, j)  # progress never goes back, only the search window does

@@ -23,6 +23,7 @@ from pathlib import Path
 import pymap3d
 import pytest
 
+from harness.gcs import ground_station
 from tests.autopilot.sitl import GCS_BASE_PORT, REPO, free_instance, start_autopilot, stop_process
 
 CHECKOUT = os.environ.get("HARNESS_SIM_CHECKOUT") or str(REPO)
@@ -78,7 +79,6 @@ def lat_lon_e7(east: float, north: float) -> tuple[int, int]:
 
 
 async def fly_sortie(instance: int, truth: Truth) -> dict:
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action.action import ActionAsync
     from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
     from mavsdk.asyncio.plugins.param.param import ParamAsync
@@ -86,11 +86,7 @@ async def fly_sortie(instance: int, truth: Truth) -> dict:
     from mavsdk.plugins.mission_raw import MissionItem
 
     res: dict = {"modes": [], "texts": [], "progress": []}
-    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    async with Mavsdk(cfg) as sdk:
-        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
-        system = await sdk.first_autopilot(timeout_s=20.0)
-        assert system is not None, "MAVSDK found no autopilot"
+    async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 20.0) as system:
         res["autopilot"] = (await system.autopilot_type()).name
         res["vehicle"] = (await system.vehicle_type()).name
         tel, act, mr, par = (
@@ -273,17 +269,12 @@ GOTO_ALT_M = 45.0
 
 
 async def fly_takeoff_and_land(instance: int, truth: Truth) -> dict:
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action.action import ActionAsync
     from mavsdk.asyncio.plugins.param.param import ParamAsync
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
     res: dict = {"modes": [], "landed": []}
-    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    async with Mavsdk(cfg) as sdk:
-        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
-        system = await sdk.first_autopilot(timeout_s=20.0)
-        assert system is not None
+    async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 20.0) as system:
         tel, act, par = TelemetryAsync(system), ActionAsync(system), ParamAsync(system)
         res["MIS_TAKEOFF_ALT"] = await par.get_param_float("MIS_TAKEOFF_ALT")
 
@@ -444,18 +435,13 @@ RUNWAY_DEG = 68.0  # the simulator starts the aircraft on its gear facing 68 deg
 
 
 async def fly_survey_items(instance: int, truth: Truth) -> dict:
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action.action import ActionAsync
     from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
     from mavsdk.plugins.mission_raw import MissionItem
 
     res: dict = {"texts": [], "progress": []}
-    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    async with Mavsdk(cfg) as sdk:
-        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
-        system = await sdk.first_autopilot(timeout_s=20.0)
-        assert system is not None
+    async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 20.0) as system:
         tel, act, mr = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
         rw = math.radians(RUNWAY_DEG)
         alt = 60.0
@@ -556,7 +542,6 @@ UTURN_C = (700.0, 85.0)
 
 
 async def fly_uturn(instance: int, truth: Truth) -> dict:
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action.action import ActionAsync
     from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
     from mavsdk.asyncio.plugins.param.param import ParamAsync
@@ -570,11 +555,7 @@ async def fly_uturn(instance: int, truth: Truth) -> dict:
     ]
     pts += [(700.0, 170.0), (200.0, 170.0)]
     res: dict = {}
-    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    async with Mavsdk(cfg) as sdk:
-        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
-        system = await sdk.first_autopilot(timeout_s=20.0)
-        assert system is not None
+    async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 20.0) as system:
         tel, act, mr = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
         res["NPFG_PERIOD"] = await ParamAsync(system).get_param_float("NPFG_PERIOD")
         items = [MissionItem(0, 6, 22, 1, 1, 0, 0, 0, math.nan, *lat_lon_e7(100.0, 0.0), ALT_M, 0)]

@@ -7,11 +7,11 @@ import math
 
 import pytest
 
+from harness.gcs import ground_station
 from tests.autopilot.sitl import GCS_BASE_PORT
 
 
 async def test_card_mavsdk_talks_to_the_autopilot_without_a_simulator(instance, autopilot):
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action.action import ActionAsync
     from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
     from mavsdk.asyncio.plugins.param.param import ParamAsync
@@ -19,11 +19,7 @@ async def test_card_mavsdk_talks_to_the_autopilot_without_a_simulator(instance, 
     from mavsdk.plugins.action import ActionError
     from mavsdk.plugins.mission_raw import MissionItem
 
-    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    async with Mavsdk(cfg) as sdk:
-        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
-        system = await sdk.first_autopilot(timeout_s=15.0)
-        assert system is not None
+    async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 15.0) as system:
         assert (await system.autopilot_type()).name == "PX4"
         assert (await system.vehicle_type()).name == "FIXED_WING"
         par = ParamAsync(system)
@@ -60,14 +56,9 @@ async def test_card_mavsdk_talks_to_the_autopilot_without_a_simulator(instance, 
 
 
 async def test_card_mavsdk_can_set_telemetry_rates_the_autopilot_streams(instance, autopilot):
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
-    cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    async with Mavsdk(cfg) as sdk:
-        await sdk.add_any_connection(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}")
-        system = await sdk.first_autopilot(timeout_s=15.0)
-        assert system is not None
+    async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 15.0) as system:
         tel = TelemetryAsync(system)
         for set_rate in (
             tel.set_rate_position,
