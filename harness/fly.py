@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.gcs import ground_station, route_mavsdk_logs, wait_armable
-from harness.log import FlightLogWriter
+from harness.gcs import ground_station, route_mavsdk_logs, start_mission, wait_armable
+from harness.log import FlightLogWriter, Track
 from harness.log.writer import Telemetry
 from harness.mission import Fence, Mission, fence_items, home_from_scenario
 from harness.score import Score, score_track
@@ -58,6 +58,8 @@ class FlightResult:
     completed: bool
     reason: str
     wall_time_s: float
+    track: Track | None = None
+    """The flown truth, about the plan's origin."""
 
 
 def check_wind(wind: WindSettings, plan: CoveragePlan, params: dict[str, float]) -> list[str]:
@@ -96,12 +98,15 @@ class Flight:
 
     def __init__(self, scenario: Scenario, plan: CoveragePlan, mission: Mission, fence: Fence, wind: WindSettings,
                  seed: int, out_dir: Path, instance: int = 0, autopilot: str = "embedded",
-                 sim_timeout_s: float | None = None, status: Callable[[FlightStatus], None] | None = None):
+                 px4_build: Path | None = None, sim_timeout_s: float | None = None,
+                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None):
         self.scenario, self.plan, self.mission, self.fence = scenario, plan, mission, fence
-        self.wind, self.seed, self.instance, self.autopilot = wind, seed, instance, autopilot
+        self.wind, self.seed, self.instance, self.autopilot, self.px4_build = wind, seed, instance, autopilot, px4_build
         self.out_dir = out_dir
         self.sim_timeout_s = sim_timeout_s or 3.0 * plan.flight_time_s + 600.0
         self.status = status
+        self.label = label or scenario.name
+        """Stem of the log's file names (before the time stamp)."""
         self.samples: list[TruthSample] = []
         self.events: list[dict] = []
         self._latest: TruthSample | None = None
@@ -111,7 +116,7 @@ class Flight:
 
     def run(self) -> FlightResult:
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        stem = self.out_dir / log_name(self.scenario.name)
+        stem = self.out_dir / log_name(self.label)
         log_path = stem.with_suffix(".mcap")
         origin = self.plan.origin
         home = home_from_scenario(self.scenario)
@@ -121,7 +126,8 @@ class Flight:
             heading_deg=enu_rad_to_compass_deg(home.heading),
             wind=self.wind, seed=self.seed,
             fence=FenceSpec(self.fence.vertices_deg(origin), self.fence.max_altitude_m), autopilot=self.autopilot,
-            console_log=stem.with_suffix(".autopilot.log"),
+            px4_build=self.px4_build, console_log=stem.with_suffix(".autopilot.log"),
+            ulog_path=stem.with_suffix(".ulg") if self.autopilot == "px4" else None,
         )
         wall0 = time.monotonic()
         reason, completed = "not started", False
@@ -131,7 +137,7 @@ class Flight:
                                                      "turbulence": self.wind.turbulence, "seed": self.seed})
             try:
                 with Sitl(options) as sitl:
-                    self.autopilot_pid = sitl.process.pid if sitl.process else None
+                    self.autopilot_pid = sitl.autopilot.pid
                     sitl.simulator.subscribe(lambda s: self._on_truth(writer, s))
                     completed, reason = asyncio.run(self._fly(sitl, writer))
                     self._drain_sim_events(sitl, writer)
@@ -144,8 +150,9 @@ class Flight:
                 raise
             finally:
                 wall = time.monotonic() - wall0
-                score = self._score(writer, stem, wall) if len(self.samples) > 1 else None
-        return FlightResult(log_path, score, completed, reason, wall)
+                track = self._track() if len(self.samples) > 1 else None
+                score = self._score(writer, stem, wall, track) if track is not None else None
+        return FlightResult(log_path, score, completed, reason, wall, track)
 
     def _on_truth(self, writer: FlightLogWriter, sample: TruthSample) -> None:
         writer.write_truth(sample)
@@ -171,6 +178,7 @@ class Flight:
         from mavsdk.asyncio.plugins.action.action import ActionAsync
         from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
         from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+        from mavsdk.exceptions import MavsdkError
 
         route_mavsdk_logs(lambda level, message: self._event(writer, "gcs", message, _level(level)))
         try:
@@ -182,11 +190,15 @@ class Flight:
                 await mission_raw.upload_mission([i.to_mavsdk() for i in self.mission.items])
                 await ActionAsync(system).arm()
                 self._event(writer, "armed", "armed through MAVSDK")
-                await mission_raw.start_mission()
+                await start_mission(mission_raw, self._sim_time)
                 return await self._watch(sitl, writer, TelemetryAsync(system), mission_raw)
         except RuntimeError as exc:
             self._event(writer, "error", str(exc), "error")
             return False, str(exc)
+        except MavsdkError as exc:
+            message = f"the autopilot refused a ground-station command ({exc}); its console log says why"
+            self._event(writer, "error", message, "error")
+            return False, message
 
     async def _configure_fence(self, system, writer: FlightLogWriter) -> None:
         """The uploaded polygon is this flight's fence: PX4's own cylinder (GF_MAX_HOR_DIST about home,
@@ -203,7 +215,7 @@ class Flight:
                                    f"{self.fence.max_altitude_m:.0f} m: around the uploaded fence polygon")
 
     async def _watch(self, sitl: Sitl, writer: FlightLogWriter, telemetry, mission_raw) -> tuple[bool, str]:
-        last_item = len(self.mission.items) - 1
+        end_item = self.mission.path_end_seq
         state = {"mode": "", "current": 0, "reached": set()}
 
         async def modes() -> None:
@@ -245,11 +257,9 @@ class Flight:
                 if self.status:
                     self.status(FlightStatus(self._sim_time(), state["current"], len(self.mission.items), xte,
                                              state["mode"]))
-                if await mission_raw.is_mission_finished() or last_item in state["reached"]:
-                    if last_item not in state["reached"]:
-                        state["reached"].add(last_item)
-                        self._event(writer, "item_reached", f"mission item {last_item} reached", seq=last_item)
-                    self._event(writer, "mission_finished", "the autopilot reported the last mission item")
+                if end_item in state["reached"] or await mission_raw.is_mission_finished():
+                    self._event(writer, "mission_finished", f"the autopilot reached mission item {end_item}, the "
+                                                            f"end of the path; it now holds over home")
                     return True, "mission finished"
                 if not sitl.autopilot_alive():
                     message = f"the autopilot process died at t = {self._sim_time():.1f} s of sim time"
@@ -267,14 +277,15 @@ class Flight:
             for task in tasks:
                 task.cancel()
 
-    def _score(self, writer: FlightLogWriter, stem: Path, wall_time_s: float) -> Score:
-        from harness.log import Track
+    def _track(self) -> Track:
+        with self._lock:
+            return Track.from_truth(self.samples, self.plan.origin)
+
+    def _score(self, writer: FlightLogWriter, stem: Path, wall_time_s: float, track: Track) -> Score:
         from harness.score.plot import plot_flight
 
-        with self._lock:
-            track = Track.from_truth(self.samples, self.plan.origin)
         start = self.mission.roles.index("start") if "start" in self.mission.roles else None
-        score = score_track(self.plan, track, self.fence, wall_time_s, self.events, len(self.mission.items) - 1,
+        score = score_track(self.plan, track, self.fence, wall_time_s, self.events, self.mission.path_end_seq,
                             start)
         writer.write_score(track.t_s[-1], score.to_dict())
         score.save(stem.with_suffix(".score.json"))

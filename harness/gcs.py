@@ -60,3 +60,19 @@ async def wait_armable(system: Any, sim_time: Callable[[], float], alive: Callab
         if sim_time() > deadline and time.monotonic() > wall_deadline:
             raise RuntimeError(f"the autopilot never became armable within {sim_timeout_s:g} s of sim time")
         await asyncio.sleep(0.05)
+
+
+async def start_mission(mission_raw: Any, sim_time: Callable[[], float], sim_timeout_s: float = 10.0) -> None:
+    """Start the uploaded mission, retrying while the autopilot DENIES it: PX4's navigator checks a new
+    mission asynchronously, and until it has, AUTO_MISSION "is currently not available"."""
+    from mavsdk.plugins.mission_raw.mission_raw import MissionRawError, MissionRawResult
+
+    deadline = sim_time() + sim_timeout_s
+    while True:
+        try:
+            await mission_raw.start_mission()
+            return
+        except MissionRawError as exc:
+            if exc.result != MissionRawResult.DENIED or sim_time() > deadline:
+                raise
+        await asyncio.sleep(0.1)

@@ -7,11 +7,20 @@ import argparse
 import signal
 import threading
 from dataclasses import replace
+from pathlib import Path
 
 from rich.console import Console
 
 from harness.sim.wind import TURBULENCE_LEVELS, CosineGust, WindSettings
-from harness.sitl import MAVSDK_BASE_PORT, QGC_PORT, Sitl, SitlOptions
+from harness.sitl import (
+    EXCHANGE_RATE_HZ,
+    MAVSDK_BASE_PORT,
+    PX4_BUILD_ENV,
+    QGC_PORT,
+    Sitl,
+    SitlOptions,
+    px4_build_from,
+)
 from planner.errors import InputError
 
 
@@ -38,6 +47,26 @@ def add_wind_arguments(p: argparse.ArgumentParser) -> None:
                         "(default 6); repeatable, e.g. --gust 4@120 --gust 6@300+10")
     g.add_argument("--turbulence", choices=sorted(TURBULENCE_LEVELS), default="none")
     g.add_argument("--seed", type=int, default=1, help="seed of turbulence and sensor noise (default 1)")
+
+
+def add_autopilot_arguments(p: argparse.ArgumentParser) -> None:
+    """Which autopilot flies: the embedded one (no install) or a user's PX4 SITL build."""
+    g = p.add_argument_group("autopilot")
+    g.add_argument("--autopilot", choices=tuple(EXCHANGE_RATE_HZ), default="embedded",
+                   help="embedded: the harness's PX4-compatible autopilot (default); px4: real PX4 SITL")
+    g.add_argument("--px4-build", type=Path, default=None, metavar="DIR",
+                   help=f"PX4 SITL build folder (PX4-Autopilot/build/px4_sitl_default) for --autopilot px4; "
+                        f"default ${PX4_BUILD_ENV}")
+    g.add_argument("--instance", type=int, default=0, help="SITL instance: ports 4560+N, 14540+N (default 0)")
+
+
+def autopilot_from_args(args: argparse.Namespace) -> dict:
+    """SitlOptions fields for the chosen autopilot; the PX4 build is checked here, before anything starts."""
+    if args.instance < 0 or (args.autopilot == "px4" and args.instance > 9):
+        raise InputError(f"--instance must be in 0..9 for PX4 (above 9 it shares MAVSDK port 14549), got "
+                         f"{args.instance}" if args.instance >= 0 else f"--instance must be ≥ 0, got {args.instance}")
+    build = px4_build_from(args.px4_build) if args.autopilot == "px4" else None
+    return {"autopilot": args.autopilot, "px4_build": build, "instance": args.instance}
 
 
 def wind_from_args(args: argparse.Namespace) -> WindSettings:
@@ -68,7 +97,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_wind_arguments(p)
     p.add_argument("--speed-factor", type=speed_factor, default=1.0, metavar="X|max",
                    help="sim seconds per wall second (default 1: real time, for flying by hand)")
-    p.add_argument("--instance", type=int, default=0, help="ports 4560+N, 14540+N (default 0)")
+    add_autopilot_arguments(p)
     p.set_defaults(run=run)
 
 
@@ -91,8 +120,8 @@ def _scenario_site(name: str) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    options = SitlOptions(instance=args.instance, wind=wind_from_args(args), seed=args.seed,
-                          speed_factor=args.speed_factor)
+    options = SitlOptions(wind=wind_from_args(args), seed=args.seed, speed_factor=args.speed_factor,
+                          **autopilot_from_args(args))
     if args.scenario:
         options = replace(options, **_scenario_site(args.scenario))
     console = Console()

@@ -156,6 +156,12 @@ class Mission:
     roles: tuple[str, ...] = field(default=(), compare=False)
     segment: tuple[int, ...] = field(default=(), compare=False)
 
+    @property
+    def path_end_seq(self) -> int:
+        """The item that ends the coverage path: the mission is flown once it is reached. The final hold after
+        it (NAV_LOITER_UNLIM at home) never completes in PX4, which never reports that item reached."""
+        return self.roles.index("end") if "end" in self.roles else self.items[-1].seq
+
     def mavsdk_items(self) -> list:
         """Mission items for `MissionRawAsync.upload_mission`."""
         return [it.to_mavsdk() for it in self.items]

@@ -28,9 +28,11 @@ def _port_free(kind: int, port: int) -> bool:
     return True
 
 
-def free_instance() -> int:
-    """An instance number whose simulator and MAVSDK ports are free (never 10: 14540+10 is QGC's)."""
-    for n in range(20 + os.getpid() % 40, 100):
+def free_instance(px4: bool = False) -> int:
+    """An instance number whose simulator and MAVSDK ports are free (never 10: 14540+10 is QGC's).
+
+    PX4 serves MAVSDK on 14540+N only for N <= 9 (above, all instances share 14549)."""
+    for n in range(1, 10) if px4 else range(20 + os.getpid() % 40, 100):
         if n in _used:
             continue
         if _port_free(socket.SOCK_STREAM, SIM_BASE_PORT + n) and _port_free(

@@ -24,6 +24,7 @@ import pymap3d
 import pytest
 
 from harness.gcs import ground_station
+from harness.sitl import AutopilotProcess
 from tests.autopilot.sitl import GCS_BASE_PORT, REPO, free_instance, start_autopilot, stop_process
 
 CHECKOUT = os.environ.get("HARNESS_SIM_CHECKOUT") or str(REPO)
@@ -202,28 +203,18 @@ async def fly_sortie(instance: int, truth: Truth) -> dict:
     return res
 
 
-def start_px4(instance: int, rundir: Path) -> subprocess.Popen:
-    """Real PX4 SITL as the autopilot: it connects out to 4560+N and serves MAVSDK on 14540+N."""
-    build = Path(PX4_BUILD)
-    return subprocess.Popen(
-        [
-            str(build / "bin" / "px4"),
-            "-i",
-            str(instance),
-            "-d",
-            "-w",
-            str(rundir / "px4"),
-            str(build / "etc"),
-        ],
-        env={**os.environ, "PX4_SIM_MODEL": "jsbsim_rascal"},
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+def start_px4(instance: int, rundir: Path) -> AutopilotProcess:
+    """Real PX4 SITL as the autopilot, launched as the harness launches it (airframe, Maja parameters, fresh
+    working directory): it connects out to 4560+N and serves MAVSDK on 14540+N."""
+    px4 = AutopilotProcess("px4", instance, px4_build=Path(PX4_BUILD), console_log=rundir / "px4.log",
+                           ulog_path=rundir / "flight.ulg")
+    px4.start()
+    return px4
 
 
 def fly_with_simulator(tmp_path_factory, flight) -> dict:
     """Start the simulator peer and the autopilot for one flight; every process stopped by PID."""
-    instance = free_instance()
+    instance = free_instance(px4=bool(PX4_BUILD))
     out = tmp_path_factory.mktemp("flight") / "truth.jsonl"
     py = os.environ.get("HARNESS_SIM_PYTHON") or sys.executable
     sim = subprocess.Popen(
@@ -253,7 +244,9 @@ def fly_with_simulator(tmp_path_factory, flight) -> dict:
         res["truth"] = truth
         return res
     finally:
-        if ap is not None:
+        if isinstance(ap, AutopilotProcess):
+            ap.stop()
+        elif ap is not None:
             stop_process(ap)
         stop_process(sim)
 

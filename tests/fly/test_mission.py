@@ -76,6 +76,7 @@ def test_mission_flies_takeoff_start_segments_end_then_loiters_at_home(plan, mis
     n_approach = roles.count("approach")
     assert roles[1:1 + n_approach] == ("approach",) * n_approach and n_approach > 0
     assert roles[1 + n_approach:3 + n_approach] == ("start_lead_in", "start") and roles[-2:] == ("end", "loiter")
+    assert mission.path_end_seq == items[-2].seq  # flown once "end" is reached: PX4 never completes the loiter
     per_segment = [r for r in roles if r in ("lead_in", "entry", "camera_on", "exit", "camera_off", "lead_out")]
     assert per_segment == ["lead_in", "entry", "camera_on", "exit", "camera_off", "lead_out"] * 2
     turns = roles.count("turn")

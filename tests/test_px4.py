@@ -1,0 +1,98 @@
+"""The real-PX4 backend: how the harness launches a user's PX4 SITL build, and what it refuses.
+
+The live flight at the end needs a PX4 build (HARNESS_PX4_BUILD=PX4-Autopilot/build/px4_sitl_default)
+and is skipped without one; everything else runs everywhere.
+"""
+
+import os
+from pathlib import Path
+
+import pytest
+
+from harness.cli import main
+from harness.sitl import MAJA_PARAMS, PX4_BUILD_ENV, AutopilotProcess, px4_build_from, px4_params_script
+from planner.errors import InputError
+
+PX4_BUILD = os.environ.get(PX4_BUILD_ENV)
+
+
+def fake_build(root: Path, airframe: str = "1033_jsbsim_rascal") -> Path:
+    """The folder layout the harness checks for, with nothing in it that runs."""
+    (root / "bin").mkdir(parents=True)
+    (root / "bin" / "px4").write_text("")
+    (root / "etc" / "init.d-posix" / "airframes").mkdir(parents=True)
+    (root / "etc" / "init.d-posix" / "airframes" / airframe).write_text("")
+    return root
+
+
+def test_px4_needs_a_build_folder_from_the_option_or_the_environment(monkeypatch):
+    monkeypatch.delenv(PX4_BUILD_ENV, raising=False)
+    with pytest.raises(InputError, match="--px4-build DIR or set HARNESS_PX4_BUILD"):
+        px4_build_from(None)
+
+
+def test_px4_build_folder_without_bin_px4_or_the_rascal_airframe_is_refused(tmp_path):
+    with pytest.raises(InputError, match="has no bin/px4"):
+        px4_build_from(tmp_path)
+    other = fake_build(tmp_path / "other", "1030_gazebo-classic_plane")
+    with pytest.raises(InputError, match="no jsbsim_rascal airframe"):
+        px4_build_from(other)
+    good = fake_build(tmp_path / "good")
+    assert px4_build_from(good) == good.resolve()
+
+
+def test_maja_parameters_reach_px4_as_param_set_lines_sourced_after_the_airframe():
+    script = px4_params_script(MAJA_PARAMS).splitlines()
+    assert script[0] == "#!/bin/sh"
+    sets = dict(line.split()[2:4] for line in script if line.startswith("param set "))
+    assert sets["FW_AIRSPD_TRIM"] == "15.0" and sets["NAV_LOITER_RAD"] == "85.0"
+    assert sets["MIS_TKO_LAND_REQ"] == "1"  # an INT32 is written as an integer, as PX4's param set parses it
+    assert sets["SDLOG_PROFILE"] == "1"
+
+
+@pytest.mark.parametrize("command", ["fly", "compare"])
+def test_fly_and_compare_with_a_missing_px4_build_exit_2_with_one_line(command, tmp_path, capsys):
+    args = [command, "scenario1", "--px4-build", str(tmp_path / "nope"), "--out", str(tmp_path)]
+    if command == "fly":
+        args += ["--autopilot", "px4"]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a PX4 SITL build folder" in err[0]
+    assert not list(tmp_path.glob("*.mcap"))  # refused before anything started
+
+
+def test_px4_instance_above_9_is_refused_because_px4_shares_its_mavsdk_port_there(tmp_path, capsys):
+    assert main(["fly", "scenario1", "--autopilot", "px4", "--instance", "12", "--out", str(tmp_path)]) == 2
+    assert "--instance must be in 0..9 for PX4" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not PX4_BUILD, reason="needs a PX4 SITL build in HARNESS_PX4_BUILD")
+def test_card_real_px4_flies_scenario1_through_the_harness_and_keeps_its_ulog(tmp_path):
+    from harness.fly import Flight
+    from harness.log.ulog import read_ulog
+    from harness.mission import mission_for_scenario
+    from harness.score import score_ulog
+    from harness.sim.wind import WindSettings
+    from planner.plan import plan_scenario
+    from planner.scenario import load_scenario
+
+    scenario = load_scenario("scenario1")
+    plan = plan_scenario(scenario)
+    mission, fence = mission_for_scenario(scenario, plan)
+    flight = Flight(scenario, plan, mission, fence, WindSettings(0.0, 270.0, seed=1), 1, tmp_path, 3, "px4",
+                    px4_build=Path(PX4_BUILD))
+    result = flight.run()
+    assert result.completed, result.reason
+    s = result.score
+    assert s.mission_finished and s.fence_breaches == 0 and s.coverage_ratio["overall"] >= 0.995
+    assert s.xte_segments_rms_m <= 2.0 and s.xte_segments_p95_m <= 5.0
+    ulog = result.log_path.with_suffix(".ulg")
+    assert ulog.is_file() and result.log_path.with_suffix(".autopilot.log").is_file()
+    estimate = score_ulog(read_ulog(ulog, plan.origin), plan, mission, fence)
+    assert estimate.completed and estimate.mission_finished
+    assert abs(estimate.flight_time_s - s.flight_time_s) < 5.0
+
+
+def test_autopilot_process_refuses_an_unknown_autopilot():
+    with pytest.raises(InputError, match="unknown autopilot 'ardupilot'"):
+        AutopilotProcess("ardupilot", 0)
