@@ -1,4 +1,5 @@
-"""`harness score LOG.mcap`: re-score a flight log against the plan stored in it; table, JSON, PNG."""
+"""`harness score LOG.mcap` re-scores a flight log against the plan stored in it; `harness score
+FLIGHT.ulg --plan PLAN` scores a PX4 ULog (SITL or a real flight) against a plan: table, JSON, PNG."""
 
 from __future__ import annotations
 
@@ -9,19 +10,27 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from harness.log import read_log
+from harness.log import Track, read_log
+from harness.mission import Fence, Mission, mission_for_scenario
 from harness.score import Score, score_log
+from planner.errors import InputError
+from planner.plan import CoveragePlan
+from planner.scenario import load_scenario
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "score",
-        help="re-score a flight log (.mcap) against its planned path",
-        description="Score the flown track of a log against the plan in its /plan channels: cross-track error "
-        "on segments and turns, coverage by the attitude-aware camera footprint, time, energy, fence breaches. "
-        "Writes LOG.score.json and LOG.png beside the log.",
+        help="score a flight log (.mcap, or a PX4 .ulg with --plan) against its planned path",
+        description="Score the flown track of a log against its plan: cross-track error on segments and turns, "
+        "coverage by the attitude-aware camera footprint, time, energy, fence breaches. An .mcap carries its "
+        "plan; a PX4 ULog (SITL or a real Maja flight) is scored against --plan. Writes LOG.score.json and "
+        "LOG.png beside the log (LOG.ulog.score.json and LOG.ulog.png for a ULog).",
     )
-    p.add_argument("log", help="a flight log written by harness fly (.mcap)")
+    p.add_argument("log", help="a flight log: .mcap written by harness fly, or a PX4 ULog (.ulg)")
+    p.add_argument("--plan", type=Path, metavar="FILE",
+                   help="for a .ulg: the plan it flew, as plan.json (harness plan --out; its scenario, if known, "
+                        "gives mission and fence) or the .mcap of the harness flight")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG")
     p.set_defaults(run=run)
 
@@ -47,7 +56,7 @@ def print_score(console: Console, name: str, score: Score) -> None:
     table.add_row("coverage", f"{100 * score.coverage_ratio['overall']:.2f} % ({regions})")
     table.add_row("flight time / path time", f"{score.flight_time_s:.1f} s / {score.path_time_s:.1f} s")
     table.add_row("distance on the path", f"{score.distance_m:.0f} m")
-    table.add_row("energy", f"{score.energy_wh:.2f} Wh")
+    table.add_row("energy", _m(score.energy_wh, "Wh"))
     table.add_row("fence breaches", str(score.fence_breaches))
     if score.wall_time_s:
         table.add_row("wall time / real-time factor", f"{score.wall_time_s:.1f} s / {score.real_time_factor:.1f}×")
@@ -59,18 +68,61 @@ def print_score(console: Console, name: str, score: Score) -> None:
 def run(args: argparse.Namespace) -> int:
     console = Console(stderr=True)
     path = Path(args.log)
+    if path.suffix.lower() == ".ulg":
+        return _run_ulog(args, path, console)
+    if args.plan is not None:
+        raise InputError("--plan is for PX4 ULogs (.ulg); an .mcap is scored against the plan it carries")
     log = read_log(path)
     if log.truncated:
         console.print(f"[yellow]{path}: the log was cut off (writer killed?); scoring what it holds[/yellow]")
-    score = score_log(log)
-    print_score(Console(), path.stem, score)
-    out = path.with_suffix(".score.json")
+    _report(args, console, path, path.with_suffix(""), score_log(log), log.plan, log.truth, "flown (truth)")
+    return 0
+
+
+def _run_ulog(args: argparse.Namespace, path: Path, console: Console) -> int:
+    from harness.log.ulog import read_ulog
+    from harness.score import score_ulog
+
+    if args.plan is None:
+        raise InputError(f"{path}: a ULog carries no plan; pass --plan plan.json or --plan FLIGHT.mcap")
+    plan, mission, fence = reference(args.plan)
+    flight = read_ulog(path, plan.origin)
+    score = score_ulog(flight, plan, mission, fence)
+    _report(args, console, path, path.with_suffix(".ulog"), score, plan, flight.track, "flown (PX4 estimate)")
+    return 0
+
+
+def reference(path: Path) -> tuple[CoveragePlan, Mission | None, Fence | None]:
+    """Plan, mission and fence to score a ULog against: an .mcap's own, or a plan.json's (mission and fence
+    rebuilt from its scenario as `harness fly` builds them, when the scenario is known here)."""
+    if not path.is_file():
+        raise InputError(f"plan not found: {path}")
+    if path.suffix.lower() == ".mcap":
+        log = read_log(path)
+        if log.plan is None:
+            raise InputError(f"{path}: the log has no /plan/coverage_plan message")
+        return log.plan, log.mission, log.fence
+    try:
+        plan = CoveragePlan.load(path)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"{path}: not a plan written by harness plan --out ({exc})") from exc
+    try:
+        scenario = load_scenario(plan.scenario)
+    except InputError:
+        return plan, None, None
+    mission, fence = mission_for_scenario(scenario, plan)
+    return plan, mission, fence
+
+
+def _report(args: argparse.Namespace, console: Console, path: Path, stem: Path, score: Score, plan: CoveragePlan,
+            track: Track, label: str) -> None:
+    print_score(Console(), path.name, score)
+    out = stem.with_name(stem.name + ".score.json")
     score.save(out)
     console.print(f"score written to {out}")
     if not args.no_plot:
         from harness.score.plot import plot_flight
 
-        png = path.with_suffix(".png")
-        plot_flight(log.plan, log.truth, score, png)
+        png = stem.with_name(stem.name + ".png")
+        plot_flight(plan, track, score, png, label)
         console.print(f"plot written to {png}")
-    return 0

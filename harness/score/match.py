@@ -34,9 +34,11 @@ CAPTURE_ALTITUDE_RATIO = 0.75
 CAPTURE_COURSE_RAD = math.radians(45.0)
 """At capture the ground course must also agree with the path's heading: a climb-out or approach loop
 that crosses the beginning of the path at altitude flies across it, not along it."""
-END_M = 10.0
+END_M = 60.0
 """The track has reached the end of the plan once matched this close to it: the autopilot switches to the
-next item within its acceptance radius (10 m), so it never flies the last few metres to the end pose."""
+next item within its acceptance radius, so it never flies the last metres to the end pose. A fixed-wing
+PX4 switches at max(NAV_ACC_RAD, NPFG_SW_DST_MLT x ground speed x NPFG_PERIOD x NPFG_DAMPING): 34 m at
+15 m/s with PX4's defaults, 45 m with 5 m/s of tailwind (seen 33 m short on PX4 SITL, scenario 1)."""
 
 
 @dataclass(frozen=True)

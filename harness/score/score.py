@@ -11,9 +11,12 @@ from typing import Any
 import numpy as np
 
 from harness.log.reader import FlightLog, Track
+from harness.log.ulog import UlogFlight
+from harness.mission.build import Mission
 from harness.mission.fence import Fence
 from harness.score.footprint import coverage, footprints, half_angle_tangents, imaged_area, spaced
 from harness.score.match import Match, ProgressMatcher
+from planner.errors import InputError
 from planner.geometry import wrap_pi
 from planner.plan import CoveragePlan
 
@@ -25,7 +28,7 @@ MATCH_RATE_HZ = 50.0
 @dataclass(frozen=True)
 class Score:
     completed: bool
-    """The flown track reached the end of the planned path (matched progress within 1 m of its end)."""
+    """The flown track reached the end of the planned path (matched progress within `END_M` of its end)."""
     progress_ratio: float
     xte_segments_rms_m: float
     xte_segments_p95_m: float
@@ -55,7 +58,7 @@ class Score:
     samples_scored: int = 0
     mission_items_reached: int | None = None
     mission_finished: bool | None = None
-    """The autopilot reported the mission's last item reached (None: no mission events in the log)."""
+    """The autopilot reported the item that ends the path reached (None: no mission events in the log)."""
     notes: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
@@ -121,13 +124,14 @@ def imaged(plan: CoveragePlan, track: Track, used: np.ndarray, matches: list[Mat
 
 
 def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wall_time_s: float | None = None,
-                events: list[dict[str, Any]] | None = None, last_item_seq: int | None = None,
+                events: list[dict[str, Any]] | None = None, end_item_seq: int | None = None,
                 start_item_seq: int | None = None) -> Score:
-    """Score a flown truth track against the plan (thinned to MATCH_RATE_HZ for tracking errors); `events`
-    as on /events ("item_reached" events carry data.seq) and the mission's last sequence number give
-    `mission_items_reached` and `mission_finished`. With the start pose's item (`start_item_seq`) reached in
-    `events`, the path is captured only from then on: an approach that loops near the start pose before
-    flying through it is not the path."""
+    """Score a flown truth track against the plan (thinned to MATCH_RATE_HZ for tracking errors).
+
+    `events` as on /events ("item_reached" events carry data.seq) and the item that ends the path
+    (`Mission.path_end_seq`) give `mission_items_reached` and `mission_finished`. With the start pose's item
+    (`start_item_seq`) reached in `events`, the path is captured only from then on: an approach that loops
+    near the start pose before flying through it is not the path."""
     notes = []
     start_after = _event_time(events or [], start_item_seq) if start_item_seq is not None else None
     used, matches, matcher = match_track(plan, track, start_after_s=None if start_after is None else start_after - 2.0)
@@ -164,8 +168,8 @@ def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wa
     if events:
         seqs = {e.get("data", {}).get("seq") for e in events if e.get("name") == "item_reached"}
         reached = len(seqs)
-        if last_item_seq is not None:
-            finished = last_item_seq in seqs
+        if end_item_seq is not None:
+            finished = end_item_seq in seqs
     rtf = flight_time / wall_time_s if wall_time_s else None
     return Score(completed, float(progress), s_rms, s_p95, s_max, t_rms, t_p95, t_max, a_rms, a_max, h_rms,
                  air_mean, air_min, bank_max,
@@ -187,14 +191,24 @@ def _event_time(events: list[dict[str, Any]], seq: int) -> float | None:
 
 def score_log(log: FlightLog, wall_time_s: float | None = None) -> Score:
     """Re-score a flight log from its own /plan channels; wall time from the log's last score if not given."""
-    from planner.errors import InputError
-
     plan = log.plan
     if plan is None:
         raise InputError(f"{log.path}: the log has no /plan/coverage_plan message, nothing to score against")
     if wall_time_s is None and log.score:
         wall_time_s = log.score.get("wall_time_s")
     mission = log.mission
-    last = mission.items[-1].seq if mission is not None and mission.items else None
+    end = mission.path_end_seq if mission is not None and mission.items else None
     start = mission.roles.index("start") if mission is not None and "start" in mission.roles else None
-    return score_track(plan, log.truth, log.fence, wall_time_s, log.events, last, start)
+    return score_track(plan, log.truth, log.fence, wall_time_s, log.events, end, start)
+
+
+def score_ulog(flight: UlogFlight, plan: CoveragePlan, mission: Mission | None = None,
+               fence: Fence | None = None) -> Score:
+    """Score a PX4 ULog's track against a plan, as `score_log` scores an MCAP; with the mission that was
+    flown, its start and path-end items gate the capture and give `mission_finished` (else None)."""
+    start = mission.roles.index("start") if mission is not None and "start" in mission.roles else None
+    end = mission.path_end_seq if mission is not None and mission.items else None
+    if mission is not None and flight.items_total is not None and flight.items_total != len(mission.items):
+        raise InputError(f"{flight.path}: PX4 flew a mission of {flight.items_total} items, the plan's has "
+                         f"{len(mission.items)}: this log is not a flight of this plan")
+    return score_track(plan, flight.track, fence, None, flight.events, end, start)

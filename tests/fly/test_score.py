@@ -65,7 +65,8 @@ def test_the_cross_track_error_is_signed_left_positive():
 def test_flying_exactly_the_plan_wings_level_images_100_percent_and_completes():
     plan = two_strip_plan()
     score = score_track(plan, fly(plan, lead_m=100.0))
-    assert score.completed and score.progress_ratio == pytest.approx(1.0, abs=0.01)
+    assert score.completed  # matching stops END_M before the end, where the autopilot switches to the next item
+    assert score.progress_ratio == pytest.approx(1.0 - END_M / plan.total_length_m, abs=0.001)
     assert score.xte_segments_max_m < 1e-6 and score.xte_turns_max_m < 0.01
     assert score.coverage_ratio["overall"] >= 0.9999 and score.coverage_ratio["regions"]["field"] >= 0.9999
     assert score.heading_error_segments_rms_deg < 0.1
@@ -222,12 +223,12 @@ def test_a_climb_out_below_three_quarters_of_the_altitude_is_not_matched():
     assert used.size and used[0] >= 40 and low[used[0], 2] >= 0.75 * ALT
 
 
-def test_mission_finished_comes_from_the_last_item_reached_event():
+def test_mission_finished_comes_from_the_path_end_item_reached_event():
     plan = two_strip_plan()
     track = fly(plan)
     events = [{"name": "item_reached", "data": {"seq": k}} for k in range(5)]
-    assert score_track(plan, track, events=events, last_item_seq=4).mission_finished is True
-    assert score_track(plan, track, events=events[:-1], last_item_seq=4).mission_finished is False
+    assert score_track(plan, track, events=events, end_item_seq=4).mission_finished is True
+    assert score_track(plan, track, events=events[:-1], end_item_seq=4).mission_finished is False
     assert score_track(plan, track).mission_finished is None
 
 
