@@ -1,0 +1,126 @@
+"""`harness compare SCENARIO --px4-build DIR`: the same mission flown by the embedded autopilot and by
+real PX4 SITL on the same aircraft, wind and seed; a side-by-side score table, one plot with both
+tracks, and the embedded autopilot's fidelity to PX4 (how far its tracking and time are from PX4's)."""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import math
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from harness.commands.fly import add_flight_arguments, fly_with_progress, prepare
+from harness.fly import Flight, FlightResult
+from harness.score import Score
+from harness.sitl import PX4_BUILD_ENV, px4_build_from
+from planner.errors import InputError
+
+AUTOPILOTS = ("embedded", "px4")
+FIDELITY_METRICS = {
+    "xte_segments_rms_m": "XTE segments RMS",
+    "xte_segments_p95_m": "XTE segments p95",
+    "path_time_s": "path time",
+}
+"""What the embedded autopilot must reproduce of PX4's flights (goal: within FIDELITY_GOAL). Time is the
+time on the planned path: the whole flight time also holds the time on the ground before arming, which
+runs on MAVSDK's wall-clock heartbeat and so lasts longer in sim time the faster the autopilot runs."""
+FIDELITY_GOAL = 0.25
+ROWS = (
+    ("xte_segments_rms_m", "XTE segments RMS", "m"),
+    ("xte_segments_p95_m", "XTE segments p95", "m"),
+    ("xte_segments_max_m", "XTE segments max", "m"),
+    ("xte_turns_rms_m", "XTE turns RMS", "m"),
+    ("xte_turns_p95_m", "XTE turns p95", "m"),
+    ("altitude_error_rms_m", "altitude error RMS", "m"),
+    ("heading_error_segments_rms_deg", "course error on segments RMS", "°"),
+    ("airspeed_mean_m_s", "airspeed mean", "m/s"),
+    ("airspeed_min_m_s", "airspeed min", "m/s"),
+    ("bank_max_deg", "bank max", "°"),
+    ("flight_time_s", "flight time", "s"),
+    ("path_time_s", "path time", "s"),
+    ("distance_m", "distance on the path", "m"),
+    ("energy_wh", "energy", "Wh"),
+    ("wall_time_s", "wall time", "s"),
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("compare", help="fly one mission with the embedded autopilot and with real PX4 SITL; "
+                                       "side-by-side scores and fidelity", description=__doc__)
+    add_flight_arguments(p)
+    p.add_argument("--px4-build", type=Path, default=None, metavar="DIR",
+                   help=f"PX4 SITL build folder (PX4-Autopilot/build/px4_sitl_default); default ${PX4_BUILD_ENV}")
+    p.add_argument("--instance", type=int, default=0, help="SITL instance for both flights (default 0)")
+    p.set_defaults(run=run)
+
+
+def fidelity(embedded: Score, px4: Score) -> dict[str, float]:
+    """Relative difference embedded vs PX4 of each FIDELITY_METRICS entry: (embedded − PX4) / PX4."""
+    out = {}
+    for key in FIDELITY_METRICS:
+        a, b = getattr(embedded, key), getattr(px4, key)
+        out[key] = (a - b) / b if b else math.nan
+    return out
+
+
+def _value(v: float | None, unit: str) -> str:
+    return "n/a" if v is None or not math.isfinite(v) else f"{v:.2f} {unit}"
+
+
+def print_comparison(console: Console, name: str, scores: dict[str, Score]) -> None:
+    table = Table(title=f"{name}: embedded autopilot vs PX4 SITL")
+    table.add_column("")
+    for autopilot in scores:
+        table.add_column(autopilot, justify="right")
+    table.add_column("embedded − PX4", justify="right")
+    first, second = scores["embedded"], scores["px4"]
+    table.add_row("completed", *("yes" if s.completed else "no" for s in scores.values()), "")
+    table.add_row("coverage", *(f"{100 * s.coverage_ratio['overall']:.2f} %" for s in scores.values()),
+                  f"{100 * (first.coverage_ratio['overall'] - second.coverage_ratio['overall']):+.2f} pt")
+    for key, label, unit in ROWS:
+        a, b = getattr(first, key), getattr(second, key)
+        diff = f"{100 * (a - b) / b:+.0f} %" if a is not None and b and math.isfinite(a) and math.isfinite(b) else ""
+        table.add_row(label, _value(a, unit), _value(b, unit), diff)
+    table.add_row("fence breaches", *(str(s.fence_breaches) for s in scores.values()), "")
+    console.print(table)
+    for key, rel in fidelity(first, second).items():
+        ok = math.isfinite(rel) and abs(rel) <= FIDELITY_GOAL
+        console.print(f"fidelity {FIDELITY_METRICS[key]}: {100 * rel:+.0f} % of PX4's "
+                      f"({'within' if ok else 'beyond'} the {100 * FIDELITY_GOAL:.0f} % goal)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from harness.score.plot import plot_flights
+
+    console, err = Console(), Console(stderr=True)
+    if not 0 <= args.instance <= 9:
+        raise InputError(f"--instance must be in 0..9 for PX4 (above 9 it shares MAVSDK port 14549), got "
+                         f"{args.instance}")
+    build = px4_build_from(args.px4_build)
+    scenario, plan, mission, fence, wind = prepare(args, console, err)
+    results: dict[str, FlightResult] = {}
+    for autopilot in AUTOPILOTS:
+        flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, args.instance, autopilot,
+                        px4_build=build if autopilot == "px4" else None, label=f"{scenario.name}-{autopilot}")
+        results[autopilot] = result = fly_with_progress(err, flight, f"{scenario.name}: {autopilot}")
+        if result.score is None or not result.completed:
+            raise InputError(f"the {autopilot} flight did not complete: {result.reason}; log {result.log_path}")
+    scores = {a: r.score for a, r in results.items()}
+    print_comparison(console, scenario.name, scores)
+    stem = args.out / f"{scenario.name}-compare-{dt.datetime.now(dt.UTC).strftime('%Y%m%dT%H%M%SZ')}"
+    report = {"scenario": scenario.name, "wind": {"speed_m_s": wind.speed_mps, "from_deg": wind.from_deg,
+                                                  "turbulence": wind.turbulence}, "seed": args.seed,
+              "logs": {a: str(r.log_path) for a, r in results.items()},
+              "scores": {a: s.to_dict() for a, s in scores.items()},
+              "fidelity": fidelity(scores["embedded"], scores["px4"]), "fidelity_goal": FIDELITY_GOAL}
+    stem.with_suffix(".json").write_text(json.dumps(report, indent=2))
+    tracks = [(a, r.track, scores[a]) for a, r in results.items()]
+    plot_flights(plan, tracks, stem.with_suffix(".png"),
+                 f"{scenario.name}, wind {wind.speed_mps:g} m/s from {wind.from_deg:g}°: embedded vs PX4 SITL (truth)")
+    console.print(f"comparison: {stem.with_suffix('.json')} and {stem.with_suffix('.png')}; logs "
+                  f"{', '.join(str(r.log_path) for r in results.values())}")
+    return 0
