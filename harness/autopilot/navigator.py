@@ -3,7 +3,8 @@
 One `step` per simulator step turns the state into surface and throttle commands. Mode semantics
 follow PX4 for fixed-wing: Takeoff climbs on the launch heading to MIS_TAKEOFF_ALT and then holds;
 Hold circles the current position at NAV_LOITER_RAD; Mission flies item to item, switching at the
-acceptance radius (max of NAV_ACC_RAD and the turn-anticipation switch distance) and within
+acceptance radius (max of NAV_ACC_RAD and NPFG's switch distance, as PX4 does) or once past the
+item along its leg, and within
 NAV_FW_ALT_RAD of the item's altitude, and loiters at the last item when done; Return climbs to
 max(RTL_RETURN_ALT, current height), flies to the closest of home and the rally points and circles
 it at RTL_DESCEND_ALT above home (lands after RTL_LAND_DELAY s if that is >= 0); Land glides at
@@ -20,7 +21,6 @@ from dataclasses import dataclass
 from harness.autopilot import mission as mp
 from harness.autopilot.control import (
     AttitudeControl,
-    G,
     State,
     Tecs,
     clamp,
@@ -642,19 +642,13 @@ class Navigator:
                 return None
         return None
 
-    def _acceptance_radius(self, it: NavItem, s: State) -> float:
-        """max(NAV_ACC_RAD or item param2, turn-anticipation distance R tan(turn/2), capped at 500 m)."""
-        acc = it.param2 if it.param2 > 0 else self.p["NAV_ACC_RAD"]
-        nxt = self._next_position(self.cur)
-        if nxt is None or not it.has_position:
-            return acc
-        ax, ay = self._leg_start
-        in_course = math.atan2(it.y - ay, it.x - ax)
-        out_course = math.atan2(nxt.y - it.y, nxt.x - it.x)
-        turn = abs(wrap_pi(out_course - in_course))
-        v = max(math.hypot(s.ve, s.vn), self.p["FW_AIRSPD_MIN"])
-        radius = v * v / (G * math.tan(0.8 * math.radians(self.p["FW_R_LIM"])))
-        return max(acc, min(radius * math.tan(min(turn, 2.6) / 2.0), 500.0))
+    def _acceptance_radius(self, s: State) -> float:
+        """PX4's fixed-wing rule: max(NAV_ACC_RAD, NPFG's switch distance NPFG_SW_DST_MLT x track-error bound
+        (ground speed x NPFG_PERIOD x NPFG_DAMPING), at most 500 m). PX4 uses an item's own acceptance
+        radius (param2) only for multicopters, so it is ignored here too."""
+        ground_speed = max(math.hypot(s.ve, s.vn), 1.0)
+        bound = ground_speed * self.p["NPFG_PERIOD"] * self.p["NPFG_DAMPING"]
+        return max(self.p["NAV_ACC_RAD"], min(self.p["NPFG_SW_DST_MLT"] * bound, 500.0))
 
     def _run_mission(self, s: State, dt: float) -> None:
         if self.mission_done or self.cur >= len(self.mission):
@@ -710,13 +704,13 @@ class Navigator:
         if cmd in LOITER_COMMANDS:
             self._run_loiter_item(s, it, dist, alt_ok, dt)
             return
-        acc = self._acceptance_radius(it, s)
+        acc = self._acceptance_radius(s)
         ax, ay = self._leg_start
         lx, ly = it.x - ax, it.y - ay
         length = math.hypot(lx, ly)
         along = ((s.x - ax) * lx + (s.y - ay) * ly) / length if length > 1e-3 else 0.0
         passed = length > 1e-3 and along >= length
-        if (dist <= acc or (passed and dist <= self.p["NAV_LOITER_RAD"])) and alt_ok:
+        if (dist <= acc or passed) and alt_ok:
             self._advance(s, it)
             self._run_mission(s, dt)
             return

@@ -1,7 +1,7 @@
 """The simulator side of PX4's simulator MAVLink protocol, as a TCP client (PX4 connects out too).
 
 Lockstep: every HIL_SENSOR is answered by exactly one HIL_ACTUATOR_CONTROLS carrying its time_usec;
-HIL_STATE_QUATERNION (ground truth) is the state estimate and HIL_GPS the GPS report.
+HIL_STATE_QUATERNION (ground truth) plus the last HIL_GPS fix's error is the state estimate.
 
 The two messages of every step are decoded with one `struct` call each instead of pymavlink's
 generic parser (about half the autopilot's per-step cost went there): MAVLink 2 frames are cut out
@@ -68,6 +68,13 @@ def state_from_hil(fields: tuple, origin: Origin, s: State) -> None:
     s.vn, s.ve, s.vu = vx * 0.01, vy * 0.01, -vz * 0.01
     s.airspeed = tas * 0.01
     s.valid = True
+
+
+def apply_position_error(s: State, origin: Origin, error_enu_m: tuple[float, float, float]) -> None:
+    """Shift the state's position (ENU and lat/lon/alt alike) by a navigation error in metres."""
+    ex, ey, ez = error_enu_m
+    s.x, s.y, s.z = s.x + ex, s.y + ey, s.z + ez
+    s.lat_deg, s.lon_deg, s.alt_m = origin.to_geodetic(s.x, s.y, s.z)
 
 
 class SimLink:

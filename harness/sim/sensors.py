@@ -91,6 +91,9 @@ class SensorModel:
                  noise: NoiseSettings | None = None, mag_year: float = 2026.0) -> None:
         self.noise = noise or NoiseSettings()
         self._rng = np.random.default_rng(seed)
+        self._gps_rng = np.random.default_rng((seed, 1))
+        """Its own stream: the GPS wander is then the same function of sim time for a seed whatever the
+        exchange rate (25 Hz embedded, 250 Hz PX4), so two autopilots fly through the same GPS error."""
         self._mag_ned = earth_field_ned_gauss(home_lat_deg, home_lon_deg, home_alt_amsl_m, mag_year)
         self._gps_walk = np.zeros(3)
 
@@ -114,7 +117,7 @@ class SensorModel:
 
     def gps(self, state: FdmState, dt_s: float) -> GpsSample:
         """One fix; `dt_s` is the time since the previous fix (drives the position wander)."""
-        n, rng = self.noise, self._rng
+        n, rng = self.noise, self._gps_rng
         a = math.exp(-dt_s / n.gps_walk_tau_s)
         self._gps_walk = a * self._gps_walk + rng.normal(0.0, n.gps_walk_m * math.sqrt(1 - a * a), 3)
         err = self._gps_walk + rng.normal(0.0, n.gps_white_m, 3)

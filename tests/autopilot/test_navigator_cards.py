@@ -127,7 +127,7 @@ def test_card_mission_do_items_run_at_once_and_are_reported_reached(tmp_path):
     assert nav.events[-1][1] == "camera trigger distance 75.0 m"
 
 
-def test_card_waypoint_switches_at_the_turn_anticipation_distance(tmp_path):
+def test_card_waypoint_switches_at_px4s_npfg_switch_distance(tmp_path):
     nav, _, reached = make_nav(tmp_path, 0)
     items = []
     for k, (e, n) in enumerate([(500.0, 0.0), (500.0, 500.0)]):
@@ -153,13 +153,16 @@ def test_card_waypoint_switches_at_the_turn_anticipation_distance(tmp_path):
     assert nav.arm(gcs_ok=True) is None
     fly_to(nav, 0.0, 0.0, 100.0, 1.0)
     nav.set_mode(NavMode.MISSION)
-    # 90 deg turn at 15 m/s with FW_R_LIM 30: R = v^2 / (g tan(0.8 * 30 deg)) = 51.5 m -> switch 51.5 m before
-    radius = 15.0**2 / (9.80665 * math.tan(math.radians(24.0)))
-    fly_to(nav, 500.0 - radius - 2.0, 0.0, 100.0, 2.0)
+    # PX4 fixed-wing: max(NAV_ACC_RAD, NPFG_SW_DST_MLT x ground speed x NPFG_PERIOD x NPFG_DAMPING),
+    # with PX4's defaults at 15 m/s: 0.32 x 15 x 10 x 0.7 = 33.6 m before the waypoint, whatever the turn
+    assert (nav.p["NPFG_SW_DST_MLT"], nav.p["NPFG_PERIOD"], nav.p["NPFG_DAMPING"]) == (0.32, 10.0, 0.7)
+    nav.state.ve = 15.0
+    switch = 33.6
+    fly_to(nav, 500.0 - switch - 2.0, 0.0, 100.0, 2.0)
     assert reached == []
-    fly_to(nav, 500.0 - radius + 2.0, 0.0, 100.0, 3.0)
+    fly_to(nav, 500.0 - switch + 2.0, 0.0, 100.0, 3.0)
     assert reached == [0] and nav.cur == 1
-    fly_to(nav, 500.0 - radius + 2.0, 0.0, 70.0, 4.0)  # 30 m low: outside NAV_FW_ALT_RAD
+    fly_to(nav, 500.0 - switch + 2.0, 0.0, 70.0, 4.0)  # 30 m low: outside NAV_FW_ALT_RAD
     fly_to(nav, 500.0, 495.0, 70.0, 5.0)
     assert reached == [0]
     fly_to(nav, 500.0, 495.0, 95.0, 6.0)
