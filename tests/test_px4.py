@@ -90,7 +90,8 @@ def test_card_real_px4_flies_scenario1_through_the_harness_and_keeps_its_ulog(tm
     assert ulog.is_file() and result.log_path.with_suffix(".autopilot.log").is_file()
     estimate = score_ulog(read_ulog(ulog, plan.origin), plan, mission, fence)
     assert estimate.completed and estimate.mission_finished
-    assert abs(estimate.flight_time_s - s.flight_time_s) < 5.0
+    # PX4 publishes a global position only once its EKF is aligned, so compare the time on the path
+    assert abs(estimate.path_time_s - s.path_time_s) < 3.0
 
 
 def test_autopilot_process_refuses_an_unknown_autopilot():
