@@ -52,6 +52,8 @@ class Contour:
     """ρ grid (ENU radians) for each region."""
     lengths: np.ndarray
     """Path length per heading pair, shape (g, g)."""
+    proven: np.ndarray
+    """Per heading pair: True where the solver proved its length optimal (the ILP within its time limit)."""
     elapsed_s: float
 
     def best(self) -> tuple[float, float, float]:
@@ -63,25 +65,44 @@ def heading_contour(
     scenario: Scenario, options: SolverOptions, no_reentry: bool, step_deg: float, workers: int = 2,
     progress: Progress | None = None,
 ) -> Contour:
+    """Every heading pair solved as the planner's exhaustive search solves it (the best one re-solved by
+    `Problem.final`), so the contour's best is what `harness plan --search exhaustive` returns."""
     grid = heading_grid(step_deg)
     combos = [(a, b) for a in grid.tolist() for b in grid.tolist()]
     t0 = time.perf_counter()
-    results = evaluate(Problem.from_scenario(scenario, no_reentry, options), combos, workers, progress)
-    lengths = np.array([r[0] for r in results]).reshape(len(grid), len(grid))
-    return Contour(grid, lengths, time.perf_counter() - t0)
+    results = evaluate(Problem.from_scenario(scenario, no_reentry, options), combos, workers, progress, final=True)
+    shape = (len(grid), len(grid))
+    lengths = np.array([length for length, _ in results]).reshape(shape)
+    proven = np.array([tour.proven_optimal is True for _, tour in results]).reshape(shape)
+    return Contour(grid, lengths, proven, time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    lengths: np.ndarray
+    """Path length per point."""
+    proven: np.ndarray
+    """Per point: True where the solver proved its length optimal."""
+    seconds: np.ndarray
+    """Solve time per point."""
 
 
 def sweep(
     scenarios: list[Scenario], headings: tuple[float, float], options: SolverOptions, no_reentry: bool,
-    workers: int = 2, progress: Progress | None = None,
-) -> np.ndarray:
-    """Path length of each scenario flown at fixed coverage headings."""
-    out = []
+    progress: Progress | None = None,
+) -> Sweep:
+    """Each scenario flown at fixed coverage headings, solved as the planner solves a combination it
+    returns (LKH: the search's solve, then `Problem.final`)."""
+    lengths, proven, seconds = [], [], []
     for i, scenario in enumerate(scenarios):
-        out.append(evaluate(Problem.from_scenario(scenario, no_reentry, options), [headings], 1)[0][0])
+        t0 = time.perf_counter()
+        length, tour = evaluate(Problem.from_scenario(scenario, no_reentry, options), [headings], 1, final=True)[0]
+        seconds.append(time.perf_counter() - t0)
+        lengths.append(length)
+        proven.append(tour.proven_optimal is True)
         if progress:
             progress(i + 1, len(scenarios))
-    return np.array(out)
+    return Sweep(np.array(lengths), np.array(proven), np.array(seconds))
 
 
 def plot_contour(contour: Contour, path: Path, title: str) -> None:

@@ -54,9 +54,9 @@ class SolverOptions:
     ilp_time_limit_s: float = 60.0
     final_runs: int = 10
     final_trials: int = 1000
-    """The winning combination is solved once more with this LKH effort, in both formulations: on the
-    29-node instances of docs/EXPERIMENTS.md 3 x 300 missed the ILP optimum by up to 0.9 %, and the two
-    formulations get stuck on different instances (docs/EXPERIMENTS.md)."""
+    """The winning combination is solved once more with this LKH effort, in both formulations: a cheap
+    safeguard for the one tour the plan keeps (LKH is a heuristic, and its two formulations get stuck on
+    different instances; docs/EXPERIMENTS.md)."""
 
 
 @dataclass(frozen=True)
@@ -182,9 +182,11 @@ class _Pool:
 
 
 def evaluate(
-    problem: Problem, combos: list[tuple[float, ...]], workers: int = 2, progress: Progress | None = None
+    problem: Problem, combos: list[tuple[float, ...]], workers: int = 2, progress: Progress | None = None,
+    final: bool = False,
 ) -> list[tuple[float, Tour]]:
-    """Length and tour of every heading combination, solved over `workers` processes."""
+    """Length and tour of every heading combination, solved over `workers` processes; with `final` the
+    shortest is re-solved by `Problem.final`, as the searches do for the combination they return."""
     out: list[tuple[float, Tour]] = []
     batch = 256
     with _Pool(problem, workers) as pool:
@@ -192,6 +194,10 @@ def evaluate(
             out += pool.map(combos[lo:lo + batch])
             if progress:
                 progress(len(out), len(combos))
+    if final:
+        best = min(range(len(combos)), key=lambda i: out[i][0])
+        length, tour, _ = problem.final((*out[best], combos[best]))
+        out[best] = (length, tour)
     return out
 
 
@@ -202,10 +208,10 @@ def exhaustive(
     t0 = time.perf_counter()
     grid = heading_grid(step_deg)
     combos = list(itertools.product(grid.tolist(), repeat=len(problem.regions)))
-    results = evaluate(problem, combos, workers, progress)
+    results = evaluate(problem, combos, workers, progress, final=True)
     best = min(range(len(combos)), key=lambda i: results[i][0])
-    length, tour, headings = problem.final((*results[best], combos[best]))
-    return SearchResult(headings, tour, length, "exhaustive", step_deg, len(combos), len(combos),
+    length, tour = results[best]
+    return SearchResult(combos[best], tour, length, "exhaustive", step_deg, len(combos), len(combos),
                         time.perf_counter() - t0)
 
 

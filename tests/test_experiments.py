@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from harness.cli import main
-from harness.experiments import heading_contour, two_squares
+from harness.experiments import heading_contour, sweep, two_squares
 from planner.search import SolverOptions
 
 
@@ -69,6 +69,19 @@ def test_the_final_re_solve_escapes_where_one_lkh_formulation_sticks():
     assert length > optimum * 1.01
     final, _, _ = problem.final((length, tour, (0.0, 0.0)))
     assert final == pytest.approx(optimum, rel=1e-6)
+
+
+@pytest.mark.parametrize(("distance", "radius", "no_reentry"), [(120.0, 85.0, True), (250.0, 35.0, False),
+                                                              (250.0, 35.0, True)],
+                         ids=["distance-120m-no-reentry", "radius-35m-reentries", "radius-35m-no-reentry"])
+def test_sweep_lkh_is_within_half_a_percent_of_the_proven_ilp_where_it_used_to_stick(distance, radius, no_reentry):
+    """The sweep points where one LKH formulation stuck 1.5 % and 2.7 % above the ILP (headings (90°, 90°)
+    compass): the sweep's LKH is the planner's procedure, with the final re-solve in both formulations."""
+    scenario = two_squares(distance, radius)
+    exact = sweep([scenario], (0.0, 0.0), SolverOptions(solver="ilp"), no_reentry)
+    assert exact.proven.all()
+    lkh = sweep([scenario], (0.0, 0.0), SolverOptions(), no_reentry)
+    assert lkh.lengths[0] <= exact.lengths[0] * 1.005
 
 
 @pytest.mark.parametrize("no_reentry", [False, True], ids=["reentries", "no-reentry"])

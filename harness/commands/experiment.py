@@ -59,6 +59,15 @@ def _label(solver: str, no_reentry: bool) -> str:
     return f"{solver.upper()}{'' if no_reentry else ' R'}"
 
 
+def _gaps(lkh: np.ndarray, exact: np.ndarray, proven: np.ndarray) -> np.ndarray:
+    """LKH's relative excess over the exact solver, where the exact solver proved optimality."""
+    return lkh[proven] / exact[proven] - 1.0
+
+
+def _worst(gap: np.ndarray) -> float:
+    return float(gap.max()) if gap.size else float("nan")
+
+
 def run(args: argparse.Namespace) -> int:
     for name in ("turn_radius", "footprint", "step", "ilp_time_limit"):
         value = getattr(args, name)
@@ -98,10 +107,11 @@ def run(args: argparse.Namespace) -> int:
                           f"| {png} |")
         for no_reentry in _modes(args):
             if ("lkh", no_reentry) in contours and ("ilp", no_reentry) in contours:
-                gap = contours["lkh", no_reentry].lengths / contours["ilp", no_reentry].lengths - 1.0
-                report.append(f"\nLKH against the ILP{'' if no_reentry else ' with re-entries'}, per heading pair: "
-                              f"{int((gap > 1e-6).sum())} of {gap.size} longer, worst {100 * gap.max():.3f} %, "
-                              f"LKH shorter (ILP not proven within its time limit) on {int((gap < -1e-6).sum())}.")
+                exact = contours["ilp", no_reentry]
+                gap = _gaps(contours["lkh", no_reentry].lengths, exact.lengths, exact.proven)
+                report.append(f"\nLKH against the ILP{'' if no_reentry else ' with re-entries'}: longer on "
+                              f"{int((gap > 1e-6).sum())} of the {gap.size} heading pairs the ILP proved "
+                              f"(of {exact.proven.size}), worst {100 * _worst(gap):.3f} %.")
     else:
         pairs = {}
         at = ex.two_squares(args.contour_distance, args.turn_radius, args.footprint)
@@ -116,29 +126,31 @@ def run(args: argparse.Namespace) -> int:
             xs = np.arange(1.0, 150.0 + 1e-9, 1.0)
             scenarios = [replace(base, turn_radius_m=x) for x in xs]
             xlabel, marker = "turning radius [m]", args.turn_radius
-        curves = {}
+        curves: dict[str, ex.Sweep] = {}
         for solver in args.solver:
             options = _options(args, solver)
             for no_reentry in _modes(args):
                 for a, b in pairs.values():
                     label = f"{_label(solver, no_reentry)} at ({compass(a):.0f}°, {compass(b):.0f}°)"
                     with progress_bar(console, label, "cases") as update:
-                        curves[label] = ex.sweep(scenarios, (a, b), options, no_reentry, args.workers, update)
+                        curves[label] = ex.sweep(scenarios, (a, b), options, no_reentry, update)
         png = args.out / f"{args.kind}.png"
-        ex.plot_curves(xs, curves, png, xlabel, f"{args.kind}: two 500 m squares", marker)
+        ex.plot_curves(xs, {label: c.lengths for label, c in curves.items()}, png, xlabel,
+                       f"{args.kind}: two 500 m squares", marker)
         for label, lkh in curves.items():
             exact = curves.get(label.replace("LKH", "ILP"))
             if label.startswith("LKH") and exact is not None:
-                gap = lkh / exact - 1.0
-                report.insert(1, f"{label}: LKH above the ILP at {int((gap > 1e-6).sum())} of {gap.size} points, "
-                                 f"worst {100 * gap.max():.3f} %")
+                gap = _gaps(lkh.lengths, exact.lengths, exact.proven)
+                report.insert(1, f"{label}: LKH above the ILP at {int((gap > 1e-6).sum())} of the {gap.size} "
+                                 f"points the ILP proved (of {len(xs)}), worst {100 * _worst(gap):.3f} %; "
+                                 f"LKH {1e3 * np.median(lkh.seconds):.0f} ms per point (median)")
         apart = "" if args.kind == "distance-sweep" else f", regions {distance:g} m apart"
         report.append(f"{args.kind}: headings fixed at each variant's best pair on the {args.step:g}° contour "
                       f"at {args.contour_distance:g} m, R = {args.turn_radius:g} m{apart}. Plot: {png.name}\n")
         report.append("| " + xlabel + " | " + " | ".join(curves) + " |")
         report.append("|---" * (len(curves) + 1) + "|")
         for i, x in enumerate(xs):
-            report.append(f"| {x:g} | " + " | ".join(f"{y[i]:.0f}" for y in curves.values()) + " |")
+            report.append(f"| {x:g} | " + " | ".join(f"{c.lengths[i]:.0f}" for c in curves.values()) + " |")
     md = args.out / f"{args.kind}.md"
     md.write_text("\n".join(report) + "\n")
     Console().print("\n".join(report[:12]))
