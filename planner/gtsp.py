@@ -7,7 +7,8 @@ contracted, so start and end are one depot node (the last one) whose out-edges l
 whose in-edges reach the end pose — the same tours and costs, and no forbidden edges are needed.
 
 LKH (elkai) solves it in one of two equivalent forms: the thesis's Noon-Bean ATSP, or a symmetric TSP
-on segment endpoints that LKH solves faster and more reliably (docs/BENCHMARKS.md has the numbers). A
+on segment endpoints that LKH solves faster and more reliably (docs/BENCHMARKS.md has the numbers), with
+candidate lists long enough to hold the start and end edges (`_symmetric_settings`). A
 second big-M on edges between regions makes the best tour cover each region contiguously
 (`no_reentry`). `solve_exact` (Held-Karp over clusters) is the exact reference for small instances.
 """
@@ -198,9 +199,12 @@ def solve_lkh(
     runs: int = 3,
     max_trials: int = 300,
     seed: int = 1,
+    lkh_defaults: bool = False,
 ) -> Tour:
     """GTSP by LKH on either formulation (see `endpoint_tsp` and `noon_bean`). Costs go to LKH as
-    integers in decimetres (coarser if a big-M would overflow LKH's 32-bit costs)."""
+    integers in decimetres (coarser if a big-M would overflow LKH's 32-bit costs). `lkh_defaults` gives the
+    symmetric form LKH's own candidate and move settings instead of `_symmetric_settings`, to measure what
+    those buy (`harness bench lkh`)."""
     n = d.shape[0] - 1
     if n == 2:
         return _single_cluster(d)
@@ -211,11 +215,28 @@ def solve_lkh(
         return decode_atsp_tour(d, nodes[at + 1:] + nodes[:at])
     if formulation == "symmetric":
         matrix, _ = endpoint_tsp(d, cluster_region, no_reentry)
-        return decode_endpoint_tour(d, _lkh(matrix, "TSP", runs, max_trials, seed))
+        settings = "" if lkh_defaults else _symmetric_settings(cluster_region)
+        return decode_endpoint_tour(d, _lkh(matrix, "TSP", runs, max_trials, seed, settings))
     raise ValueError(f"unknown formulation {formulation!r}; known: {', '.join(FORMULATIONS)}")
 
 
-def _lkh(matrix: np.ndarray, kind: str, runs: int, max_trials: int, seed: int) -> list[int]:
+def _symmetric_settings(cluster_region: np.ndarray) -> str:
+    """LKH parameters for the endpoint TSP: k + 1 candidate edges per node (k = segments of the largest
+    region, at least LKH's default 5), searched with 3-opt moves.
+
+    LKH only adds candidate edges in its moves, and by default keeps the 5 α-nearest. An endpoint's
+    α-nearest are its twin, then the same-side ends of its region's other k − 1 segments (the U-turns), and
+    only then the start and end: with k = 7 they come 8th. Where the optimal tour starts or ends at a
+    segment whose depot edge is not among the depot's own few α-nearest either, LKH stuck 1.5-2.7 % above
+    the ILP, and more effort did not cure it (at 10 runs x 1000 trials still on 2 of 8 and 5 of 6 seeds;
+    docs/EXPERIMENTS.md). k + 1 candidates make those edges reachable; 3-opt moves keep the longer lists
+    affordable (docs/BENCHMARKS.md).
+    """
+    k = int(np.bincount(cluster_region).max())
+    return f"MAX_CANDIDATES = {max(5, k + 1)}\nMOVE_TYPE = 3\n"
+
+
+def _lkh(matrix: np.ndarray, kind: str, runs: int, max_trials: int, seed: int, settings: str = "") -> list[int]:
     scale = min(10.0, _LKH_MAX_EDGE / matrix.max())
     weights = np.rint(matrix * scale).astype(np.int64)
     problem = (
@@ -224,7 +245,7 @@ def _lkh(matrix: np.ndarray, kind: str, runs: int, max_trials: int, seed: int) -
         + "\n".join(" ".join(map(str, row)) for row in weights)
         + "\nEOF\n"
     )
-    params = f"PROBLEM_FILE = :stdin:\nRUNS = {runs}\nMAX_TRIALS = {max_trials}\nSEED = {seed}\n"
+    params = f"PROBLEM_FILE = :stdin:\nRUNS = {runs}\nMAX_TRIALS = {max_trials}\nSEED = {seed}\n{settings}"
     return [i - 1 for i in _elkai.solve_problem(params, problem)]
 
 

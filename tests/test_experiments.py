@@ -5,7 +5,7 @@ import pytest
 
 from harness.cli import main
 from harness.experiments import heading_contour, sweep, two_squares
-from planner.search import SolverOptions
+from planner.search import Problem, SolverOptions
 
 
 def test_two_squares_keep_start_and_end_at_the_same_distance_from_the_regions():
@@ -53,35 +53,20 @@ def test_bad_experiment_parameters_are_one_line_errors(capsys):
     assert "--step must be > 0" in capsys.readouterr().err
 
 
-def test_the_final_re_solve_escapes_where_one_lkh_formulation_sticks():
-    """Two squares 120 m apart, no re-entries, both headings east: the symmetric form sticks 1.5 % above the
-    proven ILP optimum at its search effort; the final re-solve (both forms, 10 x 1000) reaches it."""
-    from planner.gtsp import solve_lkh
-    from planner.ilp import solve_ilp
-    from planner.search import Problem
-
-    problem = Problem.from_scenario(two_squares(120.0), True, SolverOptions())
-    inst, d = problem.instance((0.0, 0.0))
-    exact = solve_ilp(d, inst.cluster_region, True, 60, solve_lkh(d, inst.cluster_region, True))
-    assert exact.proven_optimal
-    optimum = inst.segment_lengths.sum() + exact.tour.turn_length
-    length, tour = problem.solve((0.0, 0.0))
-    assert length > optimum * 1.01
-    final, _, _ = problem.final((length, tour, (0.0, 0.0)))
-    assert final == pytest.approx(optimum, rel=1e-6)
-
-
 @pytest.mark.parametrize(("distance", "radius", "no_reentry"), [(120.0, 85.0, True), (250.0, 35.0, False),
                                                               (250.0, 35.0, True)],
                          ids=["distance-120m-no-reentry", "radius-35m-reentries", "radius-35m-no-reentry"])
 def test_sweep_lkh_is_within_half_a_percent_of_the_proven_ilp_where_it_used_to_stick(distance, radius, no_reentry):
-    """The sweep points where one LKH formulation stuck 1.5 % and 2.7 % above the ILP (headings (90°, 90°)
-    compass): the sweep's LKH is the planner's procedure, with the final re-solve in both formulations."""
+    """The sweep points where LKH stuck 1.5 % and 2.7 % above the ILP (headings (90°, 90°) compass): LKH's
+    default candidate lists left out the depot edges of the optimal tour (planner.gtsp._symmetric_settings).
+    Both the sweep's LKH (the planner's procedure) and the search's own solve now reach the optimum."""
     scenario = two_squares(distance, radius)
     exact = sweep([scenario], (0.0, 0.0), SolverOptions(solver="ilp"), no_reentry)
     assert exact.proven.all()
     lkh = sweep([scenario], (0.0, 0.0), SolverOptions(), no_reentry)
     assert lkh.lengths[0] <= exact.lengths[0] * 1.005
+    searched, _ = Problem.from_scenario(scenario, no_reentry, SolverOptions()).solve((0.0, 0.0))
+    assert searched <= exact.lengths[0] * 1.005
 
 
 @pytest.mark.parametrize("no_reentry", [False, True], ids=["reentries", "no-reentry"])
