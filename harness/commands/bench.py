@@ -13,14 +13,15 @@ import os
 import platform
 import statistics
 import time
+from collections.abc import Callable
 
 import numpy as np
 
 from planner.dubins import length_matrix
-from planner.gtsp import FORMULATIONS, build_instance, cost_matrix, solve_exact, solve_lkh
+from planner.gtsp import FORMULATIONS, solve_exact, solve_lkh
 from planner.plan import SEARCHES, plan_scenario
 from planner.scenario import load_scenario
-from planner.segments import region_segments
+from planner.search import Problem, SolverOptions, evaluate
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,7 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--repeats", type=int, default=1)
     pl.set_defaults(run=run_planning)
     lk = targets.add_parser("lkh", help="LKH against an exact solver on a scenario's own instances, per setting")
-    lk.add_argument("scenario", help="a scenario, or two-squares@D for the experiments' layout D m apart")
+    lk.add_argument("scenario", help="a scenario's heading grid; two-squares@D for the experiments' layout D m "
+                                     "apart; distance-sweep or radius-sweep for the sweeps' points at (0°, 0°) "
+                                     "and (90°, 90°) compass")
     lk.add_argument("--exact", choices=("held-karp", "ilp"), default="held-karp",
                     help="the reference: Held-Karp (≤ 18 segments) or the HiGHS ILP (proven optima only)")
     lk.add_argument("--heading-step", type=int, default=10)
@@ -46,7 +49,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     lk.add_argument("--no-reentry", action="store_true")
     lk.add_argument("--settings", nargs="+", default=["noon-bean:10:0", "symmetric:1:0", "symmetric:3:0",
                                                       "symmetric:3:300", "symmetric:10:300"],
-                    help="FORMULATION:RUNS:MAX_TRIALS (0 = LKH's default, the dimension)")
+                    help="FORMULATION:RUNS:MAX_TRIALS[:lkh-defaults] (0 trials = LKH's default, the dimension; "
+                         "lkh-defaults = LKH's own candidate and move settings), or planner: the search's solve "
+                         "and the final re-solve, as the experiments' sweeps report")
     lk.set_defaults(run=run_lkh)
     sim = targets.add_parser("sim", help="simulator side: JSBSim step, protocol cost, TCP lockstep loop")
     sim.set_defaults(run=run_sim)
@@ -151,50 +156,75 @@ def run_planning(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_lkh(args: argparse.Namespace) -> int:
-    from planner.ilp import solve_ilp
+def _lkh_instances(args: argparse.Namespace) -> tuple[str, list[tuple[Problem, tuple[float, ...]]]]:
+    """The (problem, headings) pairs `bench lkh` solves: a heading grid, or the experiments' sweep points."""
+    from dataclasses import replace
 
+    from harness.experiments import two_squares
+
+    options = SolverOptions()
+    if args.scenario in ("distance-sweep", "radius-sweep"):
+        if args.scenario == "distance-sweep":
+            scenarios = [two_squares(x) for x in np.arange(50.0, 400.0 + 1e-9, 5.0)]
+        else:
+            scenarios = [replace(two_squares(250.0), turn_radius_m=r) for r in np.arange(1.0, 150.0 + 1e-9, 1.0)]
+        pairs = [(0.0, 0.0), (math.pi / 2, math.pi / 2)]
+        return args.scenario, [(Problem.from_scenario(s, args.no_reentry, options), h)
+                               for s in scenarios for h in pairs]
     if args.scenario.startswith("two-squares@"):
-        from harness.experiments import two_squares
-
         scenario = two_squares(float(args.scenario.split("@", 1)[1]))
     else:
         scenario = load_scenario(args.scenario)
+    problem = Problem.from_scenario(scenario, args.no_reentry, options)
     grid = [math.radians(h) for h in range(0, 180, args.heading_step)]
-    instances = []
-    for combo in itertools.product(grid, repeat=len(scenario.regions)):
-        segs = [region_segments(i, r.vertices, h, scenario.footprint_m)
-                for i, (r, h) in enumerate(zip(scenario.regions, combo, strict=True))]
-        inst = build_instance(segs, scenario.start, scenario.end)
-        if inst.clusters <= args.max_segments:
-            instances.append((inst, cost_matrix(inst, scenario.turn_radius_m)))
+    combos = itertools.product(grid, repeat=len(scenario.regions))
+    return f"{scenario.name}, {args.heading_step}° grid", [
+        (problem, c) for c in combos if problem.instance(c)[0].clusters <= args.max_segments]
+
+
+def run_lkh(args: argparse.Namespace) -> int:
+    from planner.ilp import solve_ilp
+
+    name, cases = _lkh_instances(args)
+    instances = [(problem, headings, *problem.instance(headings)) for problem, headings in cases]
     t0 = time.perf_counter()
     if args.exact == "ilp":
         results = [solve_ilp(d, i.cluster_region, args.no_reentry, 120.0,
-                             solve_lkh(d, i.cluster_region, args.no_reentry)) for i, d in instances]
+                             solve_lkh(d, i.cluster_region, args.no_reentry)) for _, _, i, d in instances]
         keep = [k for k, r in enumerate(results) if r.proven_optimal]
         instances = [instances[k] for k in keep]
         exact = np.array([results[k].tour.turn_length for k in keep])
     else:
-        exact = np.array([solve_exact(d, i.cluster_region, args.no_reentry).turn_length for i, d in instances])
+        exact = np.array([solve_exact(d, i.cluster_region, args.no_reentry).turn_length for _, _, i, d in instances])
     exact_ms = (time.perf_counter() - t0) / len(instances) * 1e3
-    coverage = np.array([i.segment_lengths.sum() for i, _ in instances])
-    sizes = [i.clusters for i, _ in instances]
+    coverage = np.array([i.segment_lengths.sum() for _, _, i, _ in instances])
+    sizes = [i.clusters for _, _, i, _ in instances]
     print(_machine())
-    print(f"{scenario.name}{' no-reentry' if args.no_reentry else ''}: {len(instances)} heading combinations "
-          f"({args.heading_step}° grid, {min(sizes)}-{max(sizes)} segments); {args.exact} {exact_ms:.0f} ms each")
-    print("| formulation | runs | max trials | ms per GTSP | misses | worst miss [m] | worst miss [% of path] |\n"
-          "|---|---|---|---|---|---|---|")
+    print(f"{name}{' no-reentry' if args.no_reentry else ''}: {len(instances)} instances "
+          f"({min(sizes)}-{max(sizes)} segments); {args.exact} {exact_ms:.0f} ms each"
+          f"{', proven optima only' if args.exact == 'ilp' else ''}")
+    print("| setting | ms per GTSP (median) | misses | worst miss [m] | worst miss [% of path] |\n"
+          "|---|---|---|---|---|")
     for setting in args.settings:
-        formulation, runs, trials = setting.split(":")
-        if formulation not in FORMULATIONS:
-            raise SystemExit(f"unknown formulation {formulation}")
-        t0 = time.perf_counter()
-        got = np.array([solve_lkh(d, i.cluster_region, args.no_reentry, formulation, int(runs),
-                                  int(trials) or len(d) + 1).turn_length for i, d in instances])
-        ms = (time.perf_counter() - t0) / len(instances) * 1e3
-        gap = got - exact
-        print(f"| {formulation} | {runs} | {trials if int(trials) else 'default'} | {ms:.1f} | "
-              f"{int((gap > 1e-3).sum())} of {len(instances)} | {gap.max():.1f} | "
-              f"{100 * (gap / (exact + coverage)).max():.3f} |", flush=True)
+        solve = _lkh_setting(setting, args.no_reentry)
+        got, ms = [], []
+        for problem, headings, inst, d in instances:
+            t0 = time.perf_counter()
+            got.append(solve(problem, headings, inst.cluster_region, d))
+            ms.append((time.perf_counter() - t0) * 1e3)
+        gap = np.array(got) - exact
+        print(f"| {setting} | {statistics.median(ms):.1f} | {int((gap > 1e-3).sum())} of {len(instances)} | "
+              f"{gap.max():.1f} | {100 * (gap / (exact + coverage)).max():.3f} |", flush=True)
     return 0
+
+
+def _lkh_setting(setting: str, no_reentry: bool) -> Callable[[Problem, tuple[float, ...], np.ndarray, np.ndarray],
+                                                               float]:
+    """A `--settings` entry as a function giving the turning length of one instance."""
+    if setting == "planner":
+        return lambda problem, headings, _, __: evaluate(problem, [headings], 1, final=True)[0][1].turn_length
+    formulation, runs, trials, *rest = setting.split(":")
+    if formulation not in FORMULATIONS or rest not in ([], ["lkh-defaults"]):
+        raise SystemExit(f"unknown setting {setting}; expected FORMULATION:RUNS:MAX_TRIALS[:lkh-defaults] or planner")
+    return lambda _, __, region, d: solve_lkh(d, region, no_reentry, formulation, int(runs), int(trials) or len(d) + 1,
+                                              lkh_defaults=bool(rest)).turn_length
