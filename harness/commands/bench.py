@@ -45,7 +45,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     lk.add_argument("--exact", choices=("held-karp", "ilp"), default="held-karp",
                     help="the reference: Held-Karp (≤ 18 segments) or the HiGHS ILP (proven optima only)")
     lk.add_argument("--heading-step", type=int, default=10)
-    lk.add_argument("--max-segments", type=int, default=17, help="skip combinations with more (Held-Karp cost)")
+    lk.add_argument("--max-segments", type=int, default=None,
+                    help="skip combinations with more (default 17 with Held-Karp, whose cost is exponential; "
+                         "no limit with the ILP)")
     lk.add_argument("--no-reentry", action="store_true")
     lk.add_argument("--settings", nargs="+", default=["noon-bean:10:0", "symmetric:1:0", "symmetric:3:0",
                                                       "symmetric:3:300", "symmetric:10:300"],
@@ -178,8 +180,9 @@ def _lkh_instances(args: argparse.Namespace) -> tuple[str, list[tuple[Problem, t
     problem = Problem.from_scenario(scenario, args.no_reentry, options)
     grid = [math.radians(h) for h in range(0, 180, args.heading_step)]
     combos = itertools.product(grid, repeat=len(scenario.regions))
+    limit = args.max_segments or (17 if args.exact == "held-karp" else math.inf)
     return f"{scenario.name}, {args.heading_step}° grid", [
-        (problem, c) for c in combos if problem.instance(c)[0].clusters <= args.max_segments]
+        (problem, c) for c in combos if problem.instance(c)[0].clusters <= limit]
 
 
 def run_lkh(args: argparse.Namespace) -> int:
