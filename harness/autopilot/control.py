@@ -35,7 +35,7 @@ def clamp(v: float, lo: float, hi: float) -> float:
 @dataclass(slots=True)
 class State:
     """Vehicle state estimate in the local ENU frame: HIL_STATE_QUATERNION's ground truth, its position
-    shifted by the GPS error of the last fix (see `Vehicle._gps_error`)."""
+    shifted by the GPS error of the last fix (`state_from_hil`, `Vehicle._gps_error`)."""
 
     t: float = 0.0
     x: float = 0.0

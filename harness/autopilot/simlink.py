@@ -55,26 +55,22 @@ def controls_for(out: Outputs) -> list[float]:
     return controls
 
 
-def state_from_hil(fields: tuple, origin: Origin, s: State) -> None:
-    """Fill s (ENU, radians, SI) from HIL_STATE_QUATERNION's unpacked fields (NED, cm/s, degE7, mm)."""
+def state_from_hil(fields: tuple, origin: Origin, s: State,
+                   position_error: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+    """Fill s (ENU, radians, SI) from HIL_STATE_QUATERNION's unpacked fields (NED, cm/s, degE7, mm), its
+    position shifted by `position_error` (lat_deg, lon_deg, alt_m: the navigation error to fly with)."""
     _t, w, x, y, z, p, q, r, lat, lon, alt, vx, vy, vz, _ias, tas, _ax, _ay, _az = fields
     s.roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     s.pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
     yaw_ned = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     s.heading = 0.5 * math.pi - yaw_ned
     s.p, s.q, s.r = p, q, r
-    s.lat_deg, s.lon_deg, s.alt_m = lat * 1e-7, lon * 1e-7, alt * 1e-3
+    d_lat, d_lon, d_alt = position_error
+    s.lat_deg, s.lon_deg, s.alt_m = lat * 1e-7 + d_lat, lon * 1e-7 + d_lon, alt * 1e-3 + d_alt
     s.x, s.y, s.z = origin.to_enu(s.lat_deg, s.lon_deg, s.alt_m)
     s.vn, s.ve, s.vu = vx * 0.01, vy * 0.01, -vz * 0.01
     s.airspeed = tas * 0.01
     s.valid = True
-
-
-def apply_position_error(s: State, origin: Origin, error_enu_m: tuple[float, float, float]) -> None:
-    """Shift the state's position (ENU and lat/lon/alt alike) by a navigation error in metres."""
-    ex, ey, ez = error_enu_m
-    s.x, s.y, s.z = s.x + ex, s.y + ey, s.z + ez
-    s.lat_deg, s.lon_deg, s.alt_m = origin.to_geodetic(s.x, s.y, s.z)
 
 
 class SimLink:

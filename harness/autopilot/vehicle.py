@@ -29,7 +29,7 @@ from harness.autopilot.params import (
     decode_wire,
     encode_wire,
 )
-from harness.autopilot.simlink import SimLink, apply_position_error, state_from_hil
+from harness.autopilot.simlink import SimLink, state_from_hil
 
 GCS_BASE_PORT = 14540
 QGC_PORT = 14550
@@ -121,10 +121,10 @@ class Vehicle:
         self._next_connect_wall = 0.0
         self._next_housekeeping_wall = 0.0
         self._gps: object | None = None
-        self._truth_xyz: tuple[float, float, float] | None = None
+        self._truth_geo: tuple[float, float, float] | None = None
         self._gps_error = (0.0, 0.0, 0.0)
-        """GPS fix minus truth (ENU m) at the last fix: PX4's EKF position follows the GPS, slow wander and all,
-        so the embedded autopilot navigates on truth plus this error rather than on truth alone."""
+        """GPS fix minus truth (lat_deg, lon_deg, alt_m) at the last fix: PX4's EKF position follows the GPS,
+        slow wander and all, so the embedded autopilot navigates on truth plus this error, not on truth alone."""
         self._boot_wall = wall_clock()
         self._q = (1.0, 0.0, 0.0, 0.0)
         self._bat_mah = 0.0
@@ -221,18 +221,15 @@ class Vehicle:
             elif kind == "HIL_STATE_QUATERNION":
                 if nav.origin is None:
                     nav.set_origin(value[8] * 1e-7, value[9] * 1e-7, value[10] * 1e-3)
-                state_from_hil(value, nav.origin, nav.state)
-                self._truth_xyz = (nav.state.x, nav.state.y, nav.state.z)
+                state_from_hil(value, nav.origin, nav.state, self._gps_error)
+                self._truth_geo = (value[8] * 1e-7, value[9] * 1e-7, value[10] * 1e-3)
                 self._q = value[1:5]
                 self._expect_state = True
             elif kind == "HIL_GPS":
                 self._gps = value
-                if nav.origin is not None and self._truth_xyz is not None:
-                    gx, gy, gz = nav.origin.to_enu(value.lat * 1e-7, value.lon * 1e-7, value.alt * 1e-3)
-                    tx, ty, tz = self._truth_xyz
-                    self._gps_error = (gx - tx, gy - ty, gz - tz)
-        if nav.state.valid:
-            apply_position_error(nav.state, nav.origin, self._gps_error)
+                if self._truth_geo is not None:
+                    lat, lon, alt = self._truth_geo
+                    self._gps_error = (value.lat * 1e-7 - lat, value.lon * 1e-7 - lon, value.alt * 1e-3 - alt)
         for time_usec in sensors:
             t = time_usec * 1e-6
             nav.state.t = t
