@@ -284,9 +284,8 @@ class Flight:
     def _score(self, writer: FlightLogWriter, stem: Path, wall_time_s: float, track: Track) -> Score:
         from harness.score.plot import plot_flight
 
-        start = self.mission.roles.index("start") if "start" in self.mission.roles else None
         score = score_track(self.plan, track, self.fence, wall_time_s, self.events, self.mission.path_end_seq,
-                            start)
+                            self.mission.path_start_seq)
         writer.write_score(track.t_s[-1], score.to_dict())
         score.save(stem.with_suffix(".score.json"))
         plot_flight(self.plan, track, score, stem.with_suffix(".png"))

@@ -8,15 +8,15 @@ import argparse
 import datetime as dt
 import json
 import math
-from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
 
 from harness.commands.fly import add_flight_arguments, fly_with_progress, prepare
+from harness.commands.score import format_value
+from harness.commands.sitl import add_px4_arguments, autopilot_from_args
 from harness.fly import Flight, FlightResult
 from harness.score import Score
-from harness.sitl import PX4_BUILD_ENV, px4_build_from
 from planner.errors import InputError
 
 AUTOPILOTS = ("embedded", "px4")
@@ -52,9 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("compare", help="fly one mission with the embedded autopilot and with real PX4 SITL; "
                                        "side-by-side scores and fidelity", description=__doc__)
     add_flight_arguments(p)
-    p.add_argument("--px4-build", type=Path, default=None, metavar="DIR",
-                   help=f"PX4 SITL build folder (PX4-Autopilot/build/px4_sitl_default); default ${PX4_BUILD_ENV}")
-    p.add_argument("--instance", type=int, default=0, help="SITL instance for both flights (default 0)")
+    add_px4_arguments(p.add_argument_group("autopilots"))
     p.set_defaults(run=run)
 
 
@@ -65,10 +63,6 @@ def fidelity(embedded: Score, px4: Score) -> dict[str, float]:
         a, b = getattr(embedded, key), getattr(px4, key)
         out[key] = (a - b) / b if b else math.nan
     return out
-
-
-def _value(v: float | None, unit: str) -> str:
-    return "n/a" if v is None or not math.isfinite(v) else f"{v:.2f} {unit}"
 
 
 def print_comparison(console: Console, name: str, scores: dict[str, Score]) -> None:
@@ -84,7 +78,7 @@ def print_comparison(console: Console, name: str, scores: dict[str, Score]) -> N
     for key, label, unit in ROWS:
         a, b = getattr(first, key), getattr(second, key)
         diff = f"{100 * (a - b) / b:+.0f} %" if a is not None and b and math.isfinite(a) and math.isfinite(b) else ""
-        table.add_row(label, _value(a, unit), _value(b, unit), diff)
+        table.add_row(label, format_value(a, unit), format_value(b, unit), diff)
     table.add_row("fence breaches", *(str(s.fence_breaches) for s in scores.values()), "")
     console.print(table)
     for key, rel in fidelity(first, second).items():
@@ -97,15 +91,13 @@ def run(args: argparse.Namespace) -> int:
     from harness.score.plot import plot_flights
 
     console, err = Console(), Console(stderr=True)
-    if not 0 <= args.instance <= 9:
-        raise InputError(f"--instance must be in 0..9 for PX4 (above 9 it shares MAVSDK port 14549), got "
-                         f"{args.instance}")
-    build = px4_build_from(args.px4_build)
+    px4 = autopilot_from_args(args, "px4")
     scenario, plan, mission, fence, wind = prepare(args, console, err)
     results: dict[str, FlightResult] = {}
     for autopilot in AUTOPILOTS:
-        flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, args.instance, autopilot,
-                        px4_build=build if autopilot == "px4" else None, label=f"{scenario.name}-{autopilot}")
+        options = px4 if autopilot == "px4" else {**px4, "autopilot": autopilot, "px4_build": None}
+        flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, label=f"{scenario.name}-{autopilot}",
+                        **options)
         results[autopilot] = result = fly_with_progress(err, flight, f"{scenario.name}: {autopilot}")
         if result.score is None or not result.completed:
             raise InputError(f"the {autopilot} flight did not complete: {result.reason}; log {result.log_path}")

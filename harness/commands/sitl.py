@@ -54,19 +54,25 @@ def add_autopilot_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("autopilot")
     g.add_argument("--autopilot", choices=tuple(EXCHANGE_RATE_HZ), default="embedded",
                    help="embedded: the harness's PX4-compatible autopilot (default); px4: real PX4 SITL")
+    add_px4_arguments(g)
+
+
+def add_px4_arguments(g: argparse._ActionsContainer) -> None:
     g.add_argument("--px4-build", type=Path, default=None, metavar="DIR",
                    help=f"PX4 SITL build folder (PX4-Autopilot/build/px4_sitl_default) for --autopilot px4; "
                         f"default ${PX4_BUILD_ENV}")
     g.add_argument("--instance", type=int, default=0, help="SITL instance: ports 4560+N, 14540+N (default 0)")
 
 
-def autopilot_from_args(args: argparse.Namespace) -> dict:
-    """SitlOptions fields for the chosen autopilot; the PX4 build is checked here, before anything starts."""
-    if args.instance < 0 or (args.autopilot == "px4" and args.instance > 9):
+def autopilot_from_args(args: argparse.Namespace, autopilot: str | None = None) -> dict:
+    """SitlOptions fields for the chosen autopilot (`autopilot` overrides --autopilot); the instance and the PX4
+    build are checked here, before anything starts."""
+    autopilot = autopilot or args.autopilot
+    if args.instance < 0 or (autopilot == "px4" and args.instance > 9):
         raise InputError(f"--instance must be in 0..9 for PX4 (above 9 it shares MAVSDK port 14549), got "
                          f"{args.instance}" if args.instance >= 0 else f"--instance must be ≥ 0, got {args.instance}")
-    build = px4_build_from(args.px4_build) if args.autopilot == "px4" else None
-    return {"autopilot": args.autopilot, "px4_build": build, "instance": args.instance}
+    build = px4_build_from(args.px4_build) if autopilot == "px4" else None
+    return {"autopilot": autopilot, "px4_build": build, "instance": args.instance}
 
 
 def wind_from_args(args: argparse.Namespace) -> WindSettings:

@@ -157,6 +157,11 @@ class Mission:
     segment: tuple[int, ...] = field(default=(), compare=False)
 
     @property
+    def path_start_seq(self) -> int | None:
+        """The item at the path's start pose (None for missions read back from files, which have no roles)."""
+        return self.roles.index("start") if "start" in self.roles else None
+
+    @property
     def path_end_seq(self) -> int:
         """The item that ends the coverage path: the mission is flown once it is reached. The final hold after
         it (NAV_LOITER_UNLIM at home) never completes in PX4, which never reports that item reached."""

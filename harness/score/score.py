@@ -198,7 +198,7 @@ def score_log(log: FlightLog, wall_time_s: float | None = None) -> Score:
         wall_time_s = log.score.get("wall_time_s")
     mission = log.mission
     end = mission.path_end_seq if mission is not None and mission.items else None
-    start = mission.roles.index("start") if mission is not None and "start" in mission.roles else None
+    start = mission.path_start_seq if mission is not None else None
     return score_track(plan, log.truth, log.fence, wall_time_s, log.events, end, start)
 
 
@@ -206,7 +206,7 @@ def score_ulog(flight: UlogFlight, plan: CoveragePlan, mission: Mission | None =
                fence: Fence | None = None) -> Score:
     """Score a PX4 ULog's track against a plan, as `score_log` scores an MCAP; with the mission that was
     flown, its start and path-end items gate the capture and give `mission_finished` (else None)."""
-    start = mission.roles.index("start") if mission is not None and "start" in mission.roles else None
+    start = mission.path_start_seq if mission is not None else None
     end = mission.path_end_seq if mission is not None and mission.items else None
     if mission is not None and flight.items_total is not None and flight.items_total != len(mission.items):
         raise InputError(f"{flight.path}: PX4 flew a mission of {flight.items_total} items, the plan's has "
