@@ -5,6 +5,14 @@ It starts the SITL instance (simulator thread + autopilot process), logs the sim
 events to MCAP as they happen, flies the mission through unmodified MAVSDK exactly as a ground
 station would (upload mission and fence, arm, start), waits on simulation time for the mission to end,
 stops everything and scores the flown track. Whatever happens, the log is closed and readable.
+
+With the embedded autopilot one seed is one flight, whatever the machine's load and speed factor: the
+ground station acts on the sim clock only. The simulator holds its clock at `ARM_AT_S` while the ground
+station connects, uploads, arms and starts the mission, and then every `GCS_TICK_S` of sim time while it
+reads the vehicle's progress (after a round trip, so it has all the vehicle sent up to then); events are
+stamped with those times and the flight ends at one of them. Real PX4 runs on a clock of its own while it
+boots and answers nothing while the simulator holds, so with it the simulator runs freely and the ground
+station looks every 0.1 s of wall time (not bit-reproducible; docs/BENCHMARKS.md gives its spread).
 """
 
 from __future__ import annotations
@@ -20,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.gcs import ground_station, route_mavsdk_logs, start_mission, wait_armable
+from harness.gcs import ground_station, route_mavsdk_logs, start_mission, sync_with_autopilot, wait_armable
 from harness.log import FlightLogWriter, Track
 from harness.log.writer import Telemetry
 from harness.mission import Fence, Mission, fence_items, home_from_scenario
@@ -38,6 +46,14 @@ GRAVITY_M_S2 = 9.80665
 FENCE_CYLINDER_MARGIN_M = 10.0
 GROUND_SPEED_MARGIN_M_S = 3.0
 """The aircraft must still make this much ground speed flying straight into the wind at trim airspeed."""
+ARM_AT_S = 5.0
+"""Sim time at which the ground station arms and starts the mission (the clock held meanwhile)."""
+GCS_TICK_S = 1.0
+"""Sim time between two looks of the ground station at the vehicle (the clock held for each)."""
+FREE_TICK_WALL_S = 0.1
+"""Wall time between two looks when the simulator runs freely (real PX4)."""
+HOLD_WALL_GUARD_S = 60.0
+"""Wall time the simulator may take to reach a hold before the flight is given up."""
 
 
 @dataclass(frozen=True)
@@ -99,10 +115,13 @@ class Flight:
     def __init__(self, scenario: Scenario, plan: CoveragePlan, mission: Mission, fence: Fence, wind: WindSettings,
                  seed: int, out_dir: Path, instance: int = 0, autopilot: str = "embedded",
                  px4_build: Path | None = None, sim_timeout_s: float | None = None,
-                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None):
+                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None,
+                 speed_factor: float | None = None):
         self.scenario, self.plan, self.mission, self.fence = scenario, plan, mission, fence
         self.wind, self.seed, self.instance, self.autopilot, self.px4_build = wind, seed, instance, autopilot, px4_build
-        self.out_dir = out_dir
+        self.out_dir, self.speed_factor = out_dir, speed_factor
+        self.synchronous = autopilot == "embedded"
+        """The ground station acts on held sim times only (see the module docstring)."""
         self.sim_timeout_s = sim_timeout_s or 3.0 * plan.flight_time_s + 600.0
         self.status = status
         self.label = label or scenario.name
@@ -128,6 +147,7 @@ class Flight:
             fence=FenceSpec(self.fence.vertices_deg(origin), self.fence.max_altitude_m), autopilot=self.autopilot,
             px4_build=self.px4_build, console_log=stem.with_suffix(".autopilot.log"),
             ulog_path=stem.with_suffix(".ulg") if self.autopilot == "px4" else None,
+            speed_factor=self.speed_factor, hold_at_s=ARM_AT_S if self.synchronous else None,
         )
         wall0 = time.monotonic()
         reason, completed = "not started", False
@@ -136,9 +156,10 @@ class Flight:
             writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": self.wind.speed_mps, "from_deg": self.wind.from_deg,
                                                      "turbulence": self.wind.turbulence, "seed": self.seed})
             try:
-                with Sitl(options) as sitl:
+                sitl = Sitl(options)
+                sitl.simulator.subscribe(lambda s: self._on_truth(writer, s))  # before it starts: every step logged
+                with sitl:
                     self.autopilot_pid = sitl.autopilot.pid
-                    sitl.simulator.subscribe(lambda s: self._on_truth(writer, s))
                     completed, reason = asyncio.run(self._fly(sitl, writer))
                     self._drain_sim_events(sitl, writer)
             except (RuntimeError, OSError) as exc:
@@ -177,11 +198,12 @@ class Flight:
     async def _fly(self, sitl: Sitl, writer: FlightLogWriter) -> tuple[bool, str]:
         from mavsdk.asyncio.plugins.action.action import ActionAsync
         from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
-        from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
         from mavsdk.exceptions import MavsdkError
 
         route_mavsdk_logs(lambda level, message: self._event(writer, "gcs", message, _level(level)))
         try:
+            if self.synchronous:
+                await self._advance(sitl, ARM_AT_S)
             async with ground_station(sitl.options.mavsdk_address) as system:
                 await wait_armable(system, self._sim_time, sitl.autopilot_alive)
                 await self._configure_fence(system, writer)
@@ -191,7 +213,7 @@ class Flight:
                 await ActionAsync(system).arm()
                 self._event(writer, "armed", "armed through MAVSDK")
                 await start_mission(mission_raw, self._sim_time)
-                return await self._watch(sitl, writer, TelemetryAsync(system), mission_raw)
+                return await self._watch(sitl, writer, system, mission_raw)
         except RuntimeError as exc:
             self._event(writer, "error", str(exc), "error")
             return False, str(exc)
@@ -199,6 +221,12 @@ class Flight:
             message = f"the autopilot refused a ground-station command ({exc}); its console log says why"
             self._event(writer, "error", message, "error")
             return False, message
+
+    async def _advance(self, sitl: Sitl, t_s: float) -> None:
+        """Let the simulator run to sim time `t_s` and hold there."""
+        if not await asyncio.to_thread(sitl.simulator.advance_to, t_s, HOLD_WALL_GUARD_S):
+            problem = sitl.simulator.error or f"it did not reach sim time {t_s:g} s within {HOLD_WALL_GUARD_S:g} s"
+            raise RuntimeError(f"the simulator stopped: {problem}")
 
     async def _configure_fence(self, system, writer: FlightLogWriter) -> None:
         """The uploaded polygon is this flight's fence: PX4's own cylinder (GF_MAX_HOR_DIST about home,
@@ -214,24 +242,22 @@ class Flight:
         self._event(writer, "gcs", f"GF_MAX_HOR_DIST {reach:.0f} m, GF_MAX_VER_DIST "
                                    f"{self.fence.max_altitude_m:.0f} m: around the uploaded fence polygon")
 
-    async def _watch(self, sitl: Sitl, writer: FlightLogWriter, telemetry, mission_raw) -> tuple[bool, str]:
+    async def _tick(self, sitl: Sitl, system) -> None:
+        """Until the ground station's next look: GCS_TICK_S of sim time, held, with MAVSDK caught up to it
+        (synchronous); else FREE_TICK_WALL_S of wall time."""
+        if not self.synchronous:
+            await asyncio.sleep(FREE_TICK_WALL_S)
+            return
+        held = sitl.simulator.held_at
+        await self._advance(sitl, (held if held is not None else self._sim_time()) + GCS_TICK_S)
+        await sync_with_autopilot(system)
+
+    async def _watch(self, sitl: Sitl, writer: FlightLogWriter, system, mission_raw) -> tuple[bool, str]:
+        from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+
+        telemetry = TelemetryAsync(system)
         end_item = self.mission.path_end_seq
         state = {"mode": "", "current": 0, "reached": set()}
-
-        async def modes() -> None:
-            async for mode in telemetry.subscribe_flight_mode():
-                if mode.name != state["mode"]:
-                    state["mode"] = mode.name
-                    self._event(writer, "mode", f"flight mode {mode.name}", mode=mode.name)
-
-        async def progress() -> None:
-            async for p in mission_raw.subscribe_mission_progress():
-                if p.current > state["current"]:
-                    for seq in range(state["current"], min(p.current, p.total)):
-                        if seq not in state["reached"]:
-                            state["reached"].add(seq)
-                            self._event(writer, "item_reached", f"mission item {seq} reached", seq=seq)
-                    state["current"] = p.current
 
         async def positions() -> None:
             async for pos in telemetry.subscribe_position():
@@ -240,13 +266,23 @@ class Flight:
                     abs_alt_m=pos.absolute_altitude_m, flight_mode=state["mode"] or None,
                     mission_current=state["current"], mission_total=len(self.mission.items)))
 
-        tasks = [asyncio.ensure_future(f()) for f in (modes, progress, positions)]
+        task = asyncio.ensure_future(positions())
         matcher = ProgressMatcher.for_plan(self.plan)
         deadline = self._sim_time() + self.sim_timeout_s
         try:
             while True:
-                await asyncio.sleep(0.1)
+                await self._tick(sitl, system)
                 self._drain_sim_events(sitl, writer)
+                mode = (await telemetry.flight_mode()).name
+                if mode != state["mode"]:
+                    state["mode"] = mode
+                    self._event(writer, "mode", f"flight mode {mode}", mode=mode)
+                p = await mission_raw.mission_progress()
+                for seq in range(state["current"], min(p.current, p.total)):
+                    if seq not in state["reached"]:
+                        state["reached"].add(seq)
+                        self._event(writer, "item_reached", f"mission item {seq} reached", seq=seq)
+                state["current"] = max(state["current"], p.current)
                 xte = None
                 if self._latest is not None:
                     s = self._latest.state
@@ -274,8 +310,7 @@ class Flight:
                     self._event(writer, "timeout", message, "error")
                     return False, message
         finally:
-            for task in tasks:
-                task.cancel()
+            task.cancel()
 
     def _track(self) -> Track:
         with self._lock:

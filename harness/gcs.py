@@ -43,36 +43,54 @@ async def ground_station(address: str, timeout_s: float = 30.0) -> AsyncIterator
 
 
 async def wait_armable(system: Any, sim_time: Callable[[], float], alive: Callable[[], bool],
-                       sim_timeout_s: float = 120.0, wall_minimum_s: float = 15.0) -> None:
+                       sim_timeout_s: float = 120.0, wall_minimum_s: float = 15.0, wall_guard_s: float = 120.0) -> None:
     """Until the autopilot reports it can arm (its pre-arm checks on the simulator's sensors).
 
     Bounded by sim time, but never by less than `wall_minimum_s` of wall time: one pre-arm check, a
     ground-station heartbeat, runs on MAVSDK's wall clock (1 Hz), and at 100× real time 120 s of sim time
-    pass in about a second."""
+    pass in about a second; and never by more than `wall_guard_s`, for a clock that is held meanwhile."""
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
     telemetry = TelemetryAsync(system)
     deadline = sim_time() + sim_timeout_s
-    wall_deadline = time.monotonic() + wall_minimum_s
+    wall0 = time.monotonic()
     while not (await telemetry.health()).is_armable:
         if not alive():
             raise RuntimeError("the autopilot process died before it was armable")
-        if sim_time() > deadline and time.monotonic() > wall_deadline:
-            raise RuntimeError(f"the autopilot never became armable within {sim_timeout_s:g} s of sim time")
+        wall = time.monotonic() - wall0
+        if (sim_time() > deadline and wall > wall_minimum_s) or wall > wall_guard_s:
+            raise RuntimeError(f"the autopilot never became armable within {sim_timeout_s:g} s of sim time "
+                               f"({wall:.0f} s of wall time)")
         await asyncio.sleep(0.05)
 
 
-async def start_mission(mission_raw: Any, sim_time: Callable[[], float], sim_timeout_s: float = 10.0) -> None:
+async def start_mission(mission_raw: Any, sim_time: Callable[[], float], sim_timeout_s: float = 10.0,
+                        wall_guard_s: float = 30.0) -> None:
     """Start the uploaded mission, retrying while the autopilot DENIES it: PX4's navigator checks a new
-    mission asynchronously, and until it has, AUTO_MISSION "is currently not available"."""
+    mission asynchronously, and until it has, AUTO_MISSION "is currently not available". Bounded by sim time,
+    and by `wall_guard_s` for a clock that is held meanwhile."""
     from mavsdk.plugins.mission_raw.mission_raw import MissionRawError, MissionRawResult
 
     deadline = sim_time() + sim_timeout_s
+    wall_deadline = time.monotonic() + wall_guard_s
     while True:
         try:
             await mission_raw.start_mission()
             return
         except MissionRawError as exc:
-            if exc.result != MissionRawResult.DENIED or sim_time() > deadline:
+            if exc.result != MissionRawResult.DENIED or sim_time() > deadline or time.monotonic() > wall_deadline:
                 raise
         await asyncio.sleep(0.1)
+
+
+SYNC_PARAM = "NAV_LOITER_RAD"
+"""Any parameter both autopilots have: reading it is the round trip of `sync_with_autopilot`."""
+
+
+async def sync_with_autopilot(system: Any) -> None:
+    """One request-and-answer through the autopilot (a parameter read). MAVSDK handles an autopilot's
+    messages in the order they arrive, so when this returns it has handled everything the autopilot sent
+    before answering: with the sim clock held, the ground station's view is exactly that of the held time."""
+    from mavsdk.asyncio.plugins.param.param import ParamAsync
+
+    await ParamAsync(system).get_param_float(SYNC_PARAM)

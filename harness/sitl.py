@@ -32,6 +32,8 @@ MAVSDK_BASE_PORT = 14540
 QGC_PORT = 14550
 EXCHANGE_RATE_HZ = {"embedded": 25, "px4": 250}
 """The embedded autopilot agrees 25 Hz with 10 JSBSim sub-steps (docs/BENCHMARKS.md); PX4 needs 250 Hz."""
+LOCKSTEP_FROM_START = {"embedded"}
+"""Autopilots that answer the first HIL_SENSOR at once: no real-time boot stream (PX4 needs one)."""
 PX4_BUILD_ENV = "HARNESS_PX4_BUILD"
 PX4_SIM_MODEL = "jsbsim_rascal"
 """PX4's airframe 1033_jsbsim_rascal: a fixed-wing for an external simulator whose outputs are our map."""
@@ -83,6 +85,8 @@ class SitlOptions:
     """PX4 SITL build folder for autopilot "px4"; None: HARNESS_PX4_BUILD."""
     ulog_path: Path | None = None
     """Where PX4's ULog of the run is kept; PX4's own working directory is a fresh temporary one, removed at stop."""
+    hold_at_s: float | None = None
+    """Hold the sim clock at this sim time from the start (`Simulator.advance_to` and `release` move it on)."""
 
     @property
     def mavsdk_address(self) -> str:
@@ -182,7 +186,10 @@ class Sitl:
             heading_deg=options.heading_deg, wind=options.wind, seed=options.seed, fence=options.fence,
             speed_factor=options.speed_factor,
             exchange_rate_hz=options.exchange_rate_hz or EXCHANGE_RATE_HZ[options.autopilot],
+            lockstep_from_start=options.autopilot in LOCKSTEP_FROM_START,
         ))
+        if options.hold_at_s is not None:
+            self.simulator.hold_at(options.hold_at_s)
 
     def start(self, connect_timeout_s: float = 60.0) -> None:
         o = self.options

@@ -11,7 +11,13 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from harness.commands.plan import add_planning_arguments, add_scenario_argument, plan_from_args, print_plan
 from harness.commands.score import print_score
-from harness.commands.sitl import add_autopilot_arguments, add_wind_arguments, autopilot_from_args, wind_from_args
+from harness.commands.sitl import (
+    add_autopilot_arguments,
+    add_speed_factor_argument,
+    add_wind_arguments,
+    autopilot_from_args,
+    wind_from_args,
+)
 from harness.fly import Flight, FlightResult, FlightStatus, check_wind
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.sim.wind import WindSettings
@@ -27,6 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fly", help="plan a scenario and fly it in SITL with wind and a geofence; log and score",
                        description=__doc__)
     add_flight_arguments(p)
+    add_speed_factor_argument(p, None, "max: as fast as the loop goes; with the embedded autopilot the flight "
+                                       "is the same at any factor")
     add_autopilot_arguments(p)
     p.set_defaults(run=run)
 
@@ -73,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
     console, err = Console(), Console(stderr=True)
     autopilot = autopilot_from_args(args)
     scenario, plan, mission, fence, wind = prepare(args, console, err)
-    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, **autopilot)
+    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, speed_factor=args.speed_factor,
+                    **autopilot)
     result = fly_with_progress(err, flight, f"flying {scenario.name}")
     if result.score is not None:
         print_score(console, scenario.name, result.score)

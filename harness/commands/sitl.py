@@ -36,6 +36,11 @@ def speed_factor(text: str) -> float | None:
     return value
 
 
+def add_speed_factor_argument(p: argparse.ArgumentParser, default: float | None, why: str) -> None:
+    p.add_argument("--speed-factor", type=speed_factor, default=default, metavar="X|max",
+                   help=f"sim seconds per wall second at most (default {why})")
+
+
 def add_wind_arguments(p: argparse.ArgumentParser) -> None:
     """Options shared by every command that flies (sitl, fly)."""
     g = p.add_argument_group("wind")
@@ -101,8 +106,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__)
     p.add_argument("--scenario", help="take home from this scenario (default: the thesis's airfield)")
     add_wind_arguments(p)
-    p.add_argument("--speed-factor", type=speed_factor, default=1.0, metavar="X|max",
-                   help="sim seconds per wall second (default 1: real time, for flying by hand)")
+    add_speed_factor_argument(p, 1.0, "1: real time, for flying by hand")
     add_autopilot_arguments(p)
     p.set_defaults(run=run)
 

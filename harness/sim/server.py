@@ -8,9 +8,14 @@ Wire behaviour (what PX4's simulator_mavlink and px4-jsbsim-bridge do):
     one HIL_ACTUATOR_CONTROLS and only then step JSBSim by one exchange period.
   - until the first HIL_ACTUATOR_CONTROLS arrives the simulator streams sensors at real time
     without waiting (PX4 needs its clock to advance while it boots, the bridge does the same);
-    from the first one on it is in lockstep. Both waits have a wall-clock guard: no first
+    from the first one on it is in lockstep. An autopilot that answers from its first HIL_SENSOR
+    on (the embedded one) is put in lockstep at once (`lockstep_from_start`), so that no
+    wall-timed boot stream reaches the flight. Both waits have a wall-clock guard: no first
     controls within first_controls_timeout_s, or a missing answer within controls_timeout_s in
     lockstep, is reported as a SimulatorTimeout (event "timeout" and `error`), never a hang.
+  - the clock can be held (`advance_to`, `hold_at`, `release`): the loop stops before the
+    HIL_SENSOR of the hold time, so whatever a ground station does meanwhile reaches the autopilot
+    between the same two steps in every run — the same seed gives the same flight.
 """
 
 from __future__ import annotations
@@ -77,6 +82,9 @@ class SimConfig:
     start_alt_agl_m: float = 0.0
     start_airspeed_mps: float = 0.0
     """Non-zero starts the aircraft flying level (tests, characterisation); default: on its gear."""
+    lockstep_from_start: bool = False
+    """Wait for the answer to every HIL_SENSOR from the first on (an autopilot that answers at once);
+    False streams at real time until the first answer, as PX4 needs while it boots."""
     first_controls_timeout_s: float = 120.0
     controls_timeout_s: float = 5.0
     accept_timeout_s: float = 120.0
@@ -158,6 +166,8 @@ class Simulator:
         self._commands = SurfaceCommands(0.0, 0.0, 0.0, 0.0, False)
         self._next_gps_s = 0.0
         self._last_gps_s: float | None = None
+        self._hold_s = math.inf
+        self._held_at: float | None = None
         self._reset_fdm()
 
     # ---------------------------------------------------------------- public API
@@ -227,6 +237,40 @@ class Simulator:
                     return False
                 self._tick.wait(min(remaining, 0.5))
         return True
+
+    def hold_at(self, t_s: float) -> None:
+        """Hold the clock at the first exchange at or after sim time `t_s` (before its HIL_SENSOR), until
+        `release` or a later hold; callable before `start`."""
+        with self._tick:
+            self._hold_s = t_s
+            self._tick.notify_all()
+
+    def release(self) -> None:
+        """Run freely again (at the speed factor)."""
+        self.hold_at(math.inf)
+
+    @property
+    def held_at(self) -> float | None:
+        """The sim time the clock is held at, None while it runs."""
+        return self._held_at
+
+    def advance_to(self, t_s: float, wall_guard_s: float = 60.0) -> bool:
+        """Run to sim time `t_s` and hold there: True once held, False if the loop ended or the guard ran out.
+        While held, the autopilot has answered every step before `t_s` and has not seen the next."""
+        deadline = time.monotonic() + wall_guard_s
+        with self._tick:
+            self._hold_s = t_s
+            self._tick.notify_all()
+            while self._held_at is None or self._held_at < t_s - self._half_step_s:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or (self._thread is not None and not self.running):
+                    return False
+                self._tick.wait(min(remaining, 0.5))
+        return True
+
+    @property
+    def _half_step_s(self) -> float:
+        return 0.5 / self.config.exchange_rate_hz
 
     def wait_for_event(self, kind: str, wall_guard_s: float = 60.0) -> SimEvent | None:
         deadline = time.monotonic() + wall_guard_s
@@ -305,15 +349,21 @@ class Simulator:
         link_up_wall = time.monotonic()
         pace_wall0 = time.monotonic()
         pace_sim0 = self.fdm.time_s
+        half_step = self._half_step_s
         while not self._stop.is_set():
+            if self.state.time_s >= self._hold_s - half_step:
+                if not self._hold():
+                    break
+                pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
             self._send_sensors(self.state)
-            if self.lockstep:
-                msg = self._wait_controls(c.controls_timeout_s)
+            if self.lockstep or c.lockstep_from_start:
+                timeout = c.controls_timeout_s if self.lockstep else c.first_controls_timeout_s
+                msg = self._wait_controls(timeout)
                 if self._stop.is_set():
                     break
                 if msg is None:
                     raise SimulatorTimeout(
-                        f"no HIL_ACTUATOR_CONTROLS within {c.controls_timeout_s:g} s (wall clock) after "
+                        f"no HIL_ACTUATOR_CONTROLS within {timeout:g} s (wall clock) after "
                         f"HIL_SENSOR at sim time {self.fdm.time_s:.3f} s; simulator stopped stepping")
             else:
                 msg = self._wait_controls(0.0)
@@ -321,10 +371,10 @@ class Simulator:
                     raise SimulatorTimeout(
                         f"autopilot connected but sent no HIL_ACTUATOR_CONTROLS within "
                         f"{c.first_controls_timeout_s:g} s (wall clock); simulator stopped")
-                if msg is not None:
-                    self.lockstep = True
-                    pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
-                    self._emit("lockstep", "first HIL_ACTUATOR_CONTROLS: lockstep from here on")
+            if msg is not None and not self.lockstep:
+                self.lockstep = True
+                pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
+                self._emit("lockstep", "first HIL_ACTUATOR_CONTROLS: lockstep from here on")
             if msg is not None:
                 self._apply_controls(msg)
             if self._stop.is_set():
@@ -334,6 +384,16 @@ class Simulator:
                 self._pace(pace_wall0, pace_sim0, 1.0)
             elif c.speed_factor is not None:
                 self._pace(pace_wall0, pace_sim0, c.speed_factor)
+
+    def _hold(self) -> bool:
+        """Wait while the clock is held at the current time; False if stopped meanwhile."""
+        with self._tick:
+            self._held_at = self.state.time_s
+            self._tick.notify_all()
+            while self.state.time_s >= self._hold_s - self._half_step_s and not self._stop.is_set():
+                self._tick.wait(0.5)
+            self._held_at = None
+        return not self._stop.is_set()
 
     def _pace(self, wall0: float, sim0: float, factor: float) -> None:
         ahead = (self.fdm.time_s - sim0) / factor - (time.monotonic() - wall0)
