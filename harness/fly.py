@@ -52,8 +52,8 @@ GCS_TICK_S = 1.0
 """Sim time between two looks of the ground station at the vehicle (the clock held for each)."""
 FREE_TICK_WALL_S = 0.1
 """Wall time between two looks when the simulator runs freely (real PX4)."""
-HOLD_WALL_GUARD_S = 60.0
-"""Wall time the simulator may take to reach a hold before the flight is given up."""
+HOLD_STALL_S = 60.0
+"""Wall time the sim clock may stand still on its way to a hold before the flight is given up."""
 
 
 @dataclass(frozen=True)
@@ -224,8 +224,9 @@ class Flight:
 
     async def _advance(self, sitl: Sitl, t_s: float) -> None:
         """Let the simulator run to sim time `t_s` and hold there."""
-        if not await asyncio.to_thread(sitl.simulator.advance_to, t_s, HOLD_WALL_GUARD_S):
-            problem = sitl.simulator.error or f"it did not reach sim time {t_s:g} s within {HOLD_WALL_GUARD_S:g} s"
+        if not await asyncio.to_thread(sitl.simulator.advance_to, t_s, HOLD_STALL_S):
+            problem = sitl.simulator.error or (f"its clock stood still at {sitl.simulator.sim_time_s:.2f} s for "
+                                               f"{HOLD_STALL_S:g} s of wall time on the way to {t_s:g} s")
             raise RuntimeError(f"the simulator stopped: {problem}")
 
     async def _configure_fence(self, system, writer: FlightLogWriter) -> None:

@@ -254,14 +254,18 @@ class Simulator:
         """The sim time the clock is held at, None while it runs."""
         return self._held_at
 
-    def advance_to(self, t_s: float, wall_guard_s: float = 60.0) -> bool:
-        """Run to sim time `t_s` and hold there: True once held, False if the loop ended or the guard ran out.
+    def advance_to(self, t_s: float, stall_guard_s: float = 60.0) -> bool:
+        """Run to sim time `t_s` and hold there: True once held; False if the loop ended, or if the clock stood
+        still for `stall_guard_s` of wall time (however slowly a loaded machine steps, it steps).
         While held, the autopilot has answered every step before `t_s` and has not seen the next."""
-        deadline = time.monotonic() + wall_guard_s
+        deadline = time.monotonic() + stall_guard_s
+        seen = self.state.time_s
         with self._tick:
             self._hold_s = t_s
             self._tick.notify_all()
             while self._held_at is None or self._held_at < t_s - self._half_step_s:
+                if self.state.time_s != seen:
+                    seen, deadline = self.state.time_s, time.monotonic() + stall_guard_s
                 remaining = deadline - time.monotonic()
                 if remaining <= 0 or (self._thread is not None and not self.running):
                     return False

@@ -183,3 +183,59 @@ def test_no_autopilot_connecting_is_reported_as_a_timeout(make_sim):
     ev = sim.wait_for_event("timeout", wall_guard_s=5.0)
     assert ev is not None and "no autopilot connected" in ev.message
     assert isinstance(sim.error, SimulatorTimeout)
+
+
+def test_with_lockstep_from_start_even_the_first_hil_sensor_waits_for_its_answer(make_sim, autopilot_for):
+    sim = make_sim(lockstep_from_start=True)
+    ap = autopilot_for(sim)
+    first = ap.recv_type("HIL_SENSOR")
+    assert first is not None
+    assert ap.recv_type("HIL_SENSOR", wall_timeout_s=0.5) is None, "no boot stream: the clock waits from step one"
+    assert sim.wait_for_event("lockstep", wall_guard_s=0.1) is None, "lockstep is announced with the first answer"
+    ap.send_controls(time_usec=first.time_usec)
+    nxt = ap.recv_type("HIL_SENSOR", wall_timeout_s=2.0)
+    assert nxt is not None and nxt.time_usec == first.time_usec + 4000
+    assert sim.wait_for_event("lockstep", wall_guard_s=2.0) is not None
+
+
+class Responder:
+    """Answers every HIL_SENSOR at once on its own thread and records their sim times (µs)."""
+
+    def __init__(self, ap) -> None:
+        import threading
+
+        self.ap, self.times, self._stop = ap, [], threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            m = self.ap.recv(wall_timeout_s=0.05)
+            if m is not None and m.get_type() == "HIL_SENSOR":
+                self.times.append(m.time_usec)
+                self.ap.send_controls(time_usec=m.time_usec)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)
+
+
+def test_a_held_clock_stops_before_the_step_of_its_hold_time_and_runs_on_when_moved(make_sim, autopilot_for):
+    sim = make_sim(lockstep_from_start=True)
+    sim.hold_at(1.2)
+    responder = Responder(autopilot_for(sim))
+    try:
+        assert sim.advance_to(1.2, stall_guard_s=10.0)
+        assert sim.held_at == pytest.approx(1.2)
+        assert responder.times[-1] == 1_196_000, "the autopilot answered every step before the hold, not the next"
+        count = len(responder.times)
+        time.sleep(0.3)
+        assert len(responder.times) == count and sim.sim_time_s == pytest.approx(1.2), "held: no step"
+        assert sim.advance_to(1.5, stall_guard_s=10.0)
+        assert responder.times[-1] == 1_496_000 and sim.held_at == pytest.approx(1.5)
+        sim.release()
+        assert sim.wait_for_sim_time(2.0, wall_guard_s=10.0) and sim.held_at is None
+    finally:
+        responder.stop()
+    steps = {b - a for a, b in itertools.pairwise(responder.times)}
+    assert steps == {4000}, "holding skips no step and repeats none"
