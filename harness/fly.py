@@ -224,10 +224,15 @@ class Flight:
 
     async def _advance(self, sitl: Sitl, t_s: float) -> None:
         """Let the simulator run to sim time `t_s` and hold there."""
-        if not await asyncio.to_thread(sitl.simulator.advance_to, t_s, HOLD_STALL_S):
-            problem = sitl.simulator.error or (f"its clock stood still at {sitl.simulator.sim_time_s:.2f} s for "
-                                               f"{HOLD_STALL_S:g} s of wall time on the way to {t_s:g} s")
-            raise RuntimeError(f"the simulator stopped: {problem}")
+        if await asyncio.to_thread(sitl.simulator.advance_to, t_s, HOLD_STALL_S):
+            return
+        for _ in range(20):  # the link closes a moment before a killed autopilot's exit status is known
+            if not sitl.autopilot_alive():
+                raise RuntimeError(f"the autopilot process died at t = {self._sim_time():.1f} s of sim time")
+            await asyncio.sleep(0.1)
+        problem = sitl.simulator.error or (f"its clock stood still at {sitl.simulator.sim_time_s:.2f} s for "
+                                           f"{HOLD_STALL_S:g} s of wall time on the way to {t_s:g} s")
+        raise RuntimeError(f"the simulator stopped: {problem}")
 
     async def _configure_fence(self, system, writer: FlightLogWriter) -> None:
         """The uploaded polygon is this flight's fence: PX4's own cylinder (GF_MAX_HOR_DIST about home,

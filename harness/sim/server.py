@@ -86,7 +86,9 @@ class SimConfig:
     """Wait for the answer to every HIL_SENSOR from the first on (an autopilot that answers at once);
     False streams at real time until the first answer, as PX4 needs while it boots."""
     first_controls_timeout_s: float = 120.0
-    controls_timeout_s: float = 5.0
+    controls_timeout_s: float = 30.0
+    """Wall time an autopilot in lockstep may take to answer one step before the link is given up: generous,
+    since on a loaded machine a process can wait seconds for a core (a dead one is noticed by its exit)."""
     accept_timeout_s: float = 120.0
     noise: NoiseSettings = field(default_factory=NoiseSettings)
     host: str = "127.0.0.1"
