@@ -12,7 +12,7 @@ station connects, uploads, arms and starts the mission, and then every `GCS_TICK
 reads the vehicle's progress (after a round trip, so it has all the vehicle sent up to then); events are
 stamped with those times and the flight ends at one of them. Real PX4 runs on a clock of its own while it
 boots and answers nothing while the simulator holds, so with it the simulator runs freely and the ground
-station looks every 0.1 s of wall time (not bit-reproducible; docs/BENCHMARKS.md gives its spread).
+station looks every 0.1 s of wall time: its flights are close, not identical, run to run.
 """
 
 from __future__ import annotations
