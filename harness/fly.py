@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import datetime as dt
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -93,6 +94,18 @@ def log_name(scenario: str, now: dt.datetime | None = None) -> str:
     return f"{scenario}-{now.strftime('%Y%m%dT%H%M%SZ')}"
 
 
+def output_folder(path: Path) -> Path:
+    """The folder a command writes into, created now: one that cannot be made is bad input, said before
+    any work starts."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the output folder {path}: {exc.strerror or exc}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise InputError(f"the output folder {path} is not writable")
+    return path
+
+
 class Flight:
     """One flight of a mission in SITL, logged and scored."""
 
@@ -115,8 +128,7 @@ class Flight:
         self._sim_events_seen = 0
 
     def run(self) -> FlightResult:
-        self.out_dir.mkdir(parents=True, exist_ok=True)
-        stem = self.out_dir / log_name(self.label)
+        stem = output_folder(self.out_dir) / log_name(self.label)
         log_path = stem.with_suffix(".mcap")
         origin = self.plan.origin
         home = home_from_scenario(self.scenario)

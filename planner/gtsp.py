@@ -15,12 +15,14 @@ second big-M on edges between regions makes the best tour cover each region cont
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from elkai import _elkai
+from scipy.optimize import linear_sum_assignment
 
 from planner.dubins import length_matrix
 from planner.geometry import Pose
@@ -157,16 +159,44 @@ def endpoint_tsp(d: np.ndarray, cluster_region: np.ndarray, no_reentry: bool) ->
     k = n // 2
     w, transitions = _penalised(d, cluster_region, no_reentry)
     m = _feasible_length(d) + 1.0 + transitions
+    sym = _endpoint_costs(w) + m
+    sym[_forced(n)] = 0.0
+    return np.minimum(sym, sym.T), (k + 1) * m + transitions
+
+
+def _endpoint_costs(w: np.ndarray) -> np.ndarray:
+    """Cost of every edge X–Y between segment endpoints, S and E (see `endpoint_tsp`), before big-Ms."""
+    n = w.shape[0] - 1
     sym = np.zeros((n + 2, n + 2))
     twin = _twin(n)
     sym[:n, :n] = w[twin][:, :n]
     sym[n, :n] = sym[:n, n] = w[n, :n]
     sym[n + 1, :n] = sym[:n, n + 1] = w[twin, n]
-    sym += m
-    sym[np.arange(0, n, 2), np.arange(1, n, 2)] = sym[np.arange(1, n, 2), np.arange(0, n, 2)] = 0.0
-    sym[n, n + 1] = sym[n + 1, n] = 0.0
-    np.fill_diagonal(sym, 0.0)
-    return np.minimum(sym, sym.T), (k + 1) * m + transitions
+    return sym
+
+
+def _forced(n: int) -> np.ndarray:
+    """Mask of the edges every endpoint tour takes (each segment, S–E) and of the diagonal."""
+    forced = np.eye(n + 2, dtype=bool)
+    forced[np.arange(0, n, 2), np.arange(1, n, 2)] = forced[np.arange(1, n, 2), np.arange(0, n, 2)] = True
+    forced[n, n + 1] = forced[n + 1, n] = True
+    return forced
+
+
+def matching_bound(d: np.ndarray) -> float:
+    """A lower bound on the turning length of every tour (re-entries allowed, so also without them).
+
+    In the endpoint form each endpoint, S and E has exactly one edge besides its forced one, so a tour's
+    free edges are a perfect matching; subtours allowed, half the cheapest assignment on the free-edge
+    costs bounds that matching from below. It keeps what the cluster-level bounds lose: a segment is
+    entered at one end and left at the other.
+    """
+    n = d.shape[0] - 1
+    free = _endpoint_costs(np.where(np.isfinite(d), d, 0.0))
+    free = np.minimum(free, free.T)
+    free[_forced(n)] = 1e12
+    rows, cols = linear_sum_assignment(free)
+    return float(free[rows, cols].sum() / 2.0)
 
 
 def _twin(size: int) -> np.ndarray:
@@ -281,45 +311,70 @@ def _single_cluster(d: np.ndarray) -> Tour:
     return Tour((0,), (bool(c),), costs[c])
 
 
+EXACT_MAX_CLUSTERS = 18
+AUTO_EXACT_MAX_CLUSTERS = 14
+"""`solve_exact` takes at most 18 segments (its table is 2^K x 2K); the "auto" solver uses it up to 14,
+where one solve costs milliseconds, and LKH above."""
+_HK_CHUNK = 1 << 21  # elements per vectorised step: bounds the temporary arrays to ~16 MB
+
+
+@functools.cache
+def _subset_steps(k: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Held-Karp's steps for k clusters, by subset size ≥ 2: (set, set without cluster j, j) triples."""
+    bits = 1 << np.arange(k)
+    masks = np.arange(1 << k)
+    member = (masks[:, None] & bits[None, :]) != 0
+    size = member.sum(axis=1)
+    steps = []
+    for n in range(2, k + 1):
+        sets = masks[size == n]
+        rows, js = np.nonzero(member[sets])
+        steps.append((sets[rows], sets[rows] ^ bits[js], js))
+    return steps
+
+
 def solve_exact(d: np.ndarray, cluster_region: np.ndarray, no_reentry: bool = False) -> Tour:
-    """Optimal GTSP tour by Held-Karp dynamic programming over subsets of clusters (K ≤ 18)."""
+    """Optimal GTSP tour by Held-Karp dynamic programming over subsets of clusters (K ≤ 18).
+
+    The table cost[S, c] (cheapest path from the depot through the clusters of S ending at cell c) is
+    filled one subset size at a time, each size in a few whole-array steps: a set S reached at cell c of
+    cluster j comes from S minus j at any cell.
+    """
     n = d.shape[0] - 1
     k = n // 2
-    if k > 18:
-        raise ValueError(f"exact solver is exponential: {k} clusters is too many (≤ 18)")
+    if k > EXACT_MAX_CLUSTERS:
+        raise ValueError(f"exact solver is exponential: {k} clusters is too many (≤ {EXACT_MAX_CLUSTERS})")
+    if k == 1:
+        return _single_cluster(d)
     w = d.copy()
     if no_reentry:
         w = w + (_feasible_length(d) + 1.0) * _region_penalty(cluster_region)
     depot = n
-    full = (1 << k) - 1
-    cost = np.full((1 << k, n), np.inf)
-    parent = np.full((1 << k, n), -1, dtype=np.int16)
-    cell_cluster = np.arange(n) // 2
-    cell_bit = 1 << cell_cluster
-    cost[cell_bit, np.arange(n)] = w[depot, :n]
     inner = w[:n, :n]
-    for mask in range(1, full):
-        row = cost[mask]
-        if not np.isfinite(row).any():
-            continue
-        reach = row[:, None] + inner
-        best_from = reach.argmin(axis=0)
-        best = reach[best_from, np.arange(n)]
-        free = (cell_bit & mask) == 0
-        targets = np.nonzero(free & np.isfinite(best))[0]
-        new_mask = mask | cell_bit[targets]
-        better = best[targets] < cost[new_mask, targets]
-        t, m = targets[better], new_mask[better]
-        cost[m, t] = best[t]
-        parent[m, t] = best_from[t]
-    final = cost[full] + w[:n, depot]
-    cell = int(final.argmin())
+    cost = np.full((1 << k, n), np.inf)
+    parent = np.full((1 << k, n), -1, dtype=np.int8)
+    bits = 1 << np.arange(k)
+    cost[bits, 2 * np.arange(k)] = w[depot, 0:n:2]
+    cost[bits, 2 * np.arange(k) + 1] = w[depot, 1:n:2]
+    for targets, prev, js in _subset_steps(k):
+        step = max(1, _HK_CHUNK // (2 * n))
+        for lo in range(0, len(targets), step):
+            t, j = targets[lo:lo + step], js[lo:lo + step]
+            before = cost[prev[lo:lo + step]]
+            for side in (0, 1):
+                cell = 2 * j + side
+                total = before + inner[:, cell].T
+                best_from = total.argmin(axis=1)
+                cost[t, cell] = total[np.arange(len(t)), best_from]
+                parent[t, cell] = best_from
+    full = (1 << k) - 1
+    cell = int((cost[full] + w[:n, depot]).argmin())
     cells = []
     mask = full
     while cell >= 0:
         cells.append(cell)
-        prev = int(parent[mask, cell])
+        prev_cell = int(parent[mask, cell])
         mask &= ~(1 << (cell // 2))
-        cell = prev
+        cell = prev_cell
     cells.reverse()
     return Tour(tuple(c // 2 for c in cells), tuple(bool(c % 2) for c in cells), tour_length(d, cells), True, 0.0)

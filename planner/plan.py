@@ -22,7 +22,7 @@ from planner.geodesy import GeodeticOrigin
 from planner.geometry import Pose, coverage_heading_to_compass_deg, enu_rad_to_compass_deg
 from planner.gtsp import Tour
 from planner.scenario import Scenario
-from planner.search import Problem, Progress, SolverOptions, bounded, exhaustive
+from planner.search import Problem, Progress, SolverOptions, bounded, check_limits, exhaustive
 from planner.segments import RegionSegments
 
 SAMPLE_SPACING_M = 1.0
@@ -258,7 +258,8 @@ def plan_scenario(
         raise InputError(f"heading step must be in (0°, 90°], got {step_deg:g}°")
     if search not in SEARCHES:
         raise InputError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
-    problem = Problem.from_scenario(scenario, no_reentry, options or SolverOptions())
+    problem = Problem.from_scenario(scenario, no_reentry, options or SolverOptions(solver="auto"))
+    check_limits(problem, search, step_deg)
     if search == "exhaustive":
         result = exhaustive(problem, step_deg, workers, progress)
     else:

@@ -78,11 +78,14 @@ def scenario_from_dict(data: dict[str, Any], name: str = "scenario", convex_hull
     if not isinstance(data, dict):
         raise InputError(f"{name}: a scenario is a JSON object")
     name = str(data.get("name", name))
-    origin_d = _require(data, "origin", name)
+    origin_d = _object(data, "origin", name)
     origin = GeodeticOrigin(
         _number(origin_d, "lat_deg", name), _number(origin_d, "lon_deg", name),
         _number(origin_d, "alt_amsl_m", name, default=0.0),
     )
+    if not (-90.0 <= origin.lat_deg <= 90.0 and -180.0 <= origin.lon_deg <= 180.0):
+        raise InputError(f"{name}: origin ({origin.lat_deg:g}, {origin.lon_deg:g}) is not a latitude in "
+                         "[-90, 90] and a longitude in [-180, 180]")
     altitude = _number(data, "altitude_agl_m", name)
     if altitude <= 0:
         raise InputError(f"{name}: altitude_agl_m must be > 0, got {altitude}")
@@ -102,12 +105,12 @@ def scenario_from_dict(data: dict[str, Any], name: str = "scenario", convex_hull
         name=name,
         origin=origin,
         regions=regions,
-        start=_pose(_require(data, "start", name), origin, f"{name}: start"),
-        end=_pose(_require(data, "end", name), origin, f"{name}: end"),
+        start=_pose(_object(data, "start", name), origin, f"{name}: start"),
+        end=_pose(_object(data, "end", name), origin, f"{name}: end"),
         altitude_agl_m=altitude,
         footprint_m=_footprint(data, altitude, name),
-        turn_radius_m=_number(data, "turn_radius_m", name, default=DEFAULT_TURN_RADIUS_M),
-        cruise_speed_m_s=_number(data, "cruise_speed_m_s", name, default=DEFAULT_CRUISE_SPEED_M_S),
+        turn_radius_m=_positive(data, "turn_radius_m", name, DEFAULT_TURN_RADIUS_M),
+        cruise_speed_m_s=_positive(data, "cruise_speed_m_s", name, DEFAULT_CRUISE_SPEED_M_S),
         title=str(data.get("title", "")),
         notes=tuple(str(n) for n in data.get("notes", [])),
         reference=dict(data.get("thesis", {})),
@@ -119,6 +122,13 @@ def _require(d: dict, key: str, where: str) -> Any:
     if key not in d:
         raise InputError(f"{where}: missing '{key}'")
     return d[key]
+
+
+def _object(d: dict, key: str, where: str) -> dict:
+    value = _require(d, key, where)
+    if not isinstance(value, dict):
+        raise InputError(f"{where}: '{key}' must be an object, got {value!r}")
+    return value
 
 
 def _number(d: dict, key: str, where: str, default: float | None = None) -> float:
@@ -135,12 +145,19 @@ def _number(d: dict, key: str, where: str, default: float | None = None) -> floa
     return value
 
 
+def _positive(d: dict, key: str, where: str, default: float) -> float:
+    value = _number(d, key, where, default=default)
+    if value <= 0:
+        raise InputError(f"{where}: '{key}' must be > 0, got {d[key]!r}")
+    return value
+
+
 def _footprint(data: dict, altitude: float, where: str) -> float:
     """Footprint width f = 2·z·tan(α/2) from the camera's across-track field of view, or given directly."""
     if "footprint_m" in data:
         f = _number(data, "footprint_m", where)
     else:
-        camera = _require(data, "camera", where)
+        camera = _object(data, "camera", where)
         fov = _number(camera, "fov_deg", f"{where}: camera")
         if not 0.0 < fov < 180.0:
             raise InputError(f"{where}: camera fov_deg must be in (0, 180), got {fov}")

@@ -18,33 +18,42 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from planner.dubins import length_matrix
+from planner.errors import InputError
 from planner.geometry import Pose
 from planner.gtsp import (
+    AUTO_EXACT_MAX_CLUSTERS,
     FORMULATIONS,
     Instance,
     Tour,
     build_instance,
     cells_of,
     cost_matrix,
+    matching_bound,
     solve_exact,
     solve_lkh,
 )
 from planner.ilp import solve_ilp
 from planner.scenario import Scenario
-from planner.segments import RegionSegments, region_segments
+from planner.segments import RegionSegments, region_segments, strip_count
 
 Progress = Callable[[int, int], None]
-_MAX_BOUND_COMBINATIONS = 3_000_000
-SCREEN_MARGIN = 0.02
+SOLVERS = ("auto", "lkh", "exact", "ilp")
+MAX_COMBINATIONS = {"bounded": 3_000_000, "exhaustive": 50_000}
+"""Heading combinations a search takes on: the bounded search keeps a bound per combination in memory (24 MB
+at the limit); the exhaustive one solves every combination (50,000 LKH solves is about half an hour here)."""
+MAX_SEGMENTS = 500
+"""Segments in one GTSP: LKH's endpoint TSP then has 1002 nodes and a dense 8 MB matrix, solved in seconds."""
+MAX_BLOCK_BYTES = 1 << 30
+"""Memory for the bounded search's Dubins blocks (every cell at every grid heading against every other)."""
 
 
 @dataclass(frozen=True)
 class SolverOptions:
     """How each combination's GTSP is solved: LKH on one of its formulations, Held-Karp ("exact",
-    small K), or the thesis's DFJ ILP with HiGHS ("ilp", warm-started from LKH, with a time limit)."""
+    small K), "auto" (Held-Karp up to `AUTO_EXACT_MAX_CLUSTERS` segments, LKH above; the planner's
+    default), or the thesis's DFJ ILP with HiGHS ("ilp", warm-started from LKH, with a time limit)."""
 
     solver: str = "lkh"
     formulation: str = "symmetric"
@@ -89,7 +98,7 @@ class Problem:
     def final(self, best: tuple[float, Tour, tuple[float, ...]]) -> tuple[float, Tour, tuple[float, ...]]:
         """The winning combination re-solved with the final LKH effort, if that finds a shorter tour."""
         o = self.options
-        if o.solver != "lkh":
+        if o.solver not in ("lkh", "auto") or best[1].proven_optimal:
             return best
         inst, d = self.instance(best[2])
         for formulation in FORMULATIONS:
@@ -100,22 +109,23 @@ class Problem:
                 best = (length, tour, best[2])
         return best
 
-    def solve(self, headings: tuple[float, ...], screen: bool = False) -> tuple[float, Tour]:
-        """Total length (coverage + turns) and tour of one heading combination; `screen` asks LKH for
-        one short run only (a quick upper bound, see `bounded`)."""
+    def solve(self, headings: tuple[float, ...]) -> tuple[float, Tour]:
+        """Total length (coverage + turns) and tour of one heading combination."""
         inst, d = self.instance(headings)
+        return self.solve_matrix(d, inst.cluster_region, float(inst.segment_lengths.sum()))
+
+    def solve_matrix(self, d: np.ndarray, cluster_region: np.ndarray, coverage_m: float) -> tuple[float, Tour]:
+        """Total length and tour of one combination's GTSP, given its cost matrix, by the chosen solver."""
         o = self.options
-        if o.solver == "exact":
-            tour = solve_exact(d, inst.cluster_region, self.no_reentry)
+        if o.solver == "exact" or (o.solver == "auto" and len(cluster_region) <= AUTO_EXACT_MAX_CLUSTERS):
+            tour = solve_exact(d, cluster_region, self.no_reentry)
         elif o.solver == "ilp":
-            warm = solve_lkh(d, inst.cluster_region, self.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
-            result = solve_ilp(d, inst.cluster_region, self.no_reentry, o.ilp_time_limit_s, warm)
+            warm = solve_lkh(d, cluster_region, self.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
+            result = solve_ilp(d, cluster_region, self.no_reentry, o.ilp_time_limit_s, warm)
             tour = result.tour if result.tour is not None else warm
-        elif screen:
-            tour = solve_lkh(d, inst.cluster_region, self.no_reentry, o.formulation, 1, len(d), o.seed)
         else:
-            tour = solve_lkh(d, inst.cluster_region, self.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
-        return float(inst.segment_lengths.sum() + tour.turn_length), tour
+            tour = solve_lkh(d, cluster_region, self.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
+        return coverage_m + tour.turn_length, tour
 
 
 @dataclass(frozen=True)
@@ -140,6 +150,27 @@ class SearchResult:
         return out
 
 
+def check_limits(problem: Problem, search: str, step_deg: float) -> None:
+    """Refuse, before any work, what the search cannot do in bounded time and memory (one line naming the
+    limit): too many heading combinations, too many segments, or Dubins blocks too big for memory."""
+    grid = heading_grid(step_deg)
+    n, g = len(problem.regions), len(grid)
+    if g**n > MAX_COMBINATIONS[search]:
+        raise InputError(f"{n} regions on a {step_deg:g}° heading grid are {g}^{n} = {g**n:,} heading "
+                         f"combinations; the {search} search takes at most {MAX_COMBINATIONS[search]:,} "
+                         "(use a larger --heading-step)")
+    counts = np.array([[strip_count(v, h, problem.footprint_m) for h in grid] for v in problem.regions])
+    fewest = int(counts.min(axis=1).sum())
+    if fewest > MAX_SEGMENTS:
+        raise InputError(f"the regions need at least {fewest:,} segments of {problem.footprint_m:g} m footprint; "
+                         f"the planner takes at most {MAX_SEGMENTS} (split the survey into smaller scenarios)")
+    block_bytes = 3 * 8 * (2 * int(counts.sum())) ** 2  # the cell matrix, its endpoint form, a temporary
+    if search == "bounded" and block_bytes > MAX_BLOCK_BYTES:
+        raise InputError(f"the bounded search would need {block_bytes / 2**30:.1f} GiB of Dubins blocks for "
+                         f"{int(counts.sum()):,} segments over the {step_deg:g}° grid; its limit is "
+                         f"{MAX_BLOCK_BYTES / 2**30:g} GiB (use a larger --heading-step)")
+
+
 def heading_grid(step_deg: float) -> np.ndarray:
     """ρ ∈ [0, π) every `step_deg` degrees (a segment is flown both ways, so ρ and ρ + π are the same)."""
     return np.radians(np.arange(0.0, 180.0 - 1e-9, step_deg))
@@ -153,9 +184,9 @@ def _init_worker(problem: Problem) -> None:
     _worker_problem = problem
 
 
-def _solve_in_worker(job: tuple[tuple[float, ...], bool]) -> tuple[float, Tour]:
+def _solve_in_worker(headings: tuple[float, ...]) -> tuple[float, Tour]:
     assert _worker_problem is not None
-    return _worker_problem.solve(*job)
+    return _worker_problem.solve(headings)
 
 
 class _Pool:
@@ -167,11 +198,10 @@ class _Pool:
             ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(problem,)) if workers > 1 else None
         )
 
-    def map(self, combos: list[tuple[float, ...]], screen: bool = False) -> list[tuple[float, Tour]]:
+    def map(self, combos: list[tuple[float, ...]]) -> list[tuple[float, Tour]]:
         if self.executor is None:
-            return [self.problem.solve(c, screen) for c in combos]
-        jobs = [(c, screen) for c in combos]
-        return list(self.executor.map(_solve_in_worker, jobs, chunksize=max(1, len(combos) // 64)))
+            return [self.problem.solve(c) for c in combos]
+        return list(self.executor.map(_solve_in_worker, combos, chunksize=max(1, len(combos) // 64)))
 
     def __enter__(self) -> _Pool:
         return self
@@ -224,32 +254,31 @@ def bounded(
 ) -> SearchResult:
     """Best-first over the grid by lower bounds, then coordinate descent on a finer grid.
 
-    Combinations are taken in order of the cheap bound; each is first checked against the tighter
-    assignment bound and solved only if that can still beat the best tour found. Solving is in two
-    stages: one short LKH run screens the combination, and only those whose screened length comes
-    within `SCREEN_MARGIN` of the best are solved with the full LKH effort (a short run rarely misses
-    the optimum by more than 0.5 %, docs/BENCHMARKS.md). The incumbent is always a full solve.
+    Combinations are taken in order of the cheap endpoint-degree bound (all at once, `_Blocks.endpoint_bounds`)
+    until it cannot beat the best tour found; each is then checked against the endpoint-matching bound
+    (`matching_bound`, its cost matrix cut from the precomputed Dubins blocks) and solved only if that can
+    still win. With Held-Karp ("auto" on small instances) the grid stage returns the grid's proven optimum.
     """
     t0 = time.perf_counter()
     grid = heading_grid(step_deg)
     blocks = _Blocks(problem, grid)
-    bounds = blocks.entry_bounds()
+    bounds = blocks.endpoint_bounds()
     order = np.argsort(bounds, axis=None)
     shape = bounds.shape
+    inline = problem.options.solver in ("auto", "exact")
     best: tuple[float, Tour, tuple[float, ...]] | None = None
     solved = 0
-    batch = 2 * max(1, workers)
-    pending: list[tuple[int, ...]] = []
-    with _Pool(problem, workers) as pool:
+    batch = 1 if inline else 2 * max(1, workers)
+    pending: list[tuple[tuple[float, ...], tuple]] = []
+    with _Pool(problem, 1 if inline else workers) as pool:
 
         def flush() -> None:
             nonlocal best, solved
-            combos = [tuple(grid[list(ix)].tolist()) for ix in pending]
-            if best is not None:
-                screened = pool.map(combos, screen=True)
-                combos = [c for c, (length, _) in zip(combos, screened, strict=True)
-                          if length < best[0] * (1.0 + SCREEN_MARGIN)]
-            for combo, (length, tour) in zip(combos, pool.map(combos), strict=True):
+            if inline:
+                results = [problem.solve_matrix(*instance) for _, instance in pending]
+            else:
+                results = pool.map([combo for combo, _ in pending])
+            for (combo, _), (length, tour) in zip(pending, results, strict=True):
                 if best is None or length < best[0]:
                     best = (length, tour, combo)
             solved += len(pending)
@@ -259,13 +288,14 @@ def bounded(
             if best is not None and bounds.flat[flat] >= best[0]:
                 break
             ix = np.unravel_index(flat, shape)
-            if best is not None and blocks.assignment_bound(ix) >= best[0]:
+            d, cluster_region, coverage = blocks.instance(ix)
+            if best is not None and coverage + matching_bound(d) >= best[0]:
                 continue
-            pending.append(ix)
+            pending.append((tuple(grid[list(ix)].tolist()), (d, cluster_region, coverage)))
             if len(pending) == batch:
                 flush()
-                if progress:
-                    progress(rank + 1, order.size)
+            if progress and rank % 256 == 0:
+                progress(rank + 1, order.size)
         if pending:
             flush()
         assert best is not None
@@ -302,84 +332,91 @@ def _refine(pool: _Pool, best, step_deg: float, fine_deg: float):
 
 
 class _Blocks:
-    """Cluster-level Dubins costs for every pair of (region, grid heading): the raw material of bounds.
+    """Dubins costs between all cells of all (region, grid heading) pairs: the raw material of the bounds
+    and of every grid combination's cost matrix, computed once per search.
 
-    A cluster-level cost is the cheapest of the four maneuvers between the two cells of one segment and
-    the two cells of another, so any tour's maneuvers cost at least the cluster-level costs of the
-    same cluster sequence. One Dubins matrix per pair of regions covers all their grid headings.
+    Cells are numbered region by region, heading by heading, two per segment (so a cell's twin is c ^ 1).
+    A combination's cost matrix is cut out of one big matrix, not recomputed. The bounds work on the
+    endpoint form (`matching_bound`): every segment endpoint, S and E has one free edge in a tour.
     """
 
     def __init__(self, problem: Problem, grid: np.ndarray):
         n = len(problem.regions)
         g = len(grid)
-        if g**n > _MAX_BOUND_COMBINATIONS:
-            raise ValueError(f"{g}^{n} heading combinations is too many for the bounded search; use a larger step")
         radius = problem.turn_radius_m
         self.n, self.g = n, g
         segs = [[region_segments(i, v, h, problem.footprint_m) for h in grid] for i, v in enumerate(problem.regions)]
         self.sizes = [np.array([s.count for s in per]) for per in segs]
-        self.offsets = [np.concatenate([[0], np.cumsum(sz)]) for sz in self.sizes]
         self.coverage = [np.array([s.lengths.sum() for s in per]) for per in segs]
-        entries, exits = [], []
-        for per in segs:
-            e, x = zip(*(cells_of(s) for s in per), strict=True)
-            entries.append(np.concatenate(e))
-            exits.append(np.concatenate(x))
-        self.start = [length_matrix(problem.start[None], e, radius)[0].reshape(-1, 2).min(axis=1) for e in entries]
-        self.end = [length_matrix(x, problem.end[None], radius)[:, 0].reshape(-1, 2).min(axis=1) for x in exits]
-        self.pair = {}
-        for i in range(n):
-            for j in range(n):
-                m = length_matrix(exits[i], entries[j], radius)
-                self.pair[i, j] = m.reshape(len(m) // 2, 2, -1, 2).min(axis=(1, 3))
-            own = self.pair[i, i]
-            np.fill_diagonal(own, np.inf)
+        counts = np.concatenate(self.sizes)
+        first = 2 * np.concatenate([[0], np.cumsum(counts)])
+        self.first = first.reshape(-1)  # first cell of (region i, heading a) at index i * g + a
+        entries, exits = zip(*(cells_of(s) for per in segs for s in per), strict=True)
+        entries, exits = np.concatenate(entries), np.concatenate(exits)
+        cells = len(entries)
+        d = length_matrix(exits, entries, radius)
+        same = np.arange(cells) // 2
+        d[same[:, None] == same[None, :]] = np.inf
+        self.d = d
+        self.start = length_matrix(problem.start[None], entries, radius)[0]
+        self.end = length_matrix(exits, problem.end[None], radius)[:, 0]
+        twin = np.arange(cells) ^ 1
+        free = d[twin]
+        self.free = np.minimum(free, free.T)  # endpoint X–Y: exit at X (cell twin X), enter at Y (cell Y)
+        self.free_end = self.end[twin]
 
-    def _cluster_slice(self, region: int, heading: int) -> slice:
-        o = self.offsets[region]
-        return slice(o[heading], o[heading + 1])
+    def _cells(self, region: int, heading: int) -> np.ndarray:
+        k = region * self.g + heading
+        return np.arange(self.first[k], self.first[k + 1])
 
-    def entry_bounds(self) -> np.ndarray:
-        """Coverage + each cluster's cheapest entry + the cheapest exit to the end pose, for every
-        combination at once: shape (g,) * n."""
+    def _region_cells(self, region: int) -> slice:
+        return slice(self.first[region * self.g], self.first[(region + 1) * self.g])
+
+    def instance(self, combo: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, float]:
+        """Cost matrix (as `cost_matrix`), cluster regions and coverage length of a grid combination."""
+        idx = np.concatenate([self._cells(i, a) for i, a in enumerate(combo)])
+        n = len(idx)
+        d = np.empty((n + 1, n + 1))
+        d[:n, :n] = self.d[np.ix_(idx, idx)]
+        d[n, :n] = self.start[idx]
+        d[:n, n] = self.end[idx]
+        d[n, n] = np.inf
+        cluster_region = np.concatenate([np.full(self.sizes[i][a], i) for i, a in enumerate(combo)])
+        coverage = float(sum(self.coverage[i][a] for i, a in enumerate(combo)))
+        return d, cluster_region, coverage
+
+    def endpoint_bounds(self) -> np.ndarray:
+        """Coverage + half of every endpoint's (and S's and E's) cheapest free edge, for every combination
+        at once: shape (g,) * n."""
         n, g = self.n, self.g
         total = np.zeros((g,) * n)
-        end_cost = np.full((g,) * n, np.inf)
+        s_cost = np.full((g,) * n, np.inf)
+        e_cost = np.full((g,) * n, np.inf)
         for i in range(n):
             shape_i = [1] * n
             shape_i[i] = g
             total = total + self.coverage[i].reshape(shape_i)
-            ends = np.array([self.end[i][self._cluster_slice(i, a)].min() for a in range(g)])
-            end_cost = np.minimum(end_cost, ends.reshape(shape_i))
+            s_i = np.array([self.start[self._cells(i, a)].min() for a in range(g)])
+            e_i = np.array([self.free_end[self._cells(i, a)].min() for a in range(g)])
+            s_cost = np.minimum(s_cost, s_i.reshape(shape_i))
+            e_cost = np.minimum(e_cost, e_i.reshape(shape_i))
             others = [j for j in range(n) if j != i]
             for a in range(g):
-                cols = self._cluster_slice(i, a)
-                own = self.pair[i, i][cols, cols].min(axis=0)
-                per_cluster = np.minimum(self.start[i][cols], own)
-                per_cluster = np.broadcast_to(per_cluster, (g,) * (n - 1) + (len(per_cluster),)).copy()
+                cols = self._cells(i, a)
+                own = self.free[np.ix_(cols, cols)].copy()
+                own[np.arange(len(cols)), cols - cols[0]] = np.inf
+                own[np.arange(len(cols)), (cols ^ 1) - cols[0]] = np.inf
+                per = np.minimum(own.min(axis=0), np.minimum(self.start[cols], self.free_end[cols]))
+                per = np.broadcast_to(per, (g,) * (n - 1) + (len(per),)).copy()
                 for pos, j in enumerate(others):
-                    block = self.pair[j, i][:, cols]
-                    from_j = np.minimum.reduceat(block, self.offsets[j][:-1], axis=0)
+                    rows = self._region_cells(j)
+                    block = self.free[rows, cols[0]:cols[-1] + 1]
+                    starts = self.first[j * g:(j + 1) * g] - self.first[j * g]
+                    from_j = np.minimum.reduceat(block, starts, axis=0)
                     shape = [1] * (n - 1) + [block.shape[1]]
                     shape[pos] = g
-                    per_cluster = np.minimum(per_cluster, from_j.reshape(shape))
+                    per = np.minimum(per, from_j.reshape(shape))
                 index = [slice(None)] * n
                 index[i] = a
-                total[tuple(index)] += per_cluster.sum(axis=-1)
-        return total + end_cost
-
-    def assignment_bound(self, combo: tuple[int, ...]) -> float:
-        """Coverage + the assignment relaxation of the cluster-level tour: every cluster and the depot
-        get exactly one predecessor and one successor, subtours allowed."""
-        slices = [self._cluster_slice(i, a) for i, a in enumerate(combo)]
-        rows = [np.concatenate([self.pair[i, j][si, sj] for j, sj in enumerate(slices)], axis=1)
-                for i, si in enumerate(slices)]
-        k = sum(s.stop - s.start for s in slices)
-        m = np.empty((k + 1, k + 1))
-        m[:k, :k] = np.concatenate(rows, axis=0)
-        m[k, :k] = np.concatenate([self.start[i][s] for i, s in enumerate(slices)])
-        m[:k, k] = np.concatenate([self.end[i][s] for i, s in enumerate(slices)])
-        m[k, k] = np.inf
-        m[~np.isfinite(m)] = 1e12
-        r, c = linear_sum_assignment(m)
-        return float(m[r, c].sum() + sum(self.coverage[i][a] for i, a in enumerate(combo)))
+                total[tuple(index)] += 0.5 * per.sum(axis=-1)
+        return total + 0.5 * (s_cost + e_cost)

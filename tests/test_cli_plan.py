@@ -131,3 +131,36 @@ def test_regions_as_geojson_plan_like_enu(tmp_path, capsys):
         assert code == 0
         results.append(json.loads(out.read_text()))
     assert results[1]["total_length_m"] == pytest.approx(results[0]["total_length_m"], abs=0.01)
+
+
+@pytest.mark.parametrize(("overrides", "fragment"), [
+    ({"cruise_speed_m_s": 0}, "'cruise_speed_m_s' must be > 0"),
+    ({"cruise_speed_m_s": -15}, "'cruise_speed_m_s' must be > 0"),
+    ({"cruise_speed_m_s": float("nan")}, "'cruise_speed_m_s' is not finite"),
+    ({"cruise_speed_m_s": "fast"}, "'cruise_speed_m_s' must be a number"),
+    ({"turn_radius_m": 0}, "'turn_radius_m' must be > 0"),
+    ({"turn_radius_m": float("inf")}, "'turn_radius_m' is not finite"),
+    ({"altitude_agl_m": -100}, "altitude_agl_m must be > 0"),
+    ({"origin": {"lat_deg": 95.0, "lon_deg": 14.0}}, "is not a latitude in [-90, 90]"),
+    ({"origin": 50.0}, "'origin' must be an object"),
+    ({"start": [0, 0]}, "'start' must be an object"),
+    ({"start": {"enu_m": [0, 0]}}, "missing 'heading_deg'"),
+    ({"camera": None}, "'camera' must be an object"),
+])
+def test_bad_scenario_numbers_and_shapes_are_one_line_errors(tmp_path, capsys, overrides, fragment):
+    expect_error(capsys, fragment, scenario_file(tmp_path, [SQUARE], **overrides))
+
+
+@pytest.mark.parametrize("key", ["origin", "start", "end", "regions", "altitude_agl_m", "camera"])
+def test_a_scenario_missing_a_required_key_is_a_one_line_error(tmp_path, capsys, key):
+    path = Path(scenario_file(tmp_path, [SQUARE]))
+    data = json.loads(path.read_text())
+    del data[key]
+    path.write_text(json.dumps(data))
+    expect_error(capsys, f"missing '{key}'", str(path))
+
+
+def test_a_plan_file_that_cannot_be_written_is_a_one_line_error(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    expect_error(capsys, "cannot write", "scenario1", "--heading-step", "30", "--out", str(blocker / "plan.json"))

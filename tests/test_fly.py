@@ -126,6 +126,8 @@ def test_wind_the_maja_cannot_fly_is_refused_before_flying():
     (["fly", "scenario1", "--wind", "14"], "beyond what the Maja can fly"),
     (["fly", "scenario1", "--turn-radius", "-1"], "--turn-radius must be a positive"),
     (["fly", "scenario1", "--gust", "4at120"], "--gust takes M/S@T"),
+    (["fly", "scenario1", "--out", "/proc/no-such-folder/logs"], "cannot create the output folder"),
+    (["fly", "scenario1", "--out", "/proc/version"], "cannot create the output folder"),
 ])
 def test_bad_input_is_one_line_and_exit_2_before_any_flight(capsys, argv, fragment):
     assert main(argv) == 2

@@ -38,6 +38,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--no-reentry", action="store_true")
     pl.add_argument("--repeats", type=int, default=1)
     pl.set_defaults(run=run_planning)
+    sc = targets.add_parser("planning-scale", help="planning time and peak memory as segments per region and "
+                                                   "regions grow (synthetic square fields in a row)")
+    sc.add_argument("--segments", type=int, nargs="+", default=[5, 50, 100, 250, 500],
+                    help="segments per region at its best heading (a square of that many footprints a side)")
+    sc.add_argument("--regions", type=int, nargs="+", default=[1, 2, 4, 8])
+    sc.add_argument("--heading-step", type=float, nargs="+", default=[5.0])
+    sc.add_argument("--timeout", type=float, default=180.0, help="wall seconds per case before it is stopped")
+    sc.set_defaults(run=run_planning_scale)
     lk = targets.add_parser("lkh", help="LKH against an exact solver on a scenario's own instances, per setting")
     lk.add_argument("scenario", help="a scenario's heading grid; two-squares@D for the experiments' layout D m "
                                      "apart; distance-sweep or radius-sweep for the sweeps' points at (0°, 0°) "
@@ -156,6 +164,78 @@ def run_planning(args: argparse.Namespace) -> int:
               f"{plan.total_length_m:.1f} | {s['solved']} of {s['combinations']} | {statistics.median(times):.1f} |",
               flush=True)
     return 0
+
+
+def scale_scenario(segments: int, regions: int, footprint_m: float = 75.0) -> dict:
+    """`regions` squares of `segments` footprints a side in a row 200 m apart, start and end below the first."""
+    side = segments * footprint_m
+    squares = [[[x, 0.0], [x + side, 0.0], [x + side, side], [x, side]]
+               for x in (i * (side + 200.0) for i in range(regions))]
+    return {
+        "name": f"scale-{segments}x{regions}", "origin": {"lat_deg": 50.0, "lon_deg": 14.0},
+        "start": {"enu_m": [-300.0, -300.0], "heading_deg": 90.0},
+        "end": {"enu_m": [-300.0, -400.0], "heading_deg": 270.0},
+        "altitude_agl_m": 100.0, "footprint_m": footprint_m,
+        "regions": [{"name": f"square {i + 1}", "enu_m": sq} for i, sq in enumerate(squares)],
+    }
+
+
+def run_planning_scale(args: argparse.Namespace) -> int:
+    """Each case is `harness plan` in a child process (no plan cache): wall time, the child's peak RSS, and
+    its one-line refusal or its timeout."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    print(_machine())
+    print("| segments per region | regions | step | result | length [m] | wall [s] | peak RSS [MB] |")
+    print("|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for step, segments, regions in itertools.product(args.heading_step, args.segments, args.regions):
+            path = os.path.join(tmp, f"scale-{segments}x{regions}.json")
+            out = os.path.join(tmp, "plan.json")
+            with open(path, "w") as f:
+                json.dump(scale_scenario(segments, regions), f)
+            peak_file = os.path.join(tmp, "peak")
+            cmd = [sys.executable, "-c", _PEAK_CHILD, "plan", path, "--heading-step", f"{step:g}",
+                   "--no-plan-cache", "--out", out]
+            t0 = time.perf_counter()
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                    env={**os.environ, "HARNESS_PEAK_FILE": peak_file})
+            try:
+                _, err = proc.communicate(timeout=args.timeout)
+                result = "planned" if proc.returncode == 0 else err.strip().splitlines()[-1]
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.communicate()
+                result = f"stopped after {args.timeout:g} s"
+            wall = time.perf_counter() - t0
+            peak = "—"
+            if os.path.exists(peak_file):
+                with open(peak_file) as f:
+                    peak = f"{int(f.read()) / 1024:.0f}"
+                os.remove(peak_file)
+            length = "—"
+            if proc.returncode == 0:
+                with open(out) as f:
+                    length = f"{json.load(f)['total_length_m']:.0f}"
+            print(f"| {segments} | {regions} | {step:g}° | {result} | {length} | {wall:.1f} | {peak} |", flush=True)
+    return 0
+
+
+_PEAK_CHILD = """
+import os, resource, sys
+from harness.cli import main
+try:
+    code = main(sys.argv[1:])
+finally:
+    kb = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+    with open(os.environ["HARNESS_PEAK_FILE"], "w") as f:
+        f.write(str(kb))
+sys.exit(code)
+"""
+"""`harness plan` in a child that records its peak RSS (its own or its workers', kB) on the way out."""
 
 
 def _lkh_instances(args: argparse.Namespace) -> tuple[str, list[tuple[Problem, tuple[float, ...]]]]:

@@ -12,6 +12,7 @@ import numpy as np
 from rich.console import Console
 
 from harness import experiments as ex
+from harness.fly import output_folder
 from harness.progress import progress_bar
 from planner.errors import InputError
 from planner.geometry import coverage_heading_to_compass_deg as compass
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--{name.replace('_', '-')} must be > 0, got {value:g}")
     if args.step > 90:
         raise InputError(f"--step must be in (0°, 90°], got {args.step:g}°")
-    args.out.mkdir(parents=True, exist_ok=True)
+    output_folder(args.out)
     console = Console(stderr=True)
     report: list[str] = []
     distance = args.distance if args.distance is not None else (250.0 if args.kind == "radius-sweep" else 50.0)

@@ -12,7 +12,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from harness.commands.plan import add_planning_arguments, add_scenario_argument, plan_from_args, print_plan
 from harness.commands.score import print_score
 from harness.commands.sitl import add_autopilot_arguments, add_wind_arguments, autopilot_from_args, wind_from_args
-from harness.fly import Flight, FlightResult, FlightStatus, check_wind
+from harness.fly import Flight, FlightResult, FlightStatus, check_wind, output_folder
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.sim.wind import WindSettings
 from harness.sitl import MAJA_PARAMS
@@ -45,6 +45,7 @@ def prepare(args: argparse.Namespace, console: Console, err: Console
     """Plan, print the plan, check the wind against the Maja, build mission and fence."""
     from harness.autopilot.params import parse_param_file
 
+    output_folder(args.out)
     wind = wind_from_args(args)
     scenario, plan = plan_from_args(args, err)
     print_plan(console, scenario, plan)

@@ -10,12 +10,13 @@ import os
 from rich.console import Console
 from rich.table import Table
 
+from harness.plancache import PlanSettings, plan_cached
 from harness.progress import progress_bar
 from planner.errors import InputError
-from planner.gtsp import FORMULATIONS
-from planner.plan import SEARCHES, CoveragePlan, plan_scenario
+from planner.gtsp import AUTO_EXACT_MAX_CLUSTERS, FORMULATIONS
+from planner.plan import SEARCHES, CoveragePlan
 from planner.scenario import Scenario, load_scenario
-from planner.search import SolverOptions
+from planner.search import SOLVERS, SolverOptions
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -47,14 +48,18 @@ def add_planning_arguments(p: argparse.ArgumentParser) -> None:
                    help="bounded: bound-pruned grid + 1° refinement (default); exhaustive: every grid combination")
     g.add_argument("--no-reentry", action="store_true", help="cover each region in one go (no re-entries)")
     g.add_argument("--convex-hull", action="store_true", help="plan non-convex regions as their convex hulls")
-    g.add_argument("--solver", choices=("lkh", "exact", "ilp"), default="lkh",
-                   help="GTSP solver per combination: LKH (default), Held-Karp (exact, ≤ 18 segments) or "
-                        "the thesis's DFJ ILP with HiGHS (exact within --ilp-time-limit)")
+    g.add_argument("--solver", choices=SOLVERS, default="auto",
+                   help="GTSP solver per combination: auto (default: Held-Karp up to "
+                        f"{AUTO_EXACT_MAX_CLUSTERS} segments, LKH above), LKH (the thesis's), Held-Karp "
+                        "(exact, ≤ 18 segments) or the thesis's DFJ ILP with HiGHS (exact within --ilp-time-limit)")
     g.add_argument("--ilp-time-limit", type=float, default=60.0, metavar="S",
                    help="wall-time limit per ILP solve (default 60 s); the result says if optimality was proven")
     g.add_argument("--formulation", choices=FORMULATIONS, default="symmetric",
                    help="how LKH sees the GTSP: symmetric endpoint TSP (default) or the thesis's Noon-Bean ATSP")
     g.add_argument("--lkh-runs", type=int, default=3, metavar="N", help="LKH runs per combination (default 3)")
+    g.add_argument("--no-plan-cache", action="store_true",
+                   help="plan again even if this scenario was planned with the same settings before "
+                        "(cache: $HARNESS_PLAN_CACHE or ~/.cache/coverage-harness/plans)")
     g.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), metavar="N",
                    help="worker processes (default: 2)")
 
@@ -81,9 +86,11 @@ def plan_from_args(args: argparse.Namespace, console: Console) -> tuple[Scenario
         raise InputError(f"--ilp-time-limit must be > 0 s, got {args.ilp_time_limit:g}")
     options = SolverOptions(solver=args.solver, formulation=args.formulation, runs=args.lkh_runs,
                             ilp_time_limit_s=args.ilp_time_limit)
+    settings = PlanSettings(args.no_reentry, args.search, args.heading_step, options=options)
     with progress_bar(console, f"planning {scenario.name}", "combinations") as update:
-        plan = plan_scenario(scenario, args.no_reentry, args.search, args.heading_step, options=options,
-                             workers=args.workers, progress=update)
+        plan, cached = plan_cached(scenario, settings, args.workers, update, use_cache=not args.no_plan_cache)
+    if cached is not None:
+        console.print(f"plan read from the plan cache: {cached} (--no-plan-cache re-plans)")
     return scenario, plan
 
 
@@ -91,14 +98,17 @@ def run(args: argparse.Namespace) -> int:
     console = Console(stderr=True)
     scenario, plan = plan_from_args(args, console)
     print_plan(Console(), scenario, plan)
-    if args.out:
-        plan.save(args.out)
-        console.print(f"plan written to {args.out}")
-    if args.plot:
-        from harness.plot import plot_plan
+    try:
+        if args.out:
+            plan.save(args.out)
+            console.print(f"plan written to {args.out}")
+        if args.plot:
+            from harness.plot import plot_plan
 
-        plot_plan(plan, args.plot)
-        console.print(f"plot written to {args.plot}")
+            plot_plan(plan, args.plot)
+            console.print(f"plot written to {args.plot}")
+    except OSError as exc:
+        raise InputError(f"cannot write {exc.filename or args.out}: {exc.strerror or exc}") from None
     return 0
 
 
@@ -119,7 +129,8 @@ def print_plan(console: Console, scenario: Scenario, plan: CoveragePlan) -> None
     table.add_row("search", f"{s['method']}, {s['step_deg']:g}° grid, {s['solved']} of {s['combinations']} "
                             f"combinations solved, {s['elapsed_s']:.1f} s")
     if "proven_optimal" in s:
-        table.add_row("optimality", "proven" if s["proven_optimal"] else f"not proven, gap {s['gap']:.2%}")
+        table.add_row("tour optimality", "proven for these headings" if s["proven_optimal"]
+                      else f"not proven, gap {s['gap']:.2%}")
     key = "length_no_reentry_m" if plan.no_reentry else "length_m"
     reference = scenario.reference.get(key)
     if reference and scenario.turn_radius_m == 85.0 and abs(scenario.footprint_m - 75.0) < 1e-6:
