@@ -36,6 +36,17 @@ def test_single_and_two_field_scenarios_reproduce_the_thesis_length(plans, name)
     assert plan.total_length_m >= thesis * 0.99
 
 
+@pytest.mark.parametrize(("no_reentry", "key", "above"), [(False, "length_m", 0.01),
+                                                         (True, "length_no_reentry_m", 0.001)],
+                         ids=["reentries", "no-reentry"])
+def test_scenario3_on_table_a3s_fields_comes_within_a_percent_of_the_thesis(plans, no_reentry, key, above):
+    """6235 m with re-entries (ours 53 m above: the thesis's strip placement, docs/PLANNER.md), 6583 m without."""
+    scenario, plan = plans["scenario3", no_reentry]
+    thesis = scenario.reference[key]
+    assert thesis * 0.99 <= plan.total_length_m <= thesis * (1.0 + above)
+    assert plan.search["proven_optimal"]
+
+
 def test_re_entries_pay_in_scenario3_and_never_cost(plans):
     with_reentry = plans["scenario3", False][1]
     without = plans["scenario3", True][1]
