@@ -18,7 +18,7 @@ from harness.commands.sitl import (
     autopilot_from_args,
     wind_from_args,
 )
-from harness.fly import Flight, FlightResult, FlightStatus, check_wind
+from harness.fly import Flight, FlightResult, FlightStatus, check_wind, output_folder
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.sim.wind import WindSettings
 from harness.sitl import MAJA_PARAMS
@@ -53,6 +53,7 @@ def prepare(args: argparse.Namespace, console: Console, err: Console
     """Plan, print the plan, check the wind against the Maja, build mission and fence."""
     from harness.autopilot.params import parse_param_file
 
+    output_folder(args.out)
     wind = wind_from_args(args)
     scenario, plan = plan_from_args(args, err)
     print_plan(console, scenario, plan)
