@@ -8,6 +8,7 @@ and the whole path sampled at ≤ 1 m.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ from planner.gtsp import Tour
 from planner.scenario import Scenario
 from planner.search import Problem, Progress, SolverOptions, bounded, exhaustive
 from planner.segments import RegionSegments
+from planner.strips import StripSettings, coverage, polish_offsets
 
 SAMPLE_SPACING_M = 1.0
 
@@ -73,6 +75,9 @@ class CoveragePlan:
     maneuvers: tuple[DubinsPath, ...]
     no_reentry: bool
     search: dict[str, Any] = field(default_factory=dict)
+    strips: dict[str, Any] = field(default_factory=dict)
+    """How the strips were laid (planner/strips.py): optimised or the thesis's, the images' reach beyond a
+    segment's ends, the offsets, and the footprint coverage of every region."""
 
     @property
     def coverage_length_m(self) -> float:
@@ -151,6 +156,7 @@ class CoveragePlan:
                 for m in self.maneuvers
             ],
             "search": self.search,
+            "strips": self.strips,
             "samples_spacing_m": ds,
             "samples_enu": samples.round(6).tolist(),
         }
@@ -182,6 +188,7 @@ class CoveragePlan:
             ),
             no_reentry=bool(d["no_reentry"]),
             search=dict(d.get("search", {})),
+            strips=dict(d.get("strips", {})),
         )
 
     @classmethod
@@ -239,6 +246,27 @@ def assemble(
 SEARCHES = ("bounded", "exhaustive")
 
 
+def strip_report(problem: Problem, segments: list[RegionSegments], plan: CoveragePlan) -> dict[str, Any]:
+    """What `CoveragePlan.strips` records: the layout of every region's strips and its measured coverage."""
+    settings = StripSettings.for_footprint(problem.footprint_m)
+    optimized = problem.options.optimize_strips
+    reach = settings.reach_m if optimized else 0.0
+    p1 = np.array([s.p1 for s in plan.segments])
+    p2 = np.array([s.p2 for s in plan.segments])
+    fractions = coverage(list(problem.regions), p1, p2, problem.footprint_m, reach)
+    offsets = []
+    for v, s in zip(problem.regions, segments, strict=True):
+        normal = np.array([-math.sin(s.heading), math.cos(s.heading)])
+        offsets.append(float((v @ normal).min() - (s.p1 @ normal).min() + 0.5 * problem.footprint_m))
+    out: dict[str, Any] = {"optimized": optimized, "reach_m": reach}
+    if optimized:
+        out |= {"along_track_m": settings.along_track_m, "end_margin_m": settings.end_margin_m,
+                "min_segment_m": settings.min_segment_m}
+    out |= {"offset_below_m": offsets,
+            "coverage": {name: c for (name, _), c in zip(plan.regions, fractions, strict=True)}}
+    return out
+
+
 def plan_scenario(
     scenario: Scenario,
     no_reentry: bool = False,
@@ -263,7 +291,14 @@ def plan_scenario(
         result = exhaustive(problem, step_deg, workers, progress)
     else:
         result = bounded(problem, step_deg, refine_step_deg, workers, progress)
-    plan = assemble(scenario, problem.segments(result.headings), result.tour, no_reentry, result.as_dict())
+    search_info = result.as_dict()
+    if problem.options.optimize_strips:
+        problem, length, tour, solved = polish_offsets(problem, result.headings, result.length_m, result.tour)
+        result = dataclasses.replace(result, length_m=length, tour=tour)
+        search_info["offset_polish_solved"] = solved
+    segments = problem.segments(result.headings)
+    plan = assemble(scenario, segments, result.tour, no_reentry, search_info)
+    plan = dataclasses.replace(plan, strips=strip_report(problem, segments, plan))
     if abs(plan.total_length_m - result.length_m) > 1e-6 * result.length_m:
         raise RuntimeError(f"assembled path {plan.total_length_m} m differs from the solver's {result.length_m} m")
     return plan

@@ -35,6 +35,7 @@ from planner.gtsp import (
 from planner.ilp import solve_ilp
 from planner.scenario import Scenario
 from planner.segments import RegionSegments, region_segments
+from planner.strips import optimized_segments
 
 Progress = Callable[[int, int], None]
 _MAX_BOUND_COMBINATIONS = 3_000_000
@@ -57,6 +58,9 @@ class SolverOptions:
     """The winning combination is solved once more with this LKH effort, in both formulations: a cheap
     safeguard for the one tour the plan keeps (LKH is a heuristic, and its two formulations get stuck on
     different instances; docs/EXPERIMENTS.md)."""
+    optimize_strips: bool = False
+    """Segments from planner/strips.py (strip offsets chosen, ends trimmed to the camera's reach) instead
+    of the thesis's centred, prolonged ones."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,9 @@ class Problem:
     turn_radius_m: float
     no_reentry: bool
     options: SolverOptions = field(default_factory=SolverOptions)
+    strip_fractions: tuple[float, ...] = ()
+    """With `optimize_strips`: each region's strip offset fixed as a fraction of its slack (0.5 = the
+    thesis's centring); empty = the coverage-optimal offset (planner/strips.py)."""
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, no_reentry: bool, options: SolverOptions) -> Problem:
@@ -79,8 +86,14 @@ class Problem:
         )
 
     def segments(self, headings: Iterable[float]) -> list[RegionSegments]:
-        pairs = zip(self.regions, headings, strict=True)
-        return [region_segments(i, v, h, self.footprint_m) for i, (v, h) in enumerate(pairs)]
+        return [self.region_segments(i, h) for i, h in enumerate(headings)]
+
+    def region_segments(self, region: int, heading: float) -> RegionSegments:
+        """One region's segments for heading ρ: the thesis's, or planner/strips.py's with `optimize_strips`."""
+        if self.options.optimize_strips:
+            fraction = self.strip_fractions[region] if self.strip_fractions else None
+            return optimized_segments(region, self.regions[region], heading, self.footprint_m, fraction=fraction)
+        return region_segments(region, self.regions[region], heading, self.footprint_m)
 
     def instance(self, headings: Iterable[float]) -> tuple[Instance, np.ndarray]:
         inst = build_instance(self.segments(headings), Pose(*self.start), Pose(*self.end))
@@ -316,7 +329,7 @@ class _Blocks:
             raise ValueError(f"{g}^{n} heading combinations is too many for the bounded search; use a larger step")
         radius = problem.turn_radius_m
         self.n, self.g = n, g
-        segs = [[region_segments(i, v, h, problem.footprint_m) for h in grid] for i, v in enumerate(problem.regions)]
+        segs = [[problem.region_segments(i, h) for h in grid] for i in range(n)]
         self.sizes = [np.array([s.count for s in per]) for per in segs]
         self.offsets = [np.concatenate([[0], np.cumsum(sz)]) for sz in self.sizes]
         self.coverage = [np.array([s.lengths.sum() for s in per]) for per in segs]

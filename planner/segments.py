@@ -61,13 +61,13 @@ def region_segments(region: int, vertices: np.ndarray, heading: float, footprint
     s_lo = np.empty(k)
     s_hi = np.empty(k)
     for i, c in enumerate(centres):
-        s_lo[i], s_hi[i] = _extent_in_band(s, w, c - 0.5 * footprint, c + 0.5 * footprint)
+        s_lo[i], s_hi[i] = extent_in_band(s, w, c - 0.5 * footprint, c + 0.5 * footprint)
     p1 = centres[:, None] * normal + s_lo[:, None] * along
     p2 = centres[:, None] * normal + s_hi[:, None] * along
     return RegionSegments(region, heading, p1, p2)
 
 
-def _extent_in_band(s: np.ndarray, w: np.ndarray, lo: float, hi: float) -> tuple[float, float]:
+def extent_in_band(s: np.ndarray, w: np.ndarray, lo: float, hi: float) -> tuple[float, float]:
     """Min and max of s over a convex polygon (vertex coordinates s, w) clipped to lo ≤ w ≤ hi.
 
     The extremes of a linear function over a convex polygon cut by a band lie at vertices inside the

@@ -103,12 +103,24 @@ def _check_samples(plan: dict, segs: list[dict], radius: float) -> None:
         assert np.diff(covered).max(initial=0.0) <= 1.0 + 1e-3, f"segment {s['order']} is not flown straight"
 
 
+def image_reach_m(plan: dict) -> float:
+    """How far beyond a segment's ends its images reach: 0 for the thesis's prolonged segments; for trimmed
+    ones half the camera's along-track footprint less the margin before the exit where the last image may be
+    taken (both read from the plan)."""
+    strips = plan.get("strips", {})
+    if not strips.get("optimized"):
+        return 0.0
+    return max(0.0, 0.5 * strips["along_track_m"] - strips["end_margin_m"])
+
+
 def _check_coverage(plan: dict, segs: list[dict], f: float, min_coverage: float) -> None:
+    reach = image_reach_m(plan)
     strips = []
     for s in segs:
         p1, p2 = np.array(s["p1_enu"]), np.array(s["p2_enu"])
         along = (p2 - p1) / np.hypot(*(p2 - p1))
         n = np.array([-along[1], along[0]]) * f / 2.0
+        p1, p2 = p1 - reach * along, p2 + reach * along
         strips.append(Polygon([p1 + n, p2 + n, p2 - n, p1 - n]))
     swept = shapely.union_all(strips)
     for region in plan["regions"]:

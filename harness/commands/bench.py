@@ -37,6 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--heading-step", type=float, nargs="+", default=[5.0])
     pl.add_argument("--no-reentry", action="store_true")
     pl.add_argument("--repeats", type=int, default=1)
+    pl.add_argument("--strips", choices=("thesis", "optimized"), nargs="+", default=["thesis"],
+                    help="the thesis's centred, prolonged strips and/or --optimize-strips (default thesis)")
     pl.set_defaults(run=run_planning)
     lk = targets.add_parser("lkh", help="LKH against an exact solver on a scenario's own instances, per setting")
     lk.add_argument("scenario", help="a scenario's heading grid; two-squares@D for the experiments' layout D m "
@@ -144,17 +146,21 @@ def run_planning(args: argparse.Namespace) -> int:
     print(_machine())
     print("| scenario | search | step | length [m] | combinations solved | time [s] (median) |")
     print("|---|---|---|---|---|---|")
-    for search, step in itertools.product(args.search, args.heading_step):
+    for strips, search, step in itertools.product(args.strips, args.search, args.heading_step):
         times, plan = [], None
+        options = SolverOptions(optimize_strips=strips == "optimized")
         for _ in range(args.repeats):
             t0 = time.perf_counter()
-            plan = plan_scenario(scenario, args.no_reentry, search, step)
+            plan = plan_scenario(scenario, args.no_reentry, search, step, options=options)
             times.append(time.perf_counter() - t0)
         assert plan is not None
         s = plan.search
-        print(f"| {scenario.name}{' no-reentry' if args.no_reentry else ''} | {search} | {step:g}° | "
-              f"{plan.total_length_m:.1f} | {s['solved']} of {s['combinations']} | {statistics.median(times):.1f} |",
-              flush=True)
+        solved = f"{s['solved']} of {s['combinations']}" + (f" + {s['offset_polish_solved']} offsets"
+                                                            if "offset_polish_solved" in s else "")
+        label = scenario.name + (" no-reentry" if args.no_reentry else "") + (" optimize-strips" if
+                                                                              options.optimize_strips else "")
+        print(f"| {label} | {search} | {step:g}° | "
+              f"{plan.total_length_m:.1f} | {solved} | {statistics.median(times):.1f} |", flush=True)
     return 0
 
 

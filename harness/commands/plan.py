@@ -46,6 +46,9 @@ def add_planning_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--search", choices=SEARCHES, default="bounded",
                    help="bounded: bound-pruned grid + 1° refinement (default); exhaustive: every grid combination")
     g.add_argument("--no-reentry", action="store_true", help="cover each region in one go (no re-entries)")
+    g.add_argument("--optimize-strips", action="store_true",
+                   help="beyond the thesis: slide each region's strips within their slack and trim segment ends "
+                        "to where the camera's images still reach the region (coverage kept ≥ 99.9 %%)")
     g.add_argument("--convex-hull", action="store_true", help="plan non-convex regions as their convex hulls")
     g.add_argument("--solver", choices=("lkh", "exact", "ilp"), default="lkh",
                    help="GTSP solver per combination: LKH (default), Held-Karp (exact, ≤ 18 segments) or "
@@ -80,7 +83,7 @@ def plan_from_args(args: argparse.Namespace, console: Console) -> tuple[Scenario
     if not args.ilp_time_limit > 0:
         raise InputError(f"--ilp-time-limit must be > 0 s, got {args.ilp_time_limit:g}")
     options = SolverOptions(solver=args.solver, formulation=args.formulation, runs=args.lkh_runs,
-                            ilp_time_limit_s=args.ilp_time_limit)
+                            ilp_time_limit_s=args.ilp_time_limit, optimize_strips=args.optimize_strips)
     with progress_bar(console, f"planning {scenario.name}", "combinations") as update:
         plan = plan_scenario(scenario, args.no_reentry, args.search, args.heading_step, options=options,
                              workers=args.workers, progress=update)
@@ -115,6 +118,12 @@ def print_plan(console: Console, scenario: Scenario, plan: CoveragePlan) -> None
     table.add_row("total length", f"{plan.total_length_m:.1f} m")
     table.add_row("flight time", f"{plan.flight_time_s / 60:.1f} min at {plan.cruise_speed_m_s:g} m/s")
     table.add_row("turn radius / footprint", f"{plan.turn_radius_m:g} m / {plan.footprint_m:.1f} m")
+    strips = plan.strips
+    if strips:
+        how = (f"optimised: offsets chosen, ends trimmed (images reach {strips['reach_m']:.1f} m beyond)"
+               if strips["optimized"] else "the thesis's: centred, prolonged to the region's edge")
+        table.add_row("strips", how)
+        table.add_row("footprint coverage", ", ".join(f"{name} {c:.2%}" for name, c in strips["coverage"].items()))
     s = plan.search
     table.add_row("search", f"{s['method']}, {s['step_deg']:g}° grid, {s['solved']} of {s['combinations']} "
                             f"combinations solved, {s['elapsed_s']:.1f} s")
