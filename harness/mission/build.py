@@ -74,14 +74,13 @@ from planner.geodesy import GeodeticOrigin
 from planner.geometry import Pose, compass_deg_to_enu_rad
 from planner.plan import CoveragePlan
 from planner.scenario import Scenario
+from planner.strips import ALONG_TRACK_RATIO
 
 CHORD_TOLERANCE_M = 2.0
 ACCEPTANCE_RADIUS_M = 10.0
 MIN_LEG_M = 5.0
 TAKEOFF_RUN_PER_ALTITUDE = 3.0
 FORWARD_OVERLAP = 0.75
-ALONG_TRACK_RATIO = 0.75
-"""Along-track / across-track footprint of a 4:3 sensor mounted with its long side across track."""
 FINISHES = ("loiter", "rtl")
 
 

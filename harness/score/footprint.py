@@ -20,7 +20,7 @@ import shapely
 from scipy.spatial.transform import Rotation
 from shapely.geometry import Polygon
 
-from harness.mission.build import ALONG_TRACK_RATIO
+from planner.strips import ALONG_TRACK_RATIO
 
 FOOTPRINT_SPACING_M = 2.0
 _MIN_DOWN = math.sin(math.radians(3.0))
