@@ -33,10 +33,12 @@ def draw_plan(ax, plan: CoveragePlan) -> None:
         centre = vertices.mean(axis=0)
         ax.annotate(name, centre, ha="center", fontsize=8, color="#08519c")
     half = plan.footprint_m / 2.0
+    reach = plan.strips.get("reach_m", 0.0)  # trimmed segments' images reach beyond their ends
     for i, s in enumerate(plan.segments):
         along = (s.exit - s.entry) / max(s.length, 1e-9)
         normal = np.array([-along[1], along[0]]) * half
-        strip = np.array([s.entry + normal, s.exit + normal, s.exit - normal, s.entry - normal])
+        entry, exit_ = s.entry - reach * along, s.exit + reach * along
+        strip = np.array([entry + normal, exit_ + normal, exit_ - normal, entry - normal])
         ax.add_patch(PolygonPatch(strip, closed=True, facecolor="#fdae6b", alpha=0.25, edgecolor="none",
                                   label="footprint" if i == 0 else None))
     samples = plan.points(1.0)

@@ -58,29 +58,31 @@ def region_segments(region: int, vertices: np.ndarray, heading: float, footprint
     k = strip_count(vertices, heading, footprint)
     middle = 0.5 * (w.max() + w.min())
     centres = middle + (np.arange(k) - 0.5 * (k - 1)) * footprint
-    s_lo = np.empty(k)
-    s_hi = np.empty(k)
-    for i, c in enumerate(centres):
-        s_lo[i], s_hi[i] = extent_in_band(s, w, c - 0.5 * footprint, c + 0.5 * footprint)
+    s_lo, s_hi = extent_in_band(s, w, centres - 0.5 * footprint, centres + 0.5 * footprint)
     p1 = centres[:, None] * normal + s_lo[:, None] * along
     p2 = centres[:, None] * normal + s_hi[:, None] * along
     return RegionSegments(region, heading, p1, p2)
 
 
-def extent_in_band(s: np.ndarray, w: np.ndarray, lo: float, hi: float) -> tuple[float, float]:
-    """Min and max of s over a convex polygon (vertex coordinates s, w) clipped to lo ≤ w ≤ hi.
+def extent_in_band(s: np.ndarray, w: np.ndarray, lo: np.ndarray | float, hi: np.ndarray | float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Min and max of s over a convex polygon (vertex coordinates s, w) clipped to lo ≤ w ≤ hi, for every
+    band (lo, hi) at once.
 
     The extremes of a linear function over a convex polygon cut by a band lie at vertices inside the
     band or where edges cross the band's two lines.
     """
+    lo, hi = np.atleast_1d(lo)[:, None], np.atleast_1d(hi)[:, None]
     inside = (w >= lo - _EPS) & (w <= hi + _EPS)
-    candidates = [s[inside]]
+    s_min = np.where(inside, s, np.inf).min(axis=1)
+    s_max = np.where(inside, s, -np.inf).max(axis=1)
     s_next, w_next = np.roll(s, -1), np.roll(w, -1)
+    dw = w_next - w
     for line in (lo, hi):
-        dw = w_next - w
         with np.errstate(divide="ignore", invalid="ignore"):
             t = (line - w) / dw
+            at = s + t * (s_next - s)
         crossing = (dw != 0.0) & (t >= 0.0) & (t <= 1.0)
-        candidates.append(s[crossing] + t[crossing] * (s_next - s)[crossing])
-    values = np.concatenate(candidates)
-    return float(values.min()), float(values.max())
+        s_min = np.minimum(s_min, np.where(crossing, at, np.inf).min(axis=1))
+        s_max = np.maximum(s_max, np.where(crossing, at, -np.inf).max(axis=1))
+    return s_min, s_max

@@ -95,18 +95,15 @@ def layout(vertices: np.ndarray, heading: float, footprint: float, settings: Str
         return StripLayout(k, slack, fraction * slack)
     # strip boundary j sits at w.min() − b + j·f: it passes vertex v where b = w.min() + j·f − w_v
     breaks = (w.min() + footprint * np.arange(k + 1)[:, None] - w[None, :]).ravel()
-    candidates = np.unique(np.concatenate([np.linspace(0.0, slack, OFFSET_GRID),
-                                           breaks[(breaks > 0.0) & (breaks < slack)]]))
-    best = centred = StripLayout(k, slack, 0.5 * slack)
-    shortest = _extents(vertices, heading, footprint, centred)[1].min()
-    best_length = trimmed_lengths(_extents(vertices, heading, footprint, centred)[1], settings).sum()
-    for b in candidates:
-        candidate = StripLayout(k, slack, float(b))
-        extent = _extents(vertices, heading, footprint, candidate)[1]
-        length = trimmed_lengths(extent, settings).sum()
-        if length < best_length - 1e-9 and extent.min() >= min(shortest, settings.min_segment_m):
-            best, best_length = candidate, length
-    return best
+    offsets = np.unique(np.concatenate([[0.5 * slack], np.linspace(0.0, slack, OFFSET_GRID),
+                                        breaks[(breaks > 0.0) & (breaks < slack)]]))
+    extent = _extents(vertices, heading, footprint, k, offsets)[1]  # (candidates, k)
+    lengths = trimmed_lengths(extent, settings).sum(axis=1)
+    centred = int(np.argmin(np.abs(offsets - 0.5 * slack)))
+    allowed = extent.min(axis=1) >= min(extent[centred].min(), settings.min_segment_m)
+    lengths[~allowed] = np.inf
+    best = int(np.argmin(lengths)) if lengths.min() < lengths[centred] - 1e-9 else centred
+    return StripLayout(k, slack, float(offsets[best]))
 
 
 def trimmed_lengths(extent: np.ndarray, settings: StripSettings) -> np.ndarray:
@@ -119,20 +116,22 @@ def placed_segments(region: int, vertices: np.ndarray, heading: float, footprint
                     settings: StripSettings) -> RegionSegments:
     """The trimmed segments of the strips as `strips` places them, each centred on its strip's extent."""
     along, normal = _along(heading), _normal(heading)
-    centres, extent, middle = _extents(vertices, heading, footprint, strips)
+    centres, extent, middle = (a[0] for a in _extents(vertices, heading, footprint, strips.count,
+                                                       np.array([strips.offset_m])))
     half = 0.5 * trimmed_lengths(extent, settings)
     p1 = centres[:, None] * normal + (middle - half)[:, None] * along
     p2 = centres[:, None] * normal + (middle + half)[:, None] * along
     return RegionSegments(region, heading, p1, p2)
 
 
-def _extents(vertices: np.ndarray, heading: float, footprint: float, strips: StripLayout
+def _extents(vertices: np.ndarray, heading: float, footprint: float, count: int, offsets: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Each strip's centreline (across ρ), and the length and middle of region ∩ strip along ρ."""
+    """For each overhang in `offsets` and each of the `count` strips: the strip's centreline (across ρ),
+    and the length and middle of region ∩ strip along ρ; shapes (len(offsets), count)."""
     s, w = vertices @ _along(heading), vertices @ _normal(heading)
-    centres = w.min() - strips.offset_m + (np.arange(strips.count) + 0.5) * footprint
-    ext = np.array([extent_in_band(s, w, c - 0.5 * footprint, c + 0.5 * footprint) for c in centres])
-    return centres, ext[:, 1] - ext[:, 0], ext.mean(axis=1)
+    centres = w.min() - offsets[:, None] + (np.arange(count) + 0.5) * footprint
+    lo, hi = extent_in_band(s, w, (centres - 0.5 * footprint).ravel(), (centres + 0.5 * footprint).ravel())
+    return centres, (hi - lo).reshape(centres.shape), (0.5 * (lo + hi)).reshape(centres.shape)
 
 
 def optimized_segments(region: int, vertices: np.ndarray, heading: float, footprint: float,
