@@ -40,6 +40,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--strips", choices=("thesis", "optimized"), nargs="+", default=["thesis"],
                     help="the thesis's centred, prolonged strips and/or --optimize-strips (default thesis)")
     pl.set_defaults(run=run_planning)
+    sp = targets.add_parser("strips", help="cost of --optimize-strips' layouts against the thesis's segments, "
+                                           "per region and grid heading")
+    sp.add_argument("scenario")
+    sp.add_argument("--heading-step", type=float, default=5.0)
+    sp.add_argument("--repeats", type=int, default=7)
+    sp.set_defaults(run=run_strips)
     lk = targets.add_parser("lkh", help="LKH against an exact solver on a scenario's own instances, per setting")
     lk.add_argument("scenario", help="a scenario's heading grid; two-squares@D for the experiments' layout D m "
                                      "apart; distance-sweep or radius-sweep for the sweeps' points at (0°, 0°) "
@@ -161,6 +167,36 @@ def run_planning(args: argparse.Namespace) -> int:
                                                                               options.optimize_strips else "")
         print(f"| {label} | {search} | {step:g}° | "
               f"{plan.total_length_m:.1f} | {solved} | {statistics.median(times):.1f} |", flush=True)
+    return 0
+
+
+def run_strips(args: argparse.Namespace) -> int:
+    """Median time of one region's segments for one heading: the thesis's, and the optimised layout (its
+    offset search, computed once per region and heading and cached) plus its placed segments."""
+    from planner.segments import region_segments
+    from planner.strips import StripSettings, layout, placed_segments
+
+    scenario = load_scenario(args.scenario)
+    f = scenario.footprint_m
+    settings = StripSettings.for_footprint(f)
+    cases = [(r.vertices, math.radians(h)) for r in scenario.regions for h in np.arange(0.0, 180.0, args.heading_step)]
+    jobs = {
+        "thesis's segments (centred, prolonged)": lambda v, h: region_segments(0, v, h, f),
+        "offset search (once per region and heading)": lambda v, h: layout(v, h, f, settings),
+        "placed, trimmed segments (every combination)": lambda v, h: placed_segments(
+            0, v, h, f, layout(v, h, f, settings, fraction=0.5), settings),
+    }
+    print(_machine())
+    print(f"{scenario.name}: {len(cases)} region × heading cases, median of {args.repeats}")
+    print("| step | ms per region and heading (median) |\n|---|---|")
+    for name, job in jobs.items():
+        times = []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            for v, h in cases:
+                job(v, h)
+            times.append((time.perf_counter() - t0) / len(cases))
+        print(f"| {name} | {statistics.median(times) * 1e3:.2f} |", flush=True)
     return 0
 
 
