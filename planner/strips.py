@@ -10,15 +10,17 @@ is prolonged to the region's edge. Here both are optimised, per region and headi
   a segment end can be pulled in until that half-rectangle just reaches the farthest point of
   region ∩ strip — less `end_margin_m`, because PX4 accepts the exit waypoint (and the mission takes its
   last image) up to the acceptance radius before the exit. A strip too short for that keeps a centred
-  segment of `min_segment_m`, so entry and exit stay distinct waypoints.
+  segment of `min_segment_m` (never longer than the thesis's), so entry and exit stay distinct waypoints.
 - **Offsets.** The strips slide together across the heading by b ∈ [0, slack] (b is the overhang below
-  the region). The coverage length Σ max(min_segment, extent − 2·reach) is piecewise linear in b with
-  breaks where a strip boundary passes a vertex, so it is evaluated at every such break, both ends and
-  a uniform grid, and the shortest kept (a 1-D search per region, exact at the breaks). The offset is
-  chosen for the coverage length alone, not jointly with the tour: the heading search then runs
-  unchanged on these segments, and for fixed headings every trimmed segment with the thesis's tour is
-  never longer than the thesis's path (a Dubins path from a point δ earlier on the same line is at most
-  δ longer), so the GTSP over the shorter segments can only gain.
+  the region). During the heading search b minimises the trimmed coverage length, which is piecewise
+  linear in b with breaks where a strip boundary passes a vertex: it is evaluated at every break, both
+  ends and a uniform grid (a 1-D search per region that needs no tour, so the search, its bounds and its
+  refinement run unchanged). Moving strips also moves the turns, so `polish_offsets` then moves each
+  region's offset jointly with the tour at the winning headings (coordinate descent over fractions of
+  the slack, one GTSP each). It includes the thesis's centred offset, and the thesis's tour over trimmed
+  segments is never longer than over prolonged ones (a Dubins path from a point δ further along the
+  same line is at most δ longer), so for the same headings the result can only gain (exactly so with an
+  exact GTSP solver).
 
 `coverage` measures the result with shapely: each segment's images sweep the rectangle f wide from
 reach before p1 to reach after p2 (reach 0 for the thesis's prolonged segments).
