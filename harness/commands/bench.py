@@ -181,16 +181,16 @@ def scale_scenario(segments: int, regions: int, footprint_m: float = 75.0) -> di
 
 
 def run_planning_scale(args: argparse.Namespace) -> int:
-    """Each case is `harness plan` in a child process (no plan cache): wall time, the child's peak RSS, and
-    its one-line refusal or its timeout."""
+    """Each case is `harness plan` in a child process (no plan cache): wall and CPU time, the child's peak
+    RSS, and its one-line refusal or its timeout."""
     import json
     import subprocess
     import sys
     import tempfile
 
     print(_machine())
-    print("| segments per region | regions | step | result | length [m] | wall [s] | peak RSS [MB] |")
-    print("|---|---|---|---|---|---|---|")
+    print("| segments per region | regions | step | result | length [m] | wall [s] | CPU [s] | peak RSS [MB] |")
+    print("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for step, segments, regions in itertools.product(args.heading_step, args.segments, args.regions):
             path = os.path.join(tmp, f"scale-{segments}x{regions}.json")
@@ -211,16 +211,18 @@ def run_planning_scale(args: argparse.Namespace) -> int:
                 proc.communicate()
                 result = f"stopped after {args.timeout:g} s"
             wall = time.perf_counter() - t0
-            peak = "—"
+            peak = cpu = "—"
             if os.path.exists(peak_file):
                 with open(peak_file) as f:
-                    peak = f"{int(f.read()) / 1024:.0f}"
+                    kb, seconds = f.read().split()
+                peak, cpu = f"{int(kb) / 1024:.0f}", f"{float(seconds):.1f}"
                 os.remove(peak_file)
             length = "—"
             if proc.returncode == 0:
                 with open(out) as f:
                     length = f"{json.load(f)['total_length_m']:.0f}"
-            print(f"| {segments} | {regions} | {step:g}° | {result} | {length} | {wall:.1f} | {peak} |", flush=True)
+            print(f"| {segments} | {regions} | {step:g}° | {result} | {length} | {wall:.1f} | {cpu} | {peak} |",
+                  flush=True)
     return 0
 
 
@@ -230,12 +232,14 @@ from harness.cli import main
 try:
     code = main(sys.argv[1:])
 finally:
-    kb = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
     with open(os.environ["HARNESS_PEAK_FILE"], "w") as f:
-        f.write(str(kb))
+        f.write(f"{max(me.ru_maxrss, kids.ru_maxrss)} {cpu}")
 sys.exit(code)
 """
-"""`harness plan` in a child that records its peak RSS (its own or its workers', kB) on the way out."""
+"""`harness plan` in a child that records its peak RSS (its own or its workers', kB) and CPU seconds on the way
+out."""
 
 
 def _lkh_instances(args: argparse.Namespace) -> tuple[str, list[tuple[Problem, tuple[float, ...]]]]:
