@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from harness.autopilot.params import write_with_overrides
 from harness.gcs import ground_station, route_mavsdk_logs, start_mission, wait_armable
 from harness.log import FlightLogWriter, Track
 from harness.log.writer import Telemetry
@@ -28,7 +29,7 @@ from harness.score import Score, score_track
 from harness.score.match import ProgressMatcher
 from harness.sim.server import FenceSpec, TruthSample
 from harness.sim.wind import WindSettings
-from harness.sitl import Sitl, SitlOptions
+from harness.sitl import MAJA_PARAMS, Sitl, SitlOptions
 from planner.errors import InputError
 from planner.geometry import enu_rad_to_compass_deg
 from planner.plan import CoveragePlan
@@ -99,7 +100,8 @@ class Flight:
     def __init__(self, scenario: Scenario, plan: CoveragePlan, mission: Mission, fence: Fence, wind: WindSettings,
                  seed: int, out_dir: Path, instance: int = 0, autopilot: str = "embedded",
                  px4_build: Path | None = None, sim_timeout_s: float | None = None,
-                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None):
+                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None,
+                 param_overrides: dict[str, float] | None = None, stem: Path | None = None):
         self.scenario, self.plan, self.mission, self.fence = scenario, plan, mission, fence
         self.wind, self.seed, self.instance, self.autopilot, self.px4_build = wind, seed, instance, autopilot, px4_build
         self.out_dir = out_dir
@@ -107,6 +109,10 @@ class Flight:
         self.status = status
         self.label = label or scenario.name
         """Stem of the log's file names (before the time stamp)."""
+        self.param_overrides = dict(param_overrides or {})
+        """PX4 parameters over aircraft/maja/maja.params, for either autopilot (kept as `<stem>.params`)."""
+        self.stem = stem
+        """The log's path without suffix; None: `out_dir/<label>-<UTC time stamp>`."""
         self.samples: list[TruthSample] = []
         self.events: list[dict] = []
         self._latest: TruthSample | None = None
@@ -115,9 +121,13 @@ class Flight:
         self._sim_events_seen = 0
 
     def run(self) -> FlightResult:
-        self.out_dir.mkdir(parents=True, exist_ok=True)
-        stem = self.out_dir / log_name(self.label)
+        stem = self.stem or self.out_dir / log_name(self.label)
+        stem.parent.mkdir(parents=True, exist_ok=True)
         log_path = stem.with_suffix(".mcap")
+        params = MAJA_PARAMS
+        if self.param_overrides:
+            params = write_with_overrides(MAJA_PARAMS, self.param_overrides, stem.with_suffix(".params"),
+                                          check_names=self.autopilot == "embedded")
         origin = self.plan.origin
         home = home_from_scenario(self.scenario)
         lat, lon, _ = origin.to_geodetic(home.x, home.y)
@@ -126,7 +136,7 @@ class Flight:
             heading_deg=enu_rad_to_compass_deg(home.heading),
             wind=self.wind, seed=self.seed,
             fence=FenceSpec(self.fence.vertices_deg(origin), self.fence.max_altitude_m), autopilot=self.autopilot,
-            px4_build=self.px4_build, console_log=stem.with_suffix(".autopilot.log"),
+            params=params, px4_build=self.px4_build, console_log=stem.with_suffix(".autopilot.log"),
             ulog_path=stem.with_suffix(".ulg") if self.autopilot == "px4" else None,
         )
         wall0 = time.monotonic()

@@ -105,3 +105,37 @@ def decode_wire(wire: float, ptype: int) -> float:
     if ptype == MAV_PARAM_TYPE_INT32:
         return float(struct.unpack("<i", struct.pack("<f", wire))[0])
     return wire
+
+
+def parse_override(text: str) -> tuple[str, float]:
+    """`NAME=VALUE` from the command line (`--param NPFG_PERIOD=25`)."""
+    name, sep, value_s = text.partition("=")
+    name = name.strip().upper()
+    try:
+        value = float(value_s)
+    except ValueError:
+        value = math.nan
+    if not sep or not name or not math.isfinite(value):
+        raise InputError(f"--param takes NAME=VALUE with a finite number (e.g. NPFG_PERIOD=25), not {text!r}")
+    if len(name) > 16:
+        raise InputError(f"--param {text!r}: parameter name {name!r} is longer than 16 characters")
+    return name, value
+
+
+def write_with_overrides(base: Path, overrides: dict[str, float], out: Path, check_names: bool = True) -> Path:
+    """`base` with `overrides` appended (a later line wins in both autopilots: the embedded one's dict update
+    and PX4's `param set` script). Types come from `base` or the embedded defaults; a name neither knows is
+    refused when `check_names` (the embedded autopilot would ignore it silently), else written as a float."""
+    known = {**parse_param_file(DEFAULTS_PATH), **parse_param_file(base)}
+    lines = [base.read_text().rstrip("\n"), "# overrides (--param), written by coverage-harness"]
+    for name, value in overrides.items():
+        if name not in known and check_names:
+            raise InputError(f"--param {name}: no such parameter in {base.name} or the embedded autopilot's "
+                             f"defaults (names are PX4's, e.g. NPFG_PERIOD, NAV_ACC_RAD)")
+        ptype = known.get(name, (0.0, MAV_PARAM_TYPE_REAL32))[1]
+        if ptype == MAV_PARAM_TYPE_INT32 and value != int(value):
+            raise InputError(f"--param {name}={value:g}: {name} is an int32 parameter")
+        text = str(int(value)) if ptype == MAV_PARAM_TYPE_INT32 else f"{value:.6f}"
+        lines.append(f"1\t1\t{name}\t{text}\t{ptype}")
+    out.write_text("\n".join(lines) + "\n")
+    return out

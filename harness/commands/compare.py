@@ -14,7 +14,7 @@ from rich.table import Table
 
 from harness.commands.fly import add_flight_arguments, fly_with_progress, prepare
 from harness.commands.score import format_value
-from harness.commands.sitl import add_px4_arguments, autopilot_from_args
+from harness.commands.sitl import add_param_argument, add_px4_arguments, autopilot_from_args, param_overrides_from_args
 from harness.fly import Flight, FlightResult
 from harness.score import Score
 from planner.errors import InputError
@@ -52,7 +52,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("compare", help="fly one mission with the embedded autopilot and with real PX4 SITL; "
                                        "side-by-side scores and fidelity", description=__doc__)
     add_flight_arguments(p)
-    add_px4_arguments(p.add_argument_group("autopilots"))
+    g = p.add_argument_group("autopilots")
+    add_px4_arguments(g)
+    add_param_argument(g)
     p.set_defaults(run=run)
 
 
@@ -97,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     for autopilot in AUTOPILOTS:
         options = px4 if autopilot == "px4" else {**px4, "autopilot": autopilot, "px4_build": None}
         flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, label=f"{scenario.name}-{autopilot}",
-                        **options)
+                        param_overrides=param_overrides_from_args(args), **options)
         results[autopilot] = result = fly_with_progress(err, flight, f"{scenario.name}: {autopilot}")
         if result.score is None or not result.completed:
             raise InputError(f"the {autopilot} flight did not complete: {result.reason}; log {result.log_path}")

@@ -11,7 +11,14 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from harness.commands.plan import add_planning_arguments, add_scenario_argument, plan_from_args, print_plan
 from harness.commands.score import print_score
-from harness.commands.sitl import add_autopilot_arguments, add_wind_arguments, autopilot_from_args, wind_from_args
+from harness.commands.sitl import (
+    add_autopilot_arguments,
+    add_param_argument,
+    add_wind_arguments,
+    autopilot_from_args,
+    param_overrides_from_args,
+    wind_from_args,
+)
 from harness.fly import Flight, FlightResult, FlightStatus, check_wind
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.sim.wind import WindSettings
@@ -27,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fly", help="plan a scenario and fly it in SITL with wind and a geofence; log and score",
                        description=__doc__)
     add_flight_arguments(p)
-    add_autopilot_arguments(p)
+    add_param_argument(add_autopilot_arguments(p))
     p.set_defaults(run=run)
 
 
@@ -42,13 +49,15 @@ def add_flight_arguments(p: argparse.ArgumentParser) -> None:
 
 def prepare(args: argparse.Namespace, console: Console, err: Console
             ) -> tuple[Scenario, CoveragePlan, Mission, Fence, WindSettings]:
-    """Plan, print the plan, check the wind against the Maja, build mission and fence."""
+    """Plan, print the plan, check the wind against the Maja (with the --param overrides), build mission and
+    fence."""
     from harness.autopilot.params import parse_param_file
 
     wind = wind_from_args(args)
     scenario, plan = plan_from_args(args, err)
     print_plan(console, scenario, plan)
     params = {name: value for name, (value, _) in parse_param_file(MAJA_PARAMS).items()}
+    params.update(param_overrides_from_args(args))
     for warning in check_wind(wind, plan, params):
         err.print(f"[yellow]warning:[/] {warning}")
     mission, fence = mission_for_scenario(scenario, plan)
@@ -73,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
     console, err = Console(), Console(stderr=True)
     autopilot = autopilot_from_args(args)
     scenario, plan, mission, fence, wind = prepare(args, console, err)
-    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, **autopilot)
+    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out,
+                    param_overrides=param_overrides_from_args(args), **autopilot)
     result = fly_with_progress(err, flight, f"flying {scenario.name}")
     if result.score is not None:
         print_score(console, scenario.name, result.score)

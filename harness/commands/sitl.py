@@ -11,7 +11,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.sim.wind import TURBULENCE_LEVELS, CosineGust, WindSettings
+from harness.sim.wind import TURBULENCE_LEVELS, WindSettings, parse_gust
 from harness.sitl import (
     EXCHANGE_RATE_HZ,
     MAVSDK_BASE_PORT,
@@ -49,12 +49,13 @@ def add_wind_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--seed", type=int, default=1, help="seed of turbulence and sensor noise (default 1)")
 
 
-def add_autopilot_arguments(p: argparse.ArgumentParser) -> None:
+def add_autopilot_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
     """Which autopilot flies: the embedded one (no install) or a user's PX4 SITL build."""
     g = p.add_argument_group("autopilot")
     g.add_argument("--autopilot", choices=tuple(EXCHANGE_RATE_HZ), default="embedded",
                    help="embedded: the harness's PX4-compatible autopilot (default); px4: real PX4 SITL")
     add_px4_arguments(g)
+    return g
 
 
 def add_px4_arguments(g: argparse._ActionsContainer) -> None:
@@ -62,6 +63,18 @@ def add_px4_arguments(g: argparse._ActionsContainer) -> None:
                    help=f"PX4 SITL build folder (PX4-Autopilot/build/px4_sitl_default) for --autopilot px4; "
                         f"default ${PX4_BUILD_ENV}")
     g.add_argument("--instance", type=int, default=0, help="SITL instance: ports 4560+N, 14540+N (default 0)")
+
+
+def add_param_argument(g: argparse._ActionsContainer) -> None:
+    g.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a PX4 parameter over aircraft/maja/maja.params, for either autopilot; repeatable, "
+                        "e.g. --param NPFG_PERIOD=25 --param NAV_ACC_RAD=3")
+
+
+def param_overrides_from_args(args: argparse.Namespace) -> dict[str, float]:
+    from harness.autopilot.params import parse_override
+
+    return dict(parse_override(text) for text in args.param)
 
 
 def autopilot_from_args(args: argparse.Namespace, autopilot: str | None = None) -> dict:
@@ -78,22 +91,8 @@ def autopilot_from_args(args: argparse.Namespace, autopilot: str | None = None) 
 def wind_from_args(args: argparse.Namespace) -> WindSettings:
     if not 0.0 <= args.wind < 100.0:
         raise InputError(f"--wind must be in [0, 100) m/s, got {args.wind:g}")
-    gusts = tuple(_gust(text, args.wind_dir % 360.0) for text in args.gust)
+    gusts = tuple(parse_gust(text, args.wind_dir % 360.0) for text in args.gust)
     return WindSettings(args.wind, args.wind_dir % 360.0, gusts=gusts, turbulence=args.turbulence, seed=args.seed)
-
-
-def _gust(text: str, from_deg: float) -> CosineGust:
-    """M/S@T[+S]: rise, hold and fall take a third of S each."""
-    try:
-        speed, rest = text.split("@")
-        start, _, duration = rest.partition("+")
-        speed_mps, start_s, duration_s = float(speed), float(start), float(duration or 6.0)
-    except ValueError:
-        raise InputError(f"--gust takes M/S@T or M/S@T+S (e.g. 4@120+6), not {text!r}") from None
-    if not (0.0 < speed_mps < 50.0 and start_s >= 0.0 and duration_s > 0.0):
-        raise InputError(f"--gust {text!r}: speed must be in (0, 50) m/s, start ≥ 0 s and duration > 0 s")
-    third = duration_s / 3.0
-    return CosineGust(start_s, speed_mps, from_deg, third, third, third)
 
 
 def register(sub: argparse._SubParsersAction) -> None:

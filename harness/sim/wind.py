@@ -61,6 +61,21 @@ class WindSettings:
             raise InputError(f"wind speed must be >= 0 m/s, not {self.speed_mps}")
 
 
+def parse_gust(text: str, from_deg: float) -> CosineGust:
+    """A gust as the command line writes it, M/S@T[+S] (default S = 6 s): rise, hold and fall take a third of S
+    each, from the wind's direction."""
+    try:
+        speed, rest = text.split("@")
+        start, _, duration = rest.partition("+")
+        speed_mps, start_s, duration_s = float(speed), float(start), float(duration or 6.0)
+    except ValueError:
+        raise InputError(f"--gust takes M/S@T or M/S@T+S (e.g. 4@120+6), not {text!r}") from None
+    if not (0.0 < speed_mps < 50.0 and start_s >= 0.0 and duration_s > 0.0):
+        raise InputError(f"--gust {text!r}: speed must be in (0, 50) m/s, start ≥ 0 s and duration > 0 s")
+    third = duration_s / 3.0
+    return CosineGust(start_s, speed_mps, from_deg, third, third, third)
+
+
 def wind_ned_from(speed_mps: float, from_deg: float) -> tuple[float, float, float]:
     """Air velocity (NED, m/s) of a wind blowing from the compass bearing `from_deg`."""
     rad = math.radians(from_deg)

@@ -1,0 +1,89 @@
+"""The one flight function both engines run: a `FlightSpec` and its scenario's plan in, a `Row` out.
+
+Planning happens once per scenario in the campaign's own process (`plan_once`); the plan, mission and fence
+travel to the workers with the spec."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from harness.autopilot.params import parse_param_file
+from harness.campaign.instances import claim_instance
+from harness.campaign.row import Row, flatten
+from harness.campaign.spec import FlightSpec
+from harness.fly import Flight, check_wind
+from harness.mission import Fence, Mission, mission_for_scenario
+from harness.sim.wind import WindSettings, parse_gust
+from harness.sitl import MAJA_PARAMS
+from planner.plan import CoveragePlan, plan_scenario
+from planner.scenario import Scenario, load_scenario
+
+FLIGHTS_DIR = "flights"
+"""Each flight's MCAP, score, PNG, autopilot log (and overrides as .params) under the campaign folder."""
+
+
+@dataclass(frozen=True)
+class Planned:
+    """A scenario planned once for all of its flights."""
+
+    scenario: Scenario
+    plan: CoveragePlan
+    mission: Mission
+    fence: Fence
+
+    @classmethod
+    def of(cls, scenario: Scenario, plan: CoveragePlan) -> Planned:
+        return cls(scenario, plan, *mission_for_scenario(scenario, plan))
+
+
+def plan_once(name: str) -> Planned:
+    """A scenario of missions/ planned with the defaults of `harness plan`."""
+    scenario = load_scenario(name)
+    return Planned.of(scenario, plan_scenario(scenario))
+
+
+def wind_of(spec: FlightSpec) -> WindSettings:
+    gusts = () if spec.gust == "none" else (parse_gust(spec.gust, spec.wind_dir_deg),)
+    return WindSettings(spec.wind_m_s, spec.wind_dir_deg, gusts=gusts, turbulence=spec.turbulence, seed=spec.seed)
+
+
+def check_flyable(spec: FlightSpec, planned: Planned) -> None:
+    """Refuse (InputError) a wind the Maja cannot fly in, with the spec's parameter overrides."""
+    params = {name: value for name, (value, _) in parse_param_file(MAJA_PARAMS).items()}
+    params.update(spec.params)
+    check_wind(wind_of(spec), planned.plan, params)
+
+
+def fly_spec(spec: FlightSpec, planned: Planned, out_dir: Path, px4_build: Path | None = None,
+             on_start=None) -> Row:
+    """Fly one spec on an instance of its own; `on_start(autopilot_pid)` is told the autopilot's PID so that
+    a supervisor can stop it by PID if this process has to be killed."""
+    stem = out_dir / FLIGHTS_DIR / spec.key
+    with claim_instance(spec.autopilot) as instance:
+        flight = Flight(planned.scenario, planned.plan, planned.mission, planned.fence, wind_of(spec), spec.seed,
+                        stem.parent, instance=instance, autopilot=spec.autopilot, px4_build=px4_build,
+                        label=spec.key, param_overrides=dict(spec.params), stem=stem)
+        if on_start is not None:
+            flight.status = _once(lambda _: on_start(flight.autopilot_pid))
+        result = flight.run()
+    metrics = flatten(result.score.to_dict()) if result.score is not None else {}
+    return Row(spec, result.completed, result.reason, metrics, planned.plan.total_length_m,
+               str(result.log_path.relative_to(out_dir)))
+
+
+def failed_row(spec: FlightSpec, planned: Planned | None, reason: str) -> Row:
+    """The row of a flight that left no result: it crashed, was killed or timed out."""
+    return Row(spec, False, reason, {}, planned.plan.total_length_m if planned else math.nan,
+               f"{FLIGHTS_DIR}/{spec.key}.mcap")
+
+
+def _once(fn):
+    done = []
+
+    def call(arg) -> None:
+        if not done:
+            done.append(True)
+            fn(arg)
+    return call

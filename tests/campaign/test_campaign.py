@@ -1,0 +1,132 @@
+"""Campaign cards: the matrix, parameter overrides, a real two-flight campaign on the local engine (rows, CSV,
+JSON, plots, logs; resumed without flying again), flights that fail becoming rows while the campaign goes on,
+and Ray's absence or presence."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import sys
+
+import pytest
+
+from harness.autopilot.params import ParamStore, write_with_overrides
+from harness.campaign import FlightSpec, matrix, parse_values, plan_once, run_campaign
+from harness.campaign.campaign import row_path
+from harness.cli import main
+from harness.sitl import MAJA_PARAMS
+from planner.errors import InputError
+
+
+def expect_error(capsys, fragment, *argv):
+    code = main(list(argv))
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 2, err
+    assert len(lines) == 1, err
+    assert fragment in lines[0]
+
+
+def test_matrix_is_the_cartesian_product_with_calm_flown_once():
+    dirs = parse_values("0:360:45", "wind-dir", wrap=360.0)
+    seeds = parse_values("1:5", "seeds", integer=True)
+    assert dirs == [0, 45, 90, 135, 180, 225, 270, 315]
+    assert seeds == [1, 2, 3, 4, 5]
+    specs = matrix(["scenario1", "scenario2"], [0, 3, 5, 7], dirs, ["none", "light"], seeds)
+    # per scenario: calm once per turbulence and seed (1 × 2 × 5) + 3 speeds × 8 directions × 2 × 5
+    assert len(specs) == 2 * (10 + 3 * 8 * 10)
+    assert len({s.key for s in specs}) == len(specs)
+    assert {s.wind_dir_deg for s in specs if s.wind_m_s == 0} == {0.0}
+
+
+def test_a_spec_survives_its_row_file_and_overrides_change_its_key_not_its_label():
+    plain = FlightSpec("scenario1", 5, 270, seed=3)
+    tuned = FlightSpec("scenario1", 5, 270, seed=3, params=(("NPFG_PERIOD", 25.0),))
+    assert FlightSpec.from_dict(tuned.to_dict()) == tuned
+    assert tuned.label == plain.label == "scenario1-w5-d270-none-s3"
+    assert tuned.key != plain.key
+
+
+def test_bad_matrix_values_are_one_line_errors(capsys):
+    expect_error(capsys, "--seeds", "campaign", "scenario1", "--seeds", "1:x")
+    expect_error(capsys, "turbulence must be one of", "campaign", "scenario1", "--turbulence", "stormy")
+    expect_error(capsys, "--param takes NAME=VALUE", "campaign", "scenario1", "--param", "NPFG_PERIOD")
+    expect_error(capsys, "beyond what the Maja can fly", "campaign", "scenario1", "--wind", "5,13")
+
+
+def test_without_ray_the_ray_engine_says_how_to_install_it(capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)
+    expect_error(capsys, "pip install -e '.[ray]'", "campaign", "scenario1", "--engine", "ray")
+
+
+def test_a_param_override_reaches_the_embedded_autopilots_parameter_table(tmp_path):
+    path = write_with_overrides(MAJA_PARAMS, {"NPFG_PERIOD": 25.0, "NAV_ACC_RAD": 3.0}, tmp_path / "f.params")
+    store = ParamStore(path)
+    assert store["NPFG_PERIOD"] == 25.0 and store["NAV_ACC_RAD"] == 3.0
+    assert store["FW_AIRSPD_TRIM"] == ParamStore(MAJA_PARAMS)["FW_AIRSPD_TRIM"]
+    with pytest.raises(InputError, match="NO_SUCH_PARAM"):
+        write_with_overrides(MAJA_PARAMS, {"NO_SUCH_PARAM": 1.0}, tmp_path / "g.params")
+
+
+@pytest.fixture(scope="module")
+def two_flights(tmp_path_factory):
+    """Scenario 1 in 3 m/s from two directions, flown by two worker processes at once."""
+    out = tmp_path_factory.mktemp("campaign")
+    specs = matrix(["scenario1"], [3.0], [0.0, 90.0])
+    plans = {"scenario1": plan_once("scenario1")}
+    rows = run_campaign(specs, out_dir=out, workers=2, plans=plans)
+    return out, specs, plans, rows
+
+
+def test_card_two_flights_at_once_each_complete_with_a_row_a_log_and_a_score(two_flights):
+    out, specs, _, rows = two_flights
+    assert [r.spec for r in rows] == specs
+    for r in rows:
+        assert r.completed, r.reason
+        assert (out / r.log).is_file()
+        assert r.metrics["coverage_ratio.overall"] > 0.95
+        assert r.metrics["xte_segments_rms_m"] < 3.0
+    with open(out / "campaign.csv") as f:
+        table = list(csv.DictReader(f))
+    assert [t["key"] for t in table] == [s.key for s in specs]
+    assert all(t["status"] == "completed" and float(t["xte_segments_p95_m"]) > 0 for t in table)
+
+
+def test_card_the_same_campaign_again_flies_nothing_and_returns_the_same_rows(two_flights):
+    out, specs, plans, rows = two_flights
+    stamps = [row_path(out, s).stat().st_mtime_ns for s in specs]
+    again = run_campaign(specs, out_dir=out, workers=2, plans=plans)
+    assert again == rows
+    assert [row_path(out, s).stat().st_mtime_ns for s in specs] == stamps
+
+
+def test_card_flights_stopped_by_the_wall_time_guard_are_failed_rows_and_the_campaign_goes_on(tmp_path):
+    specs = matrix(["scenario1"], [0.0], seeds=[1, 2])
+    rows = run_campaign(specs, out_dir=tmp_path, workers=1, wall_timeout_s=2.0)
+    assert [r.spec for r in rows] == specs
+    for r in rows:
+        assert not r.completed
+        assert "wall-time guard" in r.reason
+        assert json.loads(row_path(tmp_path, r.spec).read_text())["completed"] is False
+
+
+def test_the_campaign_command_writes_csv_json_and_plots(two_flights, capsys):
+    out = two_flights[0]
+    code = main(["campaign", "scenario1", "--wind", "3", "--wind-dir", "0,90", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert code == 0
+    assert "0 flown, 2 already done" in text
+    doc = json.loads((out / "campaign.json").read_text())
+    assert doc["summary"]["flights"] == 2 and doc["summary"]["completed"] == 2
+    assert doc["versions"]["coverage-harness"]
+    for png in ("polar-scenario1.png", "wind.png"):
+        assert (out / png).stat().st_size > 10_000
+
+
+@pytest.mark.skipif(os.environ.get("HARNESS_SKIP_RAY") == "1", reason="HARNESS_SKIP_RAY=1")
+def test_card_ray_tasks_fly_the_same_rows_as_local_processes(two_flights, tmp_path):
+    pytest.importorskip("ray", reason="the Ray engine is an optional extra: pip install -e '.[ray]'")
+    _, specs, plans, local_rows = two_flights
+    ray_rows = run_campaign(specs, out_dir=tmp_path, workers=2, plans=plans, engine="ray")
+    assert [r.comparable() for r in ray_rows] == [r.comparable() for r in local_rows]
