@@ -59,7 +59,8 @@ def load_matrix(path: Path, extra_params: dict[str, float] | None = None) -> Mat
     try:
         f = doc["flights"]
         params = {str(k): float(v) for k, v in f.get("params", {}).items()} | (extra_params or {})
-        specs = matrix(list(f["scenarios"]), [float(w) for w in f.get("wind_m_s", [0])],
+        scenarios = [str(Path(path).parent / s) if s.endswith(".json") else s for s in f["scenarios"]]
+        specs = matrix(scenarios, [float(w) for w in f.get("wind_m_s", [0])],
                        [float(d) for d in f.get("wind_dir_deg", [270])], list(f.get("turbulence", ["none"])),
                        [int(s) for s in f.get("seeds", [1])], list(f.get("gust", ["none"])),
                        str(f.get("autopilot", "embedded")), params)

@@ -14,6 +14,7 @@ import contextlib
 import os
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -36,6 +37,16 @@ PX4_BUILD_ENV = "HARNESS_PX4_BUILD"
 PX4_SIM_MODEL = "jsbsim_rascal"
 """PX4's airframe 1033_jsbsim_rascal: a fixed-wing for an external simulator whose outputs are our map."""
 PX4_STOP_TIMEOUT_S = 10.0
+
+
+def port_free(kind: int, port: int) -> bool:
+    """Whether a local port of this kind (socket.SOCK_STREAM or SOCK_DGRAM) can be bound now."""
+    with socket.socket(socket.AF_INET, kind) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
 
 
 def px4_build_from(path: str | Path | None) -> Path:

@@ -13,22 +13,13 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from harness.sim.server import BASE_PORT as SIM_BASE_PORT
-from harness.sitl import MAVSDK_BASE_PORT, QGC_PORT
+from harness.sitl import MAVSDK_BASE_PORT, QGC_PORT, port_free
 
 EMBEDDED_INSTANCES = range(100, 40, -1)
 """Counted down from the embedded autopilot's highest instance, away from the tests' (20 + pid % 40 upwards)."""
 PX4_INSTANCES = range(9, 0, -1)
 """PX4 serves MAVSDK on 14540+N only for N ≤ 9."""
 LOCK_DIR = Path(tempfile.gettempdir()) / "coverage-harness-instances"
-
-
-def _port_free(kind: int, port: int) -> bool:
-    with socket.socket(socket.AF_INET, kind) as s:
-        try:
-            s.bind(("127.0.0.1", port))
-        except OSError:
-            return False
-    return True
 
 
 @contextlib.contextmanager
@@ -45,7 +36,7 @@ def claim_instance(autopilot: str = "embedded") -> Iterator[int]:
             os.close(fd)
             continue
         try:
-            if _port_free(socket.SOCK_STREAM, SIM_BASE_PORT + n) and _port_free(socket.SOCK_DGRAM,
+            if port_free(socket.SOCK_STREAM, SIM_BASE_PORT + n) and port_free(socket.SOCK_DGRAM,
                                                                                   MAVSDK_BASE_PORT + n):
                 yield n
                 return

@@ -7,6 +7,7 @@ import itertools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 from harness.sim.wind import TURBULENCE_LEVELS, parse_gust
 from planner.errors import InputError
@@ -20,6 +21,7 @@ class FlightSpec:
     """Everything that makes one flight: with the embedded autopilot the same spec flies the same flight."""
 
     scenario: str
+    """A scenario of missions/ by name, or a path to a scenario JSON."""
     wind_m_s: float = 0.0
     wind_dir_deg: float = CALM_DIR_DEG
     """Compass bearing the wind comes from."""
@@ -47,7 +49,7 @@ class FlightSpec:
         """The flight's name without its parameter overrides (what a baseline is kept under)."""
         gust = "" if self.gust == "none" else "-g" + self.gust.replace("@", "at").replace("+", "for")
         ap = "" if self.autopilot == "embedded" else f"-{self.autopilot}"
-        return (f"{self.scenario}-w{self.wind_m_s:g}-d{self.wind_dir_deg:g}-{self.turbulence}{gust}"
+        return (f"{Path(self.scenario).stem}-w{self.wind_m_s:g}-d{self.wind_dir_deg:g}-{self.turbulence}{gust}"
                 f"-s{self.seed}{ap}")
 
     @property

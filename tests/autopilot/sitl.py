@@ -13,19 +13,12 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
 
+from harness.sitl import port_free
+
 REPO = Path(__file__).resolve().parents[2]
 GCS_BASE_PORT = 14540
 SIM_BASE_PORT = 4560
 _used: set[int] = set()
-
-
-def _port_free(kind: int, port: int) -> bool:
-    with socket.socket(socket.AF_INET, kind) as s:
-        try:
-            s.bind(("127.0.0.1", port))
-        except OSError:
-            return False
-    return True
 
 
 def free_instance(px4: bool = False) -> int:
@@ -35,7 +28,7 @@ def free_instance(px4: bool = False) -> int:
     for n in range(1, 10) if px4 else range(20 + os.getpid() % 40, 100):
         if n in _used:
             continue
-        if _port_free(socket.SOCK_STREAM, SIM_BASE_PORT + n) and _port_free(
+        if port_free(socket.SOCK_STREAM, SIM_BASE_PORT + n) and port_free(
             socket.SOCK_DGRAM, GCS_BASE_PORT + n
         ):
             _used.add(n)
