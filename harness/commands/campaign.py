@@ -6,6 +6,7 @@ MCAP under DIR/flights/ and the plots; running the same command again flies only
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -112,13 +113,21 @@ def engine_from_args(args: argparse.Namespace) -> dict:
             "wall_timeout_s": args.flight_timeout, "px4_build": build}
 
 
+def _interrupt(*_) -> None:
+    raise KeyboardInterrupt
+
+
 def fly_campaign(args: argparse.Namespace, specs: list[FlightSpec], plans: dict[str, Planned], out: Path,
                  err: Console, resume: bool = True) -> tuple[list[Row], dict]:
     """Run the campaign with a progress bar over flights; the rows and how it ran (engine, flights/minute)."""
     options = engine_from_args(args)
     t0 = time.time()
-    with progress_bar(err, f"campaign: {len(specs)} flights ({options['engine']})", "flights") as update:
-        rows = run_campaign(specs, out_dir=out, plans=plans, resume=resume, progress=update, **options)
+    previous = signal.signal(signal.SIGTERM, _interrupt)  # a CI cancel stops the flights as Ctrl-C does
+    try:
+        with progress_bar(err, f"campaign: {len(specs)} flights ({options['engine']})", "flights") as update:
+            rows = run_campaign(specs, out_dir=out, plans=plans, resume=resume, progress=update, **options)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     wall = time.time() - t0
     flown = sum(1 for r in rows if row_path(out, r.spec).stat().st_mtime >= t0)
     run = {"engine": options["engine"], "address": options["address"], "workers": options["workers"],
