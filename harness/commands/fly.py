@@ -14,6 +14,7 @@ from harness.commands.score import print_score
 from harness.commands.sitl import (
     add_autopilot_arguments,
     add_param_argument,
+    add_speed_factor_argument,
     add_wind_arguments,
     autopilot_from_args,
     param_overrides_from_args,
@@ -34,6 +35,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fly", help="plan a scenario and fly it in SITL with wind and a geofence; log and score",
                        description=__doc__)
     add_flight_arguments(p)
+    add_speed_factor_argument(p, None, "max: as fast as the loop goes; with the embedded autopilot the flight "
+                                       "is the same at any factor")
     add_param_argument(add_autopilot_arguments(p))
     p.set_defaults(run=run)
 
@@ -82,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     console, err = Console(), Console(stderr=True)
     autopilot = autopilot_from_args(args)
     scenario, plan, mission, fence, wind = prepare(args, console, err)
-    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out,
+    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, speed_factor=args.speed_factor,
                     param_overrides=param_overrides_from_args(args), **autopilot)
     result = fly_with_progress(err, flight, f"flying {scenario.name}")
     if result.score is not None:
