@@ -17,6 +17,7 @@ from planner.errors import InputError
 INSTALL_HINT = "--engine ray needs Ray: pip install -e '.[ray]' (or pip install 'ray>=2.9')"
 POLL_S = 0.5
 CANCEL_GRACE_S = 15.0
+INIT_ATTEMPTS = 3
 
 
 def import_ray():
@@ -25,6 +26,25 @@ def import_ray():
     except ImportError:
         raise InputError(INSTALL_HINT) from None
     return ray
+
+
+def _init(ray, address: str | None, workers: int | None) -> None:
+    """Join the cluster, or start a local instance: Ray gives its raylet 30 s to start, which a loaded machine
+    can miss, so a local start is tried INIT_ATTEMPTS times."""
+    if ray.is_initialized():
+        return
+    for attempt in range(1, INIT_ATTEMPTS + 1):
+        try:
+            if address:
+                ray.init(address=address, log_to_driver=False)
+            else:
+                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            return
+        except Exception as exc:  # Ray raises a bare Exception when its node does not come up
+            ray.shutdown()
+            if address or attempt == INIT_ATTEMPTS:
+                where = f"the Ray cluster at {address}" if address else "a local Ray instance"
+                raise InputError(f"could not start or join {where}: {exc}") from None
 
 
 def _task(spec: FlightSpec, planned: Planned, out_dir: str, px4_build: str | None) -> dict:
@@ -42,11 +62,7 @@ def run_ray(specs: Iterable[FlightSpec], plans: dict[str, Planned], out_dir: Pat
             px4_build: Path | None = None) -> None:
     """Fly `specs` as Ray tasks; at most `workers` in flight (None: as many as the cluster has CPUs)."""
     ray = import_ray()
-    if not ray.is_initialized():
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    _init(ray, address, workers)
     cap = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
     task = ray.remote(num_cpus=1, max_retries=0)(_task)
     plan_refs = {name: ray.put(p) for name, p in plans.items()}
