@@ -122,16 +122,29 @@ def parse_override(text: str) -> tuple[str, float]:
     return name, value
 
 
+def known_params(base: Path) -> dict[str, tuple[float, int]]:
+    """The embedded autopilot's defaults with a parameter file over them (what ParamStore(base) holds)."""
+    return {**parse_param_file(DEFAULTS_PATH), **parse_param_file(base)}
+
+
+def check_override_names(base: Path, overrides: dict[str, float]) -> None:
+    """Refuse a name the embedded autopilot does not know (it would ignore it silently)."""
+    known = known_params(base)
+    for name in overrides:
+        if name not in known:
+            raise InputError(f"--param {name}: no such parameter in {base.name} or the embedded autopilot's "
+                             f"defaults (names are PX4's, e.g. NPFG_PERIOD, NAV_ACC_RAD)")
+
+
 def write_with_overrides(base: Path, overrides: dict[str, float], out: Path, check_names: bool = True) -> Path:
     """`base` with `overrides` appended (a later line wins in both autopilots: the embedded one's dict update
     and PX4's `param set` script). Types come from `base` or the embedded defaults; a name neither knows is
     refused when `check_names` (the embedded autopilot would ignore it silently), else written as a float."""
-    known = {**parse_param_file(DEFAULTS_PATH), **parse_param_file(base)}
+    known = known_params(base)
+    if check_names:
+        check_override_names(base, overrides)
     lines = [base.read_text().rstrip("\n"), "# overrides (--param), written by coverage-harness"]
     for name, value in overrides.items():
-        if name not in known and check_names:
-            raise InputError(f"--param {name}: no such parameter in {base.name} or the embedded autopilot's "
-                             f"defaults (names are PX4's, e.g. NPFG_PERIOD, NAV_ACC_RAD)")
         ptype = known.get(name, (0.0, MAV_PARAM_TYPE_REAL32))[1]
         if ptype == MAV_PARAM_TYPE_INT32 and value != int(value):
             raise InputError(f"--param {name}={value:g}: {name} is an int32 parameter")

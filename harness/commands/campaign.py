@@ -14,6 +14,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from harness.autopilot.params import check_override_names
 from harness.campaign import ENGINES, FlightSpec, Planned, Row, matrix, parse_values, plot_campaign, run_campaign
 from harness.campaign.campaign import DEFAULT_WALL_TIMEOUT_S, row_path
 from harness.campaign.report import write_json
@@ -22,7 +23,7 @@ from harness.commands.plan import add_planning_arguments, plan_from_args
 from harness.commands.sitl import add_param_argument, add_px4_arguments, param_overrides_from_args
 from harness.progress import progress_bar
 from harness.sim.wind import TURBULENCE_LEVELS
-from harness.sitl import EXCHANGE_RATE_HZ, px4_build_from
+from harness.sitl import EXCHANGE_RATE_HZ, MAJA_PARAMS, px4_build_from
 from planner.errors import InputError
 from planner.scenario import load_scenario
 
@@ -83,6 +84,8 @@ def add_engine_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def specs_from_args(args: argparse.Namespace, scenarios: list[str]) -> list[FlightSpec]:
+    if args.autopilot == "embedded":
+        check_override_names(MAJA_PARAMS, param_overrides_from_args(args))
     turbulences = [t.strip() for t in args.turbulence.split(",") if t.strip()]
     gusts = [g.strip() for g in args.gust.split(",") if g.strip()]
     return matrix(scenarios, parse_values(args.wind, "wind"), parse_values(args.wind_dir, "wind-dir", wrap=360.0),

@@ -53,6 +53,8 @@ def test_bad_matrix_values_are_one_line_errors(capsys):
     expect_error(capsys, "turbulence must be one of", "campaign", "scenario1", "--turbulence", "stormy")
     expect_error(capsys, "--param takes NAME=VALUE", "campaign", "scenario1", "--param", "NPFG_PERIOD")
     expect_error(capsys, "beyond what the Maja can fly", "campaign", "scenario1", "--wind", "5,13")
+    expect_error(capsys, "--param NO_SUCH_PARAM: no such parameter", "campaign", "scenario1", "--param",
+                 "NO_SUCH_PARAM=1")
 
 
 def test_without_ray_the_ray_engine_says_how_to_install_it(capsys, monkeypatch):
