@@ -14,8 +14,10 @@ from harness.campaign.spec import FlightSpec
 from planner.errors import InputError
 
 ENGINES = ("local", "ray")
-DEFAULT_WALL_TIMEOUT_S = 900.0
-"""Wall-time guard per flight (a flight also has its own sim-time timeout, 3× the planned time + 600 s)."""
+DEFAULT_WALL_TIMEOUT_S = 3600.0
+"""Wall-time guard per flight, a last resort: a flight ends itself on its sim-time timeout (3× the planned time
++ 600 s) or when the simulator's clock stands still; on a loaded machine a flight can run slower than real
+time."""
 CSV_NAME = "campaign.csv"
 
 

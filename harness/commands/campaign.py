@@ -20,7 +20,7 @@ from harness.campaign.campaign import DEFAULT_WALL_TIMEOUT_S, row_path
 from harness.campaign.report import write_json
 from harness.commands.fly import DEFAULT_OUT
 from harness.commands.plan import add_planning_arguments, plan_from_args
-from harness.commands.sitl import add_param_argument, add_px4_arguments, param_overrides_from_args
+from harness.commands.sitl import add_param_argument, add_px4_build_argument, param_overrides_from_args
 from harness.progress import progress_bar
 from harness.sim.wind import TURBULENCE_LEVELS
 from harness.sitl import EXCHANGE_RATE_HZ, MAJA_PARAMS, px4_build_from
@@ -67,7 +67,7 @@ def add_matrix_arguments(p: argparse.ArgumentParser) -> None:
     a = p.add_argument_group("autopilot")
     a.add_argument("--autopilot", choices=tuple(EXCHANGE_RATE_HZ), default="embedded",
                    help="embedded (default) or px4 (real PX4 SITL, --px4-build)")
-    add_px4_arguments(a)
+    add_px4_build_argument(a)
     add_param_argument(a)
 
 

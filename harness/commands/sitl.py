@@ -64,10 +64,14 @@ def add_autopilot_arguments(p: argparse.ArgumentParser) -> argparse._ArgumentGro
 
 
 def add_px4_arguments(g: argparse._ActionsContainer) -> None:
+    add_px4_build_argument(g)
+    g.add_argument("--instance", type=int, default=0, help="SITL instance: ports 4560+N, 14540+N (default 0)")
+
+
+def add_px4_build_argument(g: argparse._ActionsContainer) -> None:
     g.add_argument("--px4-build", type=Path, default=None, metavar="DIR",
                    help=f"PX4 SITL build folder (PX4-Autopilot/build/px4_sitl_default) for --autopilot px4; "
                         f"default ${PX4_BUILD_ENV}")
-    g.add_argument("--instance", type=int, default=0, help="SITL instance: ports 4560+N, 14540+N (default 0)")
 
 
 def add_param_argument(g: argparse._ActionsContainer) -> None:
