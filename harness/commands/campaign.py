@@ -16,7 +16,7 @@ from rich.table import Table
 
 from harness.autopilot.params import check_override_names
 from harness.campaign import ENGINES, FlightSpec, Planned, Row, matrix, parse_values, plot_campaign, run_campaign
-from harness.campaign.campaign import DEFAULT_WALL_TIMEOUT_S, row_path
+from harness.campaign.campaign import DEFAULT_WALL_TIMEOUT_S, done_row, row_path
 from harness.campaign.report import write_json
 from harness.commands.fly import DEFAULT_OUT
 from harness.commands.plan import add_planning_arguments, plan_from_args
@@ -125,17 +125,21 @@ def fly_campaign(args: argparse.Namespace, specs: list[FlightSpec], plans: dict[
     """Run the campaign with a progress bar over flights; the rows and how it ran (engine, flights/minute)."""
     options = engine_from_args(args)
     t0 = time.time()
+    interrupted = False
     previous = signal.signal(signal.SIGTERM, _interrupt)  # a CI cancel stops the flights as Ctrl-C does
     try:
         with progress_bar(err, f"campaign: {len(specs)} flights ({options['engine']})", "flights") as update:
             rows = run_campaign(specs, out_dir=out, plans=plans, resume=resume, progress=update, **options)
+    except KeyboardInterrupt:  # the finished flights' rows are kept: report them, then stop
+        interrupted = True
+        rows = [r for s in specs if (r := done_row(out, s, plans[s.scenario])) is not None]
     finally:
         signal.signal(signal.SIGTERM, previous)
     wall = time.time() - t0
     flown = sum(1 for r in rows if row_path(out, r.spec).stat().st_mtime >= t0)
     run = {"engine": options["engine"], "address": options["address"], "workers": options["workers"],
            "flown": flown, "resumed": len(rows) - flown, "wall_time_s": round(wall, 1),
-           "flights_per_minute": round(60.0 * flown / wall, 2) if flown else None}
+           "flights_per_minute": round(60.0 * flown / wall, 2) if flown else None, "interrupted": interrupted}
     return rows, run
 
 
@@ -156,6 +160,8 @@ def run(args: argparse.Namespace) -> int:
     print_campaign(console, rows, run_info)
     console.print(f"campaign: {args.out / 'campaign.csv'}, {args.out / 'campaign.json'}, "
                   f"plots {', '.join(p.name for p in plots)}; flight logs in {args.out / 'flights'}")
+    if run_info["interrupted"]:
+        raise KeyboardInterrupt
     return 0
 
 

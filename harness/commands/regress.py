@@ -57,7 +57,9 @@ def run(args: argparse.Namespace) -> int:
     old = load_baselines(baselines_path)
     args.autopilot = m.specs[0].autopilot
     plans = {name: plan_once(name) for name in dict.fromkeys(s.scenario for s in m.specs)}
-    rows, _ = fly_campaign(args, m.specs, plans, args.out, err, resume=False)
+    rows, run_info = fly_campaign(args, m.specs, plans, args.out, err, resume=False)
+    if run_info["interrupted"]:
+        raise KeyboardInterrupt
     if args.update:
         flights, changes = update_baselines(m, rows, old)
         save_baselines(baselines_path, m, flights)
