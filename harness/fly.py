@@ -12,7 +12,7 @@ station connects, uploads, arms and starts the mission, and then every `GCS_TICK
 reads the vehicle's progress (after a round trip, so it has all the vehicle sent up to then); events are
 stamped with those times and the flight ends at one of them. Real PX4 runs on a clock of its own while it
 boots and answers nothing while the simulator holds, so with it the simulator runs freely and the ground
-station looks every 0.1 s of wall time (not bit-reproducible; docs/BENCHMARKS.md gives its spread).
+station looks every 0.1 s of wall time: its flights are close, not identical, run to run.
 """
 
 from __future__ import annotations
@@ -234,10 +234,15 @@ class Flight:
 
     async def _advance(self, sitl: Sitl, t_s: float) -> None:
         """Let the simulator run to sim time `t_s` and hold there."""
-        if not await asyncio.to_thread(sitl.simulator.advance_to, t_s, HOLD_STALL_S):
-            problem = sitl.simulator.error or (f"its clock stood still at {sitl.simulator.sim_time_s:.2f} s for "
-                                               f"{HOLD_STALL_S:g} s of wall time on the way to {t_s:g} s")
-            raise RuntimeError(f"the simulator stopped: {problem}")
+        if await asyncio.to_thread(sitl.simulator.advance_to, t_s, HOLD_STALL_S):
+            return
+        for _ in range(20):  # the link closes a moment before a killed autopilot's exit status is known
+            if not sitl.autopilot_alive():
+                raise RuntimeError(f"the autopilot process died at t = {self._sim_time():.1f} s of sim time")
+            await asyncio.sleep(0.1)
+        problem = sitl.simulator.error or (f"its clock stood still at {sitl.simulator.sim_time_s:.2f} s for "
+                                           f"{HOLD_STALL_S:g} s of wall time on the way to {t_s:g} s")
+        raise RuntimeError(f"the simulator stopped: {problem}")
 
     async def _configure_fence(self, system, writer: FlightLogWriter) -> None:
         """The uploaded polygon is this flight's fence: PX4's own cylinder (GF_MAX_HOR_DIST about home,
