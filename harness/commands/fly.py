@@ -13,9 +13,11 @@ from harness.commands.plan import add_planning_arguments, add_scenario_argument,
 from harness.commands.score import print_score
 from harness.commands.sitl import (
     add_autopilot_arguments,
+    add_param_argument,
     add_speed_factor_argument,
     add_wind_arguments,
     autopilot_from_args,
+    param_overrides_from_args,
     wind_from_args,
 )
 from harness.fly import Flight, FlightResult, FlightStatus, check_wind, output_folder
@@ -35,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_flight_arguments(p)
     add_speed_factor_argument(p, None, "max: as fast as the loop goes; with the embedded autopilot the flight "
                                        "is the same at any factor")
-    add_autopilot_arguments(p)
+    add_param_argument(add_autopilot_arguments(p))
     p.set_defaults(run=run)
 
 
@@ -50,7 +52,8 @@ def add_flight_arguments(p: argparse.ArgumentParser) -> None:
 
 def prepare(args: argparse.Namespace, console: Console, err: Console
             ) -> tuple[Scenario, CoveragePlan, Mission, Fence, WindSettings]:
-    """Plan, print the plan, check the wind against the Maja, build mission and fence."""
+    """Plan, print the plan, check the wind against the Maja (with the --param overrides), build mission and
+    fence."""
     from harness.autopilot.params import parse_param_file
 
     output_folder(args.out)
@@ -58,6 +61,7 @@ def prepare(args: argparse.Namespace, console: Console, err: Console
     scenario, plan = plan_from_args(args, err)
     print_plan(console, scenario, plan)
     params = {name: value for name, (value, _) in parse_param_file(MAJA_PARAMS).items()}
+    params.update(param_overrides_from_args(args))
     for warning in check_wind(wind, plan, params):
         err.print(f"[yellow]warning:[/] {warning}")
     mission, fence = mission_for_scenario(scenario, plan)
@@ -83,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     autopilot = autopilot_from_args(args)
     scenario, plan, mission, fence, wind = prepare(args, console, err)
     flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, speed_factor=args.speed_factor,
-                    **autopilot)
+                    param_overrides=param_overrides_from_args(args), **autopilot)
     result = fly_with_progress(err, flight, f"flying {scenario.name}")
     if result.score is not None:
         print_score(console, scenario.name, result.score)
