@@ -28,7 +28,7 @@ from harness.score import Score, score_track
 from harness.score.match import ProgressMatcher
 from harness.sim.server import FenceSpec, TruthSample
 from harness.sim.wind import WindSettings
-from harness.sitl import Sitl, SitlOptions
+from harness.sitl import MAJA_PARAMS, Sitl, SitlOptions
 from planner.errors import InputError
 from planner.geometry import enu_rad_to_compass_deg
 from planner.plan import CoveragePlan
@@ -99,7 +99,10 @@ class Flight:
     def __init__(self, scenario: Scenario, plan: CoveragePlan, mission: Mission, fence: Fence, wind: WindSettings,
                  seed: int, out_dir: Path, instance: int = 0, autopilot: str = "embedded",
                  px4_build: Path | None = None, sim_timeout_s: float | None = None,
-                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None):
+                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None,
+                 params: Path = MAJA_PARAMS):
+        self.params = params
+        """The PX4 parameter file both autopilots are configured from."""
         self.scenario, self.plan, self.mission, self.fence = scenario, plan, mission, fence
         self.wind, self.seed, self.instance, self.autopilot, self.px4_build = wind, seed, instance, autopilot, px4_build
         self.out_dir = out_dir
@@ -126,7 +129,7 @@ class Flight:
             heading_deg=enu_rad_to_compass_deg(home.heading),
             wind=self.wind, seed=self.seed,
             fence=FenceSpec(self.fence.vertices_deg(origin), self.fence.max_altitude_m), autopilot=self.autopilot,
-            px4_build=self.px4_build, console_log=stem.with_suffix(".autopilot.log"),
+            px4_build=self.px4_build, params=self.params, console_log=stem.with_suffix(".autopilot.log"),
             ulog_path=stem.with_suffix(".ulg") if self.autopilot == "px4" else None,
         )
         wall0 = time.monotonic()

@@ -331,3 +331,16 @@ class MissionServer:
             return
         up.retries += 1
         self._request(up)
+
+
+def check_upload(items: list[Item], mission_type: int) -> tuple[int, int | None]:
+    """What the vehicle answers to an upload of `items`: MAV_MISSION_ACCEPTED, or the MAV_MISSION_RESULT error
+    and the sequence number of the item it names (None for whole-plan errors): the checks `MissionServer`
+    applies during a transfer (size, each item, the plan), without a transfer."""
+    if len(items) > MAX_ITEMS[mission_type]:
+        return mavlink.MAV_MISSION_NO_SPACE, None
+    for item in items:
+        result = validate_item(item, mission_type)
+        if result != mavlink.MAV_MISSION_ACCEPTED:
+            return result, item.seq
+    return validate_plan(items, mission_type), None

@@ -9,11 +9,12 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-from harness.commands.plan import add_planning_arguments, add_scenario_argument, plan_from_args, print_plan
+from harness.commands.plan import add_planning_arguments, plan_from_args, print_plan
 from harness.commands.score import print_score
 from harness.commands.sitl import add_autopilot_arguments, add_wind_arguments, autopilot_from_args, wind_from_args
 from harness.fly import Flight, FlightResult, FlightStatus, check_wind
 from harness.mission import Fence, Mission, mission_for_scenario
+from harness.mission.source import FlyableMission, load_plan_json, load_qgc_mission, mission_kind
 from harness.sim.wind import WindSettings
 from harness.sitl import MAJA_PARAMS
 from planner.errors import InputError
@@ -32,27 +33,54 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def add_flight_arguments(p: argparse.ArgumentParser) -> None:
-    """Scenario, wind, output folder and planning: what every command that flies a plan takes."""
-    add_scenario_argument(p)
+    """Mission, wind, output folder and planning: what every command that flies a plan takes."""
+    add_mission_argument(p)
     add_wind_arguments(p)
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
                    help="where the .mcap, .score.json and .png go (default flightlogs/)")
     add_planning_arguments(p)
 
 
+def mission_from_args(args: argparse.Namespace, console: Console, err: Console, params: dict[str, float],
+                      refuse_outside: bool = True) -> FlyableMission:
+    """MISSION as one of its three kinds (harness/mission/source.py); a scenario is planned (and the plan
+    printed) here. `refuse_outside` False lets a fence that cuts the path through (preflight reports it)."""
+    kind = mission_kind(args.scenario)
+    if kind == ".plan":
+        m = load_qgc_mission(args.scenario, params)
+    elif kind == "plan.json":
+        m = load_plan_json(args.scenario, refuse_outside=refuse_outside)
+    else:
+        scenario, plan = plan_from_args(args, err)
+        mission, fence = mission_for_scenario(scenario, plan, refuse_outside=refuse_outside)
+        m = FlyableMission(kind, scenario, plan, mission, fence)
+    print_plan(console, m.scenario, m.plan)
+    return m
+
+
+def add_mission_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", metavar="MISSION",
+                   help="a scenario (name in missions/, e.g. scenario3, or a scenario JSON; planned here), a "
+                        "plan.json from `harness plan`, or a QGroundControl .plan (its survey polygons are the "
+                        "regions scored)")
+
+
 def prepare(args: argparse.Namespace, console: Console, err: Console
             ) -> tuple[Scenario, CoveragePlan, Mission, Fence, WindSettings]:
-    """Plan, print the plan, check the wind against the Maja, build mission and fence."""
+    """Plan (or read) the mission, print the plan, check the wind against the Maja, build mission and fence."""
+    wind = wind_from_args(args)
+    params = maja_params()
+    m = mission_from_args(args, console, err, params)
+    for warning in check_wind(wind, m.plan, params):
+        err.print(f"[yellow]warning:[/] {warning}")
+    return m.scenario, m.plan, m.mission, m.fence, wind
+
+
+def maja_params(path: Path = MAJA_PARAMS) -> dict[str, float]:
+    """A PX4 parameter file's values by name."""
     from harness.autopilot.params import parse_param_file
 
-    wind = wind_from_args(args)
-    scenario, plan = plan_from_args(args, err)
-    print_plan(console, scenario, plan)
-    params = {name: value for name, (value, _) in parse_param_file(MAJA_PARAMS).items()}
-    for warning in check_wind(wind, plan, params):
-        err.print(f"[yellow]warning:[/] {warning}")
-    mission, fence = mission_for_scenario(scenario, plan)
-    return scenario, plan, mission, fence, wind
+    return {name: value for name, (value, _) in parse_param_file(path).items()}
 
 
 def fly_with_progress(err: Console, flight: Flight, description: str) -> FlightResult:

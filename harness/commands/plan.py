@@ -116,8 +116,11 @@ def print_plan(console: Console, scenario: Scenario, plan: CoveragePlan) -> None
     table.add_row("flight time", f"{plan.flight_time_s / 60:.1f} min at {plan.cruise_speed_m_s:g} m/s")
     table.add_row("turn radius / footprint", f"{plan.turn_radius_m:g} m / {plan.footprint_m:.1f} m")
     s = plan.search
-    table.add_row("search", f"{s['method']}, {s['step_deg']:g}° grid, {s['solved']} of {s['combinations']} "
-                            f"combinations solved, {s['elapsed_s']:.1f} s")
+    if "step_deg" in s:
+        table.add_row("search", f"{s['method']}, {s['step_deg']:g}° grid, {s['solved']} of {s['combinations']} "
+                                f"combinations solved, {s['elapsed_s']:.1f} s")
+    elif "method" in s:
+        table.add_row("made by", s["method"])
     if "proven_optimal" in s:
         table.add_row("optimality", "proven" if s["proven_optimal"] else f"not proven, gap {s['gap']:.2%}")
     key = "length_no_reentry_m" if plan.no_reentry else "length_m"

@@ -361,14 +361,17 @@ def fence_items(fence: Fence, origin: GeodeticOrigin) -> tuple[MissionItem, ...]
     ])
 
 
-def mission_for_scenario(scenario: Scenario, plan: CoveragePlan,
-                         options: MissionOptions | None = None) -> tuple[Mission, Fence]:
+def mission_for_scenario(scenario: Scenario, plan: CoveragePlan, options: MissionOptions | None = None,
+                         refuse_outside: bool = True) -> tuple[Mission, Fence]:
     """Home, fence (the scenario's, else the default around everything planned) and mission of a plan;
-    refuses (InputError naming the point) a fence that does not contain the path and every waypoint."""
+    refuses (InputError naming the point) a fence that does not contain the path and every waypoint, unless
+    `refuse_outside` is False (preflight, which reports that as a no-go item instead)."""
     home = home_from_scenario(scenario)
     bare = build_mission(plan, home, None, options)
     waypoints = bare.positions_enu(plan.origin)
     fence = scenario_fence(scenario) or default_fence(plan, np.vstack([waypoints[:, :2], [[home.x, home.y]]]))
+    if not refuse_outside:
+        return build_mission(plan, home, fence, options), fence
     path = plan.points(1.0)
     require_inside(fence, np.column_stack([path[:, :2], np.full(len(path), plan.altitude_agl_m)]), plan.origin,
                    "planned path")

@@ -175,10 +175,18 @@ def test_qgc_plan_round_trip_gives_the_same_items(plan, mission, tmp_path):
     assert back == mission
 
 
-def test_qgc_plan_with_complex_items_is_refused(mission):
+def test_qgc_plan_with_complex_items_other_than_surveys_is_refused(mission):
     d = to_qgc_plan(mission)
-    d["mission"]["items"][3] = {"type": "ComplexItem", "complexItemType": "survey"}
-    with pytest.raises(InputError, match="only SimpleItem"):
+    d["mission"]["items"][3] = {"type": "ComplexItem", "complexItemType": "CorridorScan"}
+    with pytest.raises(InputError, match="only SimpleItem and survey"):
+        from_qgc_plan(d)
+
+
+def test_qgc_survey_without_its_generated_items_is_refused(mission):
+    d = to_qgc_plan(mission)
+    d["mission"]["items"][3] = {"type": "ComplexItem", "complexItemType": "survey", "polygon": [[0, 0]] * 3,
+                                "TransectStyleComplexItem": {"VisualTransectPoints": [[0, 0], [0, 1]]}}
+    with pytest.raises(InputError, match="no generated 'Items'"):
         from_qgc_plan(d)
 
 

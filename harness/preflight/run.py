@@ -1,0 +1,87 @@
+"""One preflight: the static checks, then (unless they already say no-go) the SITL flights, then the verdict."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from harness.autopilot.params import parse_param_file
+from harness.fly import FlightStatus
+from harness.mission.source import FlyableMission
+from harness.preflight.checks import (
+    NO_GO,
+    Check,
+    Conditions,
+    aircraft_checks,
+    energy_checks,
+    mission_checks,
+    parameter_checks,
+)
+from harness.preflight.flights import PreflightFlight, flight_checks, fly_winds, preflight_winds
+from harness.preflight.limits import Limits
+
+
+@dataclass(frozen=True)
+class PreflightRequest:
+    mission: FlyableMission
+    params_path: Path
+    conditions: Conditions
+    limits: Limits
+    directions: int
+    autopilot: dict
+    """SitlOptions fields: autopilot, px4_build, instance."""
+    out_dir: Path
+    seed: int = 1
+    turbulence: str = "none"
+    fly_anyway: bool = False
+    """Fly even when the static checks already say no-go."""
+
+
+@dataclass
+class PreflightReport:
+    request: PreflightRequest
+    checks: list[Check]
+    flights: list[PreflightFlight] = field(default_factory=list)
+    flights_note: str = ""
+    wall_time_s: float = 0.0
+
+    @property
+    def failures(self) -> list[Check]:
+        return [c for c in self.checks if c.verdict == NO_GO]
+
+    @property
+    def go(self) -> bool:
+        return not self.failures
+
+
+def static_checks(req: PreflightRequest, params: dict[str, float]) -> list[Check]:
+    m, c, lim = req.mission, req.conditions, req.limits
+    return (aircraft_checks(m, params, c, lim) + parameter_checks(m, params, c, lim, req.params_path.name)
+            + mission_checks(m, params, c, lim) + energy_checks(m, params, c, lim))
+
+
+def run_preflight(req: PreflightRequest, on_flight: Callable[[int, int, str], None] | None = None,
+                  status: Callable[[FlightStatus], None] | None = None) -> PreflightReport:
+    """`on_flight(k, n, label)` before each flight and `status` during it drive a progress display."""
+    t0 = time.monotonic()
+    params = {name: value for name, (value, _) in parse_param_file(req.params_path).items()}
+    report = PreflightReport(req, static_checks(req, params))
+    c = req.conditions
+    if report.failures and not req.fly_anyway:
+        report.flights_note = ("not flown: the static checks already say no-go (fix them, or --fly-anyway to fly "
+                               "regardless)")
+    else:
+        duration = 1.5 * req.mission.plan.flight_time_s + 600.0
+        winds = preflight_winds(c.wind_m_s, c.wind_from_deg, c.gust_m_s, req.directions, req.limits, duration,
+                                req.turbulence, req.seed)
+        if len(winds) < req.directions:
+            report.flights_note = "calm air without gusts: one flight (the wind direction has no meaning)"
+        report.flights = fly_winds(req.mission, winds, out_dir=req.out_dir / "flights", params_path=req.params_path,
+                                   autopilot=req.autopilot, seed=req.seed, status=status,
+                                   on_flight=(lambda k, w: on_flight(k, len(winds), f"wind from {w.from_deg:03.0f}°"))
+                                   if on_flight else None)
+        report.checks += flight_checks(report.flights, c.battery_wh, c.reserve, req.limits)
+    report.wall_time_s = time.monotonic() - t0
+    return report
