@@ -142,7 +142,7 @@ def _u_turn_radius(segments: list[PlannedSegment]) -> float | None:
         if abs(abs(wrap_pi(b.heading - a.heading)) - math.pi) < ANTIPARALLEL_RAD:
             normal = np.array([-math.sin(a.heading), math.cos(a.heading)])
             radii.append(abs(float((b.entry - a.exit) @ normal)) / 2.0)
-    return min(radii) if radii else None
+    return round(min(radii), 1) if radii else None  # 1e-7° coordinates carry centimetres of noise
 
 
 def _spacing(segments: list[PlannedSegment]) -> float | None:

@@ -29,7 +29,7 @@ from tests.autopilot.sitl import GCS_BASE_PORT, REPO, free_instance, start_autop
 
 CHECKOUT = os.environ.get("HARNESS_SIM_CHECKOUT") or str(REPO)
 HOME = (50.432, 13.807, 300.0)  # the simulator's default home (thesis airfield)
-BOX_ENU = [(400.0, 300.0), (800.0, 300.0), (800.0, -200.0), (400.0, -200.0)]  # inside GF_MAX_HOR_DIST 1000 m
+BOX_ENU = [(400.0, 300.0), (800.0, 300.0), (800.0, -200.0), (400.0, -200.0)]  # inside GF_MAX_HOR_DIST (maja.params)
 ALT_M = 100.0
 PX4_BUILD = os.environ.get("HARNESS_PX4_BUILD")
 EXCHANGE_HZ = int(os.environ.get("HARNESS_SIM_EXCHANGE_HZ", "250" if PX4_BUILD else "50"))
