@@ -16,7 +16,6 @@ from harness.mission.source import load_qgc_mission
 from harness.preflight import load_limits
 from harness.preflight.checks import needed_bank_deg
 from harness.sitl import MAJA_PARAMS
-from tests.autopilot.sitl import free_instance
 
 REPO = Path(__file__).resolve().parents[1]
 SURVEY_PLAN = REPO / "tests" / "data" / "preflight" / "qgc_survey.plan"
@@ -25,7 +24,7 @@ FAST_PLANNING = ["--heading-step", "15"]
 
 def preflight(capsys, *args) -> tuple[int, list[str], dict]:
     """Run the CLI; exit code, stdout lines and preflight.json (if written)."""
-    code = main(["preflight", *map(str, args), "--instance", str(free_instance())])
+    code = main(["preflight", *map(str, args)])
     lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.strip()]
     out = Path(args[args.index("--out") + 1])
     report = json.loads((out / "preflight.json").read_text()) if (out / "preflight.json").exists() else {}
@@ -64,7 +63,7 @@ def test_card_scenario1_in_calm_air_is_go_with_a_self_contained_report(tmp_path,
     assert len(report["flights"]) == 1 and report["flights"][0]["completed"]
     score = report["flights"][0]["score"]
     assert score["fence_breaches"] == 0 and score["xte_segments_p95_m"] <= 5.0
-    assert score["coverage_ratio"]["regions"]["field"] >= 0.99
+    assert score["coverage_ratio.regions.field"] >= 0.99
     energy = float(re.match(r"[\d.]+", checks["energy in still air"]["value"]).group())
     assert energy == pytest.approx(score["energy_wh"], rel=0.15), "static estimate vs the flown energy"
     html = (out / "preflight.html").read_text()
@@ -83,7 +82,8 @@ def test_card_scenario3_in_5_mps_wind_is_go_from_every_direction_flown(tmp_path,
     for f in report["flights"]:
         s = f["score"]
         assert f["completed"] and s["fence_breaches"] == 0 and s["xte_segments_p95_m"] <= 5.0
-        assert min(s["coverage_ratio"]["regions"].values()) >= 0.99
+        regions = [v for k, v in s.items() if k.startswith("coverage_ratio.regions.")]
+        assert len(regions) == 3 and min(regions) >= 0.99
 
 
 def test_card_mission_longer_than_the_battery_allows_is_no_go(plan1, tmp_path, capsys):
@@ -171,7 +171,7 @@ def test_card_qgc_survey_plan_is_preflighted_end_to_end(tmp_path, capsys):
     checks = {c["name"]: c for c in report["checks"]}
     assert checks["turn radius"]["value"] == "75 m" and checks["turn radius"]["verdict"] == "go"
     (flight,) = report["flights"]
-    assert flight["completed"] and flight["score"]["coverage_ratio"]["regions"]["survey 1"] >= 0.99
+    assert flight["completed"] and flight["score"]["coverage_ratio.regions.survey 1"] >= 0.99
 
 
 def test_thresholds_file_with_a_missing_key_is_bad_input(plan1, tmp_path, capsys):

@@ -1,5 +1,18 @@
 """One module per `harness` sub-command; each has `register(subparsers)` that sets `run`."""
 
-from harness.commands import aircraft, bench, compare, experiment, export, fly, plan, preflight, score, sitl
+from harness.commands import (
+    aircraft,
+    bench,
+    campaign,
+    compare,
+    experiment,
+    export,
+    fly,
+    plan,
+    preflight,
+    regress,
+    score,
+    sitl,
+)
 
-COMMANDS = [fly, preflight, compare, plan, export, score, sitl, aircraft, bench, experiment]
+COMMANDS = [fly, preflight, campaign, regress, compare, plan, export, score, sitl, aircraft, bench, experiment]

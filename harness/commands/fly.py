@@ -11,7 +11,14 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from harness.commands.plan import add_planning_arguments, plan_from_args, print_plan
 from harness.commands.score import print_score
-from harness.commands.sitl import add_autopilot_arguments, add_wind_arguments, autopilot_from_args, wind_from_args
+from harness.commands.sitl import (
+    add_autopilot_arguments,
+    add_param_argument,
+    add_wind_arguments,
+    autopilot_from_args,
+    param_overrides_from_args,
+    wind_from_args,
+)
 from harness.fly import Flight, FlightResult, FlightStatus, check_wind
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.mission.source import FlyableMission, load_plan_json, load_qgc_mission, mission_kind
@@ -28,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fly", help="plan a scenario and fly it in SITL with wind and a geofence; log and score",
                        description=__doc__)
     add_flight_arguments(p)
-    add_autopilot_arguments(p)
+    add_param_argument(add_autopilot_arguments(p))
     p.set_defaults(run=run)
 
 
@@ -67,9 +74,11 @@ def add_mission_argument(p: argparse.ArgumentParser) -> None:
 
 def prepare(args: argparse.Namespace, console: Console, err: Console
             ) -> tuple[Scenario, CoveragePlan, Mission, Fence, WindSettings]:
-    """Plan (or read) the mission, print the plan, check the wind against the Maja, build mission and fence."""
+    """Plan (or read) the mission, print the plan, check the wind against the Maja (with the --param overrides),
+    build mission and fence."""
     wind = wind_from_args(args)
     params = maja_params()
+    params.update(param_overrides_from_args(args))
     m = mission_from_args(args, console, err, params)
     for warning in check_wind(wind, m.plan, params):
         err.print(f"[yellow]warning:[/] {warning}")
@@ -101,7 +110,8 @@ def run(args: argparse.Namespace) -> int:
     console, err = Console(), Console(stderr=True)
     autopilot = autopilot_from_args(args)
     scenario, plan, mission, fence, wind = prepare(args, console, err)
-    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, **autopilot)
+    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out,
+                    param_overrides=param_overrides_from_args(args), **autopilot)
     result = fly_with_progress(err, flight, f"flying {scenario.name}")
     if result.score is not None:
         print_score(console, scenario.name, result.score)

@@ -14,16 +14,15 @@ import math
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from harness.commands.fly import DEFAULT_OUT, add_mission_argument, maja_params, mission_from_args
 from harness.commands.plan import add_planning_arguments
 from harness.commands.sitl import add_autopilot_arguments, autopilot_from_args
-from harness.fly import FlightStatus
 from harness.mission.source import mission_kind
 from harness.preflight import DEFAULT_LIMITS, Conditions, PreflightRequest, load_limits, run_preflight, write_report
 from harness.preflight.checks import CAUTION, NO_GO
 from harness.preflight.report import ordered, verdict_line
+from harness.progress import progress_bar
 from harness.sim.wind import TURBULENCE_LEVELS
 from harness.sitl import MAJA_PARAMS
 from planner.errors import InputError
@@ -78,6 +77,8 @@ def run(args: argparse.Namespace) -> int:
     if directions < 1:
         raise InputError(f"--directions must be ≥ 1, got {directions}")
     autopilot = autopilot_from_args(args)
+    if args.workers < 1:
+        raise InputError(f"--workers must be ≥ 1, got {args.workers}")
     params = maja_params(args.params)
     mission = mission_from_args(args, console, err, params, refuse_outside=False)
     conditions = Conditions(args.wind, args.wind_dir % 360.0, args.gust,
@@ -86,20 +87,10 @@ def run(args: argparse.Namespace) -> int:
                             args.max_agl if args.max_agl is not None else limits.limits.legal_ceiling_agl_m)
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
     out = args.out or DEFAULT_OUT / f"preflight-{mission.scenario.name}-{stamp}"
-    request = PreflightRequest(mission, args.params, conditions, limits, directions, autopilot, out, args.seed,
-                               args.turbulence, args.fly_anyway)
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[info]}"),
-               TimeElapsedColumn())
-    with Progress(*columns, console=err, transient=True) as bar:
-        task = bar.add_task("preflight flights", total=None, info="static checks")
-
-        def on_flight(k: int, n: int, label: str) -> None:
-            bar.update(task, completed=k, total=n, description=f"flight {k + 1}/{n}: {label}")
-
-        def status(s: FlightStatus) -> None:
-            bar.update(task, info=f"sim {s.sim_time_s:5.0f} s, item {s.item}/{s.items}")
-
-        report = run_preflight(request, on_flight, status)
+    request = PreflightRequest(mission, args.params, conditions, limits, directions, autopilot["autopilot"],
+                               autopilot["px4_build"], out, args.workers, args.seed, args.turbulence, args.fly_anyway)
+    with progress_bar(err, "preflight: SITL flights in the forecast wind", "flights") as update:
+        report = run_preflight(request, update)
     mission_file = Path(args.scenario) if mission_kind(args.scenario) == ".plan" else None
     paths = write_report(report, out, mission_file)
     console.print(verdict_line(report), style="bold green" if report.go else "bold red", highlight=False,

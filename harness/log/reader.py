@@ -8,6 +8,7 @@ is marked `truncated`.
 from __future__ import annotations
 
 import json
+import math
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -113,9 +114,13 @@ class FlightLog:
         if not m:
             return None
         d = m[-1]
-        return Mission(tuple(MissionItem(**it) for it in d["items"]), tuple(d["home_deg"]), d["cruise_speed_m_s"],
-                       tuple(MissionItem(**it) for it in d["fence_items"]),
-                       tuple(MissionItem(**it) for it in d["rally_items"]), d["fence_max_altitude_m"],
+
+        def item(it: dict[str, Any]) -> MissionItem:
+            return MissionItem(**{k: math.nan if v is None else v for k, v in it.items()})
+
+        return Mission(tuple(item(it) for it in d["items"]), tuple(d["home_deg"]), d["cruise_speed_m_s"],
+                       tuple(item(it) for it in d["fence_items"]),
+                       tuple(item(it) for it in d["rally_items"]), d["fence_max_altitude_m"],
                        tuple(d["roles"]), tuple(d["segment"]))
 
     @property

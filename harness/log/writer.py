@@ -27,6 +27,7 @@ from harness.log import schemas
 from harness.mission.build import Mission
 from harness.mission.fence import Fence
 from harness.mission.geojson import to_geojson
+from harness.mission.items import MissionItem
 from planner.plan import CoveragePlan
 
 if TYPE_CHECKING:
@@ -99,11 +100,17 @@ def quat_frd_ned_to_flu_enu(q_wxyz) -> tuple[float, float, float, float]:
     return tuple(float(v) for v in r.as_quat())
 
 
+def item_to_dict(item: MissionItem) -> dict[str, Any]:
+    """A mission item as JSON: NaN params (PX4's "unchanged", e.g. a takeoff's yaw in a QGC .plan) as null, as
+    QGC writes them."""
+    return {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in asdict(item).items()}
+
+
 def mission_to_dict(mission: Mission) -> dict[str, Any]:
     return {
-        "items": [asdict(it) for it in mission.items],
-        "fence_items": [asdict(it) for it in mission.fence_items],
-        "rally_items": [asdict(it) for it in mission.rally_items],
+        "items": [item_to_dict(it) for it in mission.items],
+        "fence_items": [item_to_dict(it) for it in mission.fence_items],
+        "rally_items": [item_to_dict(it) for it in mission.rally_items],
         "roles": list(mission.roles), "segment": list(mission.segment),
         "home_deg": list(mission.home_deg), "cruise_speed_m_s": mission.cruise_speed_m_s,
         "fence_max_altitude_m": mission.fence_max_altitude_m,

@@ -1,102 +1,133 @@
-"""The SITL flights of a preflight: the mission in the forecast wind from directions all around it.
-
-`fly_winds` is the one place that flies them: in turn, through `harness.fly.Flight`, until the campaign
-engine (harness/campaign/) exists to run them side by side.
-"""
+"""The SITL flights of a preflight: the mission in the forecast wind from directions all around it, flown by the
+campaign engine (harness/campaign: each flight on its own SITL instance, `workers` at a time)."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
+from typing import Any
 
-import numpy as np
-
-from harness.fly import Flight, FlightResult, FlightStatus
+from harness.campaign import FlightSpec, Planned, Row, run_campaign
+from harness.log import Track, read_log
 from harness.mission.source import FlyableMission
 from harness.preflight.checks import GO, NO_GO, Check
 from harness.preflight.limits import Limits
-from harness.sim.wind import CosineGust, WindSettings
+
+GUST_START_S = 120.0
+"""A forecast gust hits each flight once, at this sim time after half the planned path time (takeoff and climb
+take about 2 min): in the middle of the coverage, not on the runway. The campaign's FlightSpec carries one gust."""
 
 
 @dataclass(frozen=True)
 class PreflightFlight:
-    wind: WindSettings
-    result: FlightResult
+    """One flown direction: the campaign's row (settings, completion, flattened score) and its log."""
+
+    row: Row
+    log_path: Path
+
+    @property
+    def from_deg(self) -> float:
+        return self.row.spec.wind_dir_deg
 
     @property
     def label(self) -> str:
-        return f"from {self.wind.from_deg:03.0f}°"
+        return f"from {self.from_deg:03.0f}°"
+
+    @property
+    def completed(self) -> bool:
+        return self.row.completed
+
+    @property
+    def scored(self) -> bool:
+        return bool(self.row.metrics)
+
+    def metric(self, name: str) -> float:
+        value = self.row.metrics.get(name)
+        return math.nan if value is None else float(value)
+
+    @property
+    def coverage(self) -> dict[str, float]:
+        prefix = "coverage_ratio.regions."
+        return {k[len(prefix):]: float(v) for k, v in self.row.metrics.items() if k.startswith(prefix)}
+
+    @cached_property
+    def track(self) -> Track | None:
+        """The flown truth, read back from the flight's MCAP (for the map)."""
+        try:
+            return read_log(self.log_path).truth
+        except Exception:  # a flight that crashed may have left no readable log; the map just omits it
+            return None
+
+    def summary(self) -> dict[str, Any]:
+        return {"wind_from_deg": self.from_deg, "wind_m_s": self.row.spec.wind_m_s, "gust": self.row.spec.gust,
+                "completed": self.completed, "reason": self.row.reason, "log": str(self.log_path),
+                "score": self.row.metrics or None}
 
 
-def preflight_winds(speed_m_s: float, from_deg: float, gust_m_s: float, directions: int, lim: Limits,
-                    sim_duration_s: float, turbulence: str = "none", seed: int = 1) -> list[WindSettings]:
-    """The forecast wind turned to `directions` bearings evenly around the forecast one (which comes first),
-    each with a 1-cosine gust of `gust_m_s` from the same bearing every `gust_every_s`. In calm air without
-    gusts the bearing means nothing: one flight."""
+def preflight_specs(m: FlyableMission, speed_m_s: float, from_deg: float, gust_m_s: float, directions: int,
+                    lim: Limits, autopilot: str = "embedded", turbulence: str = "none", seed: int = 1,
+                    params: dict[str, float] | None = None) -> list[FlightSpec]:
+    """The forecast wind turned to `directions` bearings evenly around the forecast one (which comes first), each
+    with the forecast gust from the same bearing once in mid-coverage. In calm air without gusts or turbulence
+    the bearing means nothing: one flight."""
     if speed_m_s == 0.0 and gust_m_s == 0.0 and turbulence == "none":
         directions = 1
-    winds = []
-    for k in range(directions):
-        bearing = (from_deg + 360.0 * k / directions) % 360.0
-        gusts = ()
-        if gust_m_s > 0:
-            third = lim.flights.gust_duration_s / 3.0
-            starts = np.arange(lim.flights.gust_every_s, sim_duration_s, lim.flights.gust_every_s)
-            gusts = tuple(CosineGust(float(t), gust_m_s, bearing, third, third, third) for t in starts)
-        winds.append(WindSettings(speed_m_s, bearing, gusts=gusts, turbulence=turbulence, seed=seed))
-    return winds
+    gust = "none"
+    if gust_m_s > 0:
+        start = GUST_START_S + 0.5 * m.plan.flight_time_s
+        gust = f"{gust_m_s:g}@{start:.0f}+{lim.flights.gust_duration_s:g}"
+    overrides = tuple((params or {}).items())
+    return [FlightSpec(m.scenario.name, speed_m_s, (from_deg + 360.0 * k / directions) % 360.0, turbulence, gust,
+                       seed, autopilot, overrides) for k in range(directions)]
 
 
-def fly_winds(m: FlyableMission, winds: list[WindSettings], *, out_dir: Path, params_path: Path, autopilot: dict,
-              seed: int, on_flight: Callable[[int, WindSettings], None] | None = None,
-              status: Callable[[FlightStatus], None] | None = None) -> list[PreflightFlight]:
-    """One SITL flight per wind, in turn (each logged and scored in `out_dir`)."""
-    flown = []
-    for k, wind in enumerate(winds):
-        if on_flight:
-            on_flight(k, wind)
-        label = f"{m.scenario.name}-from{wind.from_deg:03.0f}"
-        flight = Flight(m.scenario, m.plan, m.mission, m.fence, wind, seed, out_dir, label=label, params=params_path,
-                        status=status, **autopilot)
-        flown.append(PreflightFlight(wind, flight.run()))
-    return flown
+def fly_specs(m: FlyableMission, specs: list[FlightSpec], *, out_dir: Path, workers: int,
+              px4_build: Path | None = None, progress: Callable[[int, int], None] | None = None
+              ) -> list[PreflightFlight]:
+    """Every spec flown through `run_campaign` with this mission as its (already planned) scenario."""
+    planned = Planned(m.scenario, m.plan, m.mission, m.fence)
+    rows = run_campaign(specs, out_dir=out_dir, workers=workers, engine="local", plans={m.scenario.name: planned},
+                        resume=False, px4_build=px4_build, progress=progress)
+    return [PreflightFlight(row, out_dir / row.log) for row in rows]
 
 
 def flight_checks(flights: list[PreflightFlight], battery_wh: float, reserve: float, lim: Limits) -> list[Check]:
     """All must hold in every flight; each line shows the worst flight."""
     src = "SITL flights (JSBSim Maja, embedded or PX4 autopilot)"
     rules = lim.flights
-    out = []
-    failed = [f for f in flights if not f.result.completed]
-    out.append(Check("flights", "all flights complete", f"{len(flights) - len(failed)} of {len(flights)}",
-                     "all", GO if not failed else NO_GO, src,
-                     "; ".join(f"{f.label}: {f.result.reason}" for f in failed)))
-    scored = [f for f in flights if f.result.score is not None]
+    failed = [f for f in flights if not f.completed]
+    out = [Check("flights", "all flights complete", f"{len(flights) - len(failed)} of {len(flights)}", "all",
+                 GO if not failed else NO_GO, src, "; ".join(f"{f.label}: {f.row.reason}" for f in failed))]
+    scored = [f for f in flights if f.scored]
     if not scored:
         return out
-    breaches = [(f.result.score.fence_breaches, f) for f in scored]
-    worst_b = max(breaches, key=lambda b: b[0])
-    out.append(Check("flights", "fence breaches", f"{sum(b for b, _ in breaches)} (worst {worst_b[1].label}: "
-                     f"{worst_b[0]})", "0", GO if worst_b[0] == 0 else NO_GO, src))
-    p95 = [(f.result.score.xte_segments_p95_m, f) for f in scored]
-    p95_bad = [(x if math.isfinite(x) else math.inf, f) for x, f in p95]
-    worst_x = max(p95_bad, key=lambda b: b[0])
-    out.append(Check("flights", "cross-track error p95 on segments", f"{worst_x[0]:.2f} m (worst, {worst_x[1].label})",
-                     f"≤ {rules.xte_segments_p95_m:g} m", GO if worst_x[0] <= rules.xte_segments_p95_m else NO_GO,
-                     src, "the Maja does not hold the coverage track" if worst_x[0] > rules.xte_segments_p95_m else ""))
+
+    def worst(name: str) -> tuple[float, PreflightFlight]:
+        """The largest value of a metric over the flights (a missing one counts as the worst)."""
+        values = [(f.metric(name) if math.isfinite(f.metric(name)) else math.inf, f) for f in scored]
+        return max(values, key=lambda b: b[0])
+
+    breaches, fb = worst("fence_breaches")
+    out.append(Check("flights", "fence breaches", f"{breaches:.0f} (worst, {fb.label})", "0",
+                     GO if breaches == 0 else NO_GO, src))
+    p95, fx = worst("xte_segments_p95_m")
+    bad = p95 > rules.xte_segments_p95_m
+    out.append(Check("flights", "cross-track error p95 on segments", f"{p95:.2f} m (worst, {fx.label})",
+                     f"≤ {rules.xte_segments_p95_m:g} m", NO_GO if bad else GO, src,
+                     "the Maja does not hold the coverage track" if bad else ""))
     region_worst: dict[str, tuple[float, PreflightFlight]] = {}
     for f in scored:
-        for name, ratio in f.result.score.coverage_ratio["regions"].items():
+        for name, ratio in f.coverage.items():
             if name not in region_worst or ratio < region_worst[name][0]:
                 region_worst[name] = (ratio, f)
     for name, (ratio, f) in region_worst.items():
         out.append(Check("flights", f"coverage of {name}", f"{ratio:.1%} (worst, {f.label})",
                          f"≥ {rules.coverage_min:.0%}", GO if ratio >= rules.coverage_min else NO_GO, src))
-    left = [(1.0 - f.result.score.energy_wh / battery_wh, f) for f in scored]
-    worst_l = min(left, key=lambda b: b[0])
-    out.append(Check("flights", "battery left at the end of the path",
-                     f"{worst_l[0]:.0%} ({worst_l[1].result.score.energy_wh:.1f} Wh used, {worst_l[1].label})",
-                     f"≥ {reserve:.0%} of {battery_wh:g} Wh", GO if worst_l[0] >= reserve else NO_GO, src))
+    used, fe = worst("energy_wh")
+    left = 1.0 - used / battery_wh
+    out.append(Check("flights", "battery left at the end of the path", f"{left:.0%} ({used:.1f} Wh used, {fe.label})",
+                     f"≥ {reserve:.0%} of {battery_wh:g} Wh", GO if left >= reserve else NO_GO, src))
     return out

@@ -55,7 +55,6 @@ class FlightRules:
     directions: int
     xte_segments_p95_m: float
     coverage_min: float
-    gust_every_s: float
     gust_duration_s: float
 
 

@@ -69,7 +69,7 @@ def _header(report: PreflightReport) -> list[tuple[str, str]]:
         ("battery", f"{c.battery_wh:g} Wh, reserve {c.reserve:.0%}"),
         ("parameters", str(req.params_path)),
         ("thresholds", str(req.limits.path)),
-        ("autopilot", req.autopilot.get("autopilot", "embedded")),
+        ("autopilot", req.autopilot),
         ("flights", f"{len(report.flights)}" + (f" — {report.flights_note}" if report.flights_note else "")),
         ("wall time", f"{report.wall_time_s:.0f} s"),
     ]
@@ -78,13 +78,13 @@ def _header(report: PreflightReport) -> list[tuple[str, str]]:
 def _flight_rows(report: PreflightReport) -> list[list[str]]:
     rows = []
     for f in report.flights:
-        s = f.result.score
-        if s is None:
-            rows.append([f.label, "no", f.result.reason, "", "", "", ""])
+        if not f.scored:
+            rows.append([f.label, f"no: {f.row.reason}", "", "", "", "", ""])
             continue
-        cover = ", ".join(f"{n} {r:.1%}" for n, r in s.coverage_ratio["regions"].items())
-        rows.append([f.label, "yes" if f.result.completed else f"no: {f.result.reason}", str(s.fence_breaches),
-                     f"{s.xte_segments_p95_m:.2f}", cover, f"{s.energy_wh:.1f}", f"{s.path_time_s / 60:.1f}"])
+        cover = ", ".join(f"{n} {r:.1%}" for n, r in f.coverage.items())
+        rows.append([f.label, "yes" if f.completed else f"no: {f.row.reason}", f"{f.metric('fence_breaches'):.0f}",
+                     f"{f.metric('xte_segments_p95_m'):.2f}", cover, f"{f.metric('energy_wh'):.1f}",
+                     f"{f.metric('path_time_s') / 60:.1f}"])
     return rows
 
 
@@ -139,9 +139,7 @@ def _json(report: PreflightReport) -> dict:
         "verdict": "go" if report.go else "no-go",
         "failing": [c.name for c in report.failures],
         "checks": [asdict(c) for c in ordered(report.checks)],
-        "flights": [{"wind_from_deg": f.wind.from_deg, "wind_m_s": f.wind.speed_mps, "completed": f.result.completed,
-                     "reason": f.result.reason, "log": str(f.result.log_path),
-                     "score": f.result.score.to_dict() if f.result.score else None} for f in report.flights],
+        "flights": [f.summary() for f in report.flights],
         "flights_note": report.flights_note,
         "wall_time_s": report.wall_time_s,
     }
@@ -169,7 +167,7 @@ def _map_png(report: PreflightReport) -> bytes:
     ax.plot(wps[:, 0], wps[:, 1], ".", color="#555555", ms=3, label="mission waypoints")
     cmap = plt.get_cmap("hsv")
     for k, f in enumerate(report.flights):
-        t = f.result.track
+        t = f.track
         if t is not None and len(t):
             ax.plot(t.enu_m[:, 0], t.enu_m[:, 1], lw=0.7, color=cmap(k / max(len(report.flights), 1)),
                     label=f"flown, wind {f.label}")
@@ -184,10 +182,10 @@ def _map_png(report: PreflightReport) -> bytes:
 def _flights_png(report: PreflightReport) -> bytes:
     """Segment XTE p95 and the worst region's coverage against the wind bearing, with their thresholds."""
     rules = report.request.limits.flights
-    scored = [f for f in report.flights if f.result.score is not None]
-    bearings = [f.wind.from_deg for f in scored]
-    p95 = [f.result.score.xte_segments_p95_m for f in scored]
-    cover = [100 * min(f.result.score.coverage_ratio["regions"].values(), default=0.0) for f in scored]
+    scored = [f for f in report.flights if f.scored]
+    bearings = [f.from_deg for f in scored]
+    p95 = [f.metric("xte_segments_p95_m") for f in scored]
+    cover = [100 * min(f.coverage.values(), default=0.0) for f in scored]
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), dpi=110)
     a.bar(bearings, p95, width=20, color="#3182bd")
     a.axhline(rules.xte_segments_p95_m, color="#d73027", ls="--", label="threshold")

@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from harness.autopilot.params import parse_param_file
-from harness.fly import FlightStatus
 from harness.mission.source import FlyableMission
 from harness.preflight.checks import (
     NO_GO,
@@ -19,7 +18,7 @@ from harness.preflight.checks import (
     mission_checks,
     parameter_checks,
 )
-from harness.preflight.flights import PreflightFlight, flight_checks, fly_winds, preflight_winds
+from harness.preflight.flights import PreflightFlight, flight_checks, fly_specs, preflight_specs
 from harness.preflight.limits import Limits
 
 
@@ -30,9 +29,11 @@ class PreflightRequest:
     conditions: Conditions
     limits: Limits
     directions: int
-    autopilot: dict
-    """SitlOptions fields: autopilot, px4_build, instance."""
+    autopilot: str
+    px4_build: Path | None
     out_dir: Path
+    workers: int = 2
+    """Flights flown at a time."""
     seed: int = 1
     turbulence: str = "none"
     fly_anyway: bool = False
@@ -62,9 +63,8 @@ def static_checks(req: PreflightRequest, params: dict[str, float]) -> list[Check
             + mission_checks(m, params, c, lim) + energy_checks(m, params, c, lim))
 
 
-def run_preflight(req: PreflightRequest, on_flight: Callable[[int, int, str], None] | None = None,
-                  status: Callable[[FlightStatus], None] | None = None) -> PreflightReport:
-    """`on_flight(k, n, label)` before each flight and `status` during it drive a progress display."""
+def run_preflight(req: PreflightRequest, progress: Callable[[int, int], None] | None = None) -> PreflightReport:
+    """`progress(done, total)` as the flights end."""
     t0 = time.monotonic()
     params = {name: value for name, (value, _) in parse_param_file(req.params_path).items()}
     report = PreflightReport(req, static_checks(req, params))
@@ -73,15 +73,22 @@ def run_preflight(req: PreflightRequest, on_flight: Callable[[int, int, str], No
         report.flights_note = ("not flown: the static checks already say no-go (fix them, or --fly-anyway to fly "
                                "regardless)")
     else:
-        duration = 1.5 * req.mission.plan.flight_time_s + 600.0
-        winds = preflight_winds(c.wind_m_s, c.wind_from_deg, c.gust_m_s, req.directions, req.limits, duration,
-                                req.turbulence, req.seed)
-        if len(winds) < req.directions:
+        specs = preflight_specs(req.mission, c.wind_m_s, c.wind_from_deg, c.gust_m_s, req.directions, req.limits,
+                                req.autopilot, req.turbulence, req.seed, _overrides(req.params_path))
+        if len(specs) < req.directions:
             report.flights_note = "calm air without gusts: one flight (the wind direction has no meaning)"
-        report.flights = fly_winds(req.mission, winds, out_dir=req.out_dir / "flights", params_path=req.params_path,
-                                   autopilot=req.autopilot, seed=req.seed, status=status,
-                                   on_flight=(lambda k, w: on_flight(k, len(winds), f"wind from {w.from_deg:03.0f}°"))
-                                   if on_flight else None)
+        report.flights = fly_specs(req.mission, specs, out_dir=req.out_dir / "flights", workers=req.workers,
+                                   px4_build=req.px4_build, progress=progress)
         report.checks += flight_checks(report.flights, c.battery_wh, c.reserve, req.limits)
     report.wall_time_s = time.monotonic() - t0
     return report
+
+
+def _overrides(params_path: Path) -> dict[str, float]:
+    """The user's parameter file as overrides over aircraft/maja/maja.params (what the flights are configured
+    from): every value that differs."""
+    from harness.sitl import MAJA_PARAMS
+
+    base = parse_param_file(MAJA_PARAMS)
+    return {name: value for name, (value, _) in parse_param_file(params_path).items()
+            if base.get(name, (None,))[0] != value}
