@@ -12,7 +12,7 @@ import pytest
 from harness.cli import main
 from harness.commands.fly import maja_params
 from harness.mission import read_qgc_plan
-from harness.mission.source import load_qgc_mission
+from harness.mission.source import load_qgc_mission, mission_kind
 from harness.preflight import load_limits
 from harness.preflight.checks import needed_bank_deg
 from harness.sitl import MAJA_PARAMS
@@ -180,3 +180,10 @@ def test_thresholds_file_with_a_missing_key_is_bad_input(plan1, tmp_path, capsys
     code = main(["preflight", str(plan1), "--thresholds", str(bad), "--out", str(tmp_path / "x")])
     assert code == 2
     assert "[flights] missing coverage_min" in capsys.readouterr().err
+
+
+def test_mission_argument_is_told_apart_by_suffix_and_plan_schema(plan1):
+    assert mission_kind("scenario3") == "scenario"
+    assert mission_kind(REPO / "missions" / "scenario1.json") == "scenario"
+    assert mission_kind(plan1) == "plan.json"
+    assert mission_kind(SURVEY_PLAN) == ".plan"

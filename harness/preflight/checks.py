@@ -109,19 +109,15 @@ def needed_bank_deg(ground_speed_m_s: float, radius_m: float) -> float:
 
 
 def needed_pitch_deg(m: FlyableMission, params: dict[str, float], trim: float, wind_m_s: float) -> float:
-    """The climb-out at TECS's FW_T_CLMB_MAX, or the steepest leg between waypoints flown with a tailwind, as
-    the flight-path angle through the air, plus the trim pitch FW_PSP_OFF."""
-    climb = params.get("FW_T_CLMB_MAX", 5.0)
+    """The climb-out at TECS's FW_T_CLMB_MAX (when the mission has a takeoff item), or the steepest leg between
+    waypoints flown with a tailwind, as the flight-path angle through the air, plus the trim pitch FW_PSP_OFF."""
     p = m.mission.positions_enu(m.plan.origin)
     d = np.hypot(*np.diff(p[:, :2], axis=0).T)
-    dz = np.diff(p[:, 2])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rates = np.where(d > 1.0, np.abs(dz) * (trim + wind_m_s) / d, 0.0)
-    # the takeoff item's climb is flown at the TECS limit, whatever its geometry
-    takeoff = [i for i, it in enumerate(it for it in m.mission.items if it.frame != FRAME_MISSION)
-               if it.command == NAV_TAKEOFF]
-    leg_rates = [r for i, r in enumerate(rates) if i + 1 not in takeoff]
-    rate = max([climb, *leg_rates]) if takeoff else max(leg_rates, default=0.0)
+    dz = np.abs(np.diff(p[:, 2]))
+    rates = [float(h * (trim + wind_m_s) / x) for h, x in zip(dz, d, strict=True) if x > 1.0]
+    if any(it.command == NAV_TAKEOFF for it in m.mission.items):
+        rates.append(params.get("FW_T_CLMB_MAX", 5.0))
+    rate = max(rates, default=0.0)
     return math.degrees(math.asin(min(1.0, rate / trim))) + params.get("FW_PSP_OFF", 0.0)
 
 
