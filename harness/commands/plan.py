@@ -135,8 +135,11 @@ def print_plan(console: Console, scenario: Scenario, plan: CoveragePlan) -> None
         table.add_row("strips", how)
         table.add_row("footprint coverage", ", ".join(f"{name} {c:.2%}" for name, c in strips["coverage"].items()))
     s = plan.search
-    table.add_row("search", f"{s['method']}, {s['step_deg']:g}° grid, {s['solved']} of {s['combinations']} "
-                            f"combinations solved, {s['elapsed_s']:.1f} s")
+    if "step_deg" in s:
+        table.add_row("search", f"{s['method']}, {s['step_deg']:g}° grid, {s['solved']} of {s['combinations']} "
+                                f"combinations solved, {s['elapsed_s']:.1f} s")
+    elif "method" in s:
+        table.add_row("made by", s["method"])
     if "proven_optimal" in s:
         table.add_row("tour optimality", "proven for these headings" if s["proven_optimal"]
                       else f"not proven, gap {s['gap']:.2%}")
