@@ -14,9 +14,10 @@ import datetime as dt
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -38,6 +39,14 @@ GRAVITY_M_S2 = 9.80665
 FENCE_CYLINDER_MARGIN_M = 10.0
 GROUND_SPEED_MARGIN_M_S = 3.0
 """The aircraft must still make this much ground speed flying straight into the wind at trim airspeed."""
+
+
+class FlightObserver(Protocol):
+    """Watches a flight from the side (live replay): `start(flight)` before it flies, `stop()` after."""
+
+    def start(self, flight: Flight) -> None: ...
+
+    def stop(self) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -99,12 +108,16 @@ class Flight:
     def __init__(self, scenario: Scenario, plan: CoveragePlan, mission: Mission, fence: Fence, wind: WindSettings,
                  seed: int, out_dir: Path, instance: int = 0, autopilot: str = "embedded",
                  px4_build: Path | None = None, sim_timeout_s: float | None = None,
-                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None):
+                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None,
+                 observers: Sequence[FlightObserver] = ()):
         self.scenario, self.plan, self.mission, self.fence = scenario, plan, mission, fence
         self.wind, self.seed, self.instance, self.autopilot, self.px4_build = wind, seed, instance, autopilot, px4_build
         self.out_dir = out_dir
         self.sim_timeout_s = sim_timeout_s or 3.0 * plan.flight_time_s + 600.0
         self.status = status
+        self.observers = tuple(observers)
+        """Started once the log holds the plan, stopped when the flight has ended (also on failure); they read
+        `samples` and `events` on their own threads and must not block (e.g. harness.replay.live)."""
         self.label = label or scenario.name
         """Stem of the log's file names (before the time stamp)."""
         self.samples: list[TruthSample] = []
@@ -135,6 +148,8 @@ class Flight:
             writer.write_plan(0.0, self.plan, self.mission, self.fence)
             writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": self.wind.speed_mps, "from_deg": self.wind.from_deg,
                                                      "turbulence": self.wind.turbulence, "seed": self.seed})
+            for observer in self.observers:
+                observer.start(self)
             try:
                 with Sitl(options) as sitl:
                     self.autopilot_pid = sitl.autopilot.pid
@@ -149,6 +164,8 @@ class Flight:
                 self._event(writer, "error", "interrupted by the user", "error")
                 raise
             finally:
+                for observer in self.observers:
+                    observer.stop()
                 wall = time.monotonic() - wall0
                 track = self._track() if len(self.samples) > 1 else None
                 score = self._score(writer, stem, wall, track) if track is not None else None

@@ -22,25 +22,6 @@ from tests.autopilot.sitl import free_instance
 MAJA = {"FW_AIRSPD_TRIM": 15.0, "FW_R_LIM": 30.0}
 
 
-def fly(name: str, tmp_path, wind_mps: float = 0.0, **kwargs):
-    scenario = load_scenario(name)
-    plan = plan_scenario(scenario)
-    mission, fence = mission_for_scenario(scenario, plan)
-    wind = WindSettings(wind_mps, 270.0, seed=1)
-    flight = Flight(scenario, plan, mission, fence, wind, 1, tmp_path, free_instance(), **kwargs)
-    return flight, flight.run()
-
-
-@pytest.fixture(scope="module")
-def scenario1_calm(tmp_path_factory):
-    return fly("scenario1", tmp_path_factory.mktemp("s1"))
-
-
-@pytest.fixture(scope="module")
-def scenario3_wind5(tmp_path_factory):
-    return fly("scenario3", tmp_path_factory.mktemp("s3"), wind_mps=5.0)
-
-
 def test_card_scenario1_in_calm_air_completes_and_images_the_field(scenario1_calm):
     _, result = scenario1_calm
     s = result.score

@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.table import Table
 
 from harness.commands.fly import add_flight_arguments, fly_with_progress, prepare
+from harness.commands.replay import live_observers
 from harness.commands.score import format_value
 from harness.commands.sitl import add_px4_arguments, autopilot_from_args
 from harness.fly import Flight, FlightResult
@@ -94,9 +95,12 @@ def run(args: argparse.Namespace) -> int:
     px4 = autopilot_from_args(args, "px4")
     scenario, plan, mission, fence, wind = prepare(args, console, err)
     results: dict[str, FlightResult] = {}
+    live = live_observers(args, [f"{scenario.name}-{a}" for a in AUTOPILOTS])
     for autopilot in AUTOPILOTS:
         options = px4 if autopilot == "px4" else {**px4, "autopilot": autopilot, "px4_build": None}
-        flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, label=f"{scenario.name}-{autopilot}",
+        label = f"{scenario.name}-{autopilot}"
+        observers = (live[label],) if label in live else ()
+        flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, label=label, observers=observers,
                         **options)
         results[autopilot] = result = fly_with_progress(err, flight, f"{scenario.name}: {autopilot}")
         if result.score is None or not result.completed:

@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from harness.commands.plan import add_planning_arguments, add_scenario_argument, plan_from_args, print_plan
+from harness.commands.replay import add_live_arguments, live_observers
 from harness.commands.score import print_score
 from harness.commands.sitl import add_autopilot_arguments, add_wind_arguments, autopilot_from_args, wind_from_args
 from harness.fly import Flight, FlightResult, FlightStatus, check_wind
@@ -38,6 +39,7 @@ def add_flight_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
                    help="where the .mcap, .score.json and .png go (default flightlogs/)")
     add_planning_arguments(p)
+    add_live_arguments(p)
 
 
 def prepare(args: argparse.Namespace, console: Console, err: Console
@@ -73,11 +75,15 @@ def run(args: argparse.Namespace) -> int:
     console, err = Console(), Console(stderr=True)
     autopilot = autopilot_from_args(args)
     scenario, plan, mission, fence, wind = prepare(args, console, err)
-    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, **autopilot)
+    live = live_observers(args, [scenario.name])
+    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, observers=tuple(live.values()),
+                    **autopilot)
     result = fly_with_progress(err, flight, f"flying {scenario.name}")
     if result.score is not None:
         print_score(console, scenario.name, result.score)
     console.print(f"log: {result.log_path} (score and plot beside it)")
+    if args.rerun_save:
+        console.print(f"rerun recording: {args.rerun_save}")
     if not result.completed:
         raise InputError(f"flight not completed: {result.reason}; the log is kept at {result.log_path}")
     return 0

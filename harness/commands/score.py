@@ -11,11 +11,10 @@ from rich.console import Console
 from rich.table import Table
 
 from harness.log import Track, read_log
-from harness.mission import Fence, Mission, mission_for_scenario
+from harness.log.reference import load_reference
 from harness.score import Score, score_log
 from planner.errors import InputError
 from planner.plan import CoveragePlan
-from planner.scenario import load_scenario
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -86,33 +85,11 @@ def _run_ulog(args: argparse.Namespace, path: Path, console: Console) -> int:
 
     if args.plan is None:
         raise InputError(f"{path}: a ULog carries no plan; pass --plan plan.json or --plan FLIGHT.mcap")
-    plan, mission, fence = reference(args.plan)
+    plan, mission, fence = load_reference(args.plan)
     flight = read_ulog(path, plan.origin)
     score = score_ulog(flight, plan, mission, fence)
     _report(args, console, path, path.with_suffix(".ulog"), score, plan, flight.track, "flown (PX4 estimate)")
     return 0
-
-
-def reference(path: Path) -> tuple[CoveragePlan, Mission | None, Fence | None]:
-    """Plan, mission and fence to score a ULog against: an .mcap's own, or a plan.json's (mission and fence
-    rebuilt from its scenario as `harness fly` builds them, when the scenario is known here)."""
-    if not path.is_file():
-        raise InputError(f"plan not found: {path}")
-    if path.suffix.lower() == ".mcap":
-        log = read_log(path)
-        if log.plan is None:
-            raise InputError(f"{path}: the log has no /plan/coverage_plan message")
-        return log.plan, log.mission, log.fence
-    try:
-        plan = CoveragePlan.load(path)
-    except (ValueError, KeyError, TypeError) as exc:
-        raise InputError(f"{path}: not a plan written by harness plan --out ({exc})") from exc
-    try:
-        scenario = load_scenario(plan.scenario)
-    except InputError:
-        return plan, None, None
-    mission, fence = mission_for_scenario(scenario, plan)
-    return plan, mission, fence
 
 
 def _report(args: argparse.Namespace, console: Console, path: Path, stem: Path, score: Score, plan: CoveragePlan,

@@ -95,6 +95,14 @@ def match_track(plan: CoveragePlan, track: Track, rate_hz: float = MATCH_RATE_HZ
     return np.array(used, dtype=int), matches, matcher
 
 
+def track_matches(plan: CoveragePlan, track: Track, events: list[dict[str, Any]] | None = None,
+                  start_item_seq: int | None = None) -> tuple[np.ndarray, list[Match], ProgressMatcher]:
+    """`match_track` as the score runs it: with the start pose's item (`start_item_seq`) reached in `events`,
+    capture only from shortly before then (see `score_track`). What the score's statistics are taken over."""
+    start_after = _event_time(events or [], start_item_seq) if start_item_seq is not None else None
+    return match_track(plan, track, start_after_s=None if start_after is None else start_after - 2.0)
+
+
 def _thin(t_s: np.ndarray, rate_hz: float) -> np.ndarray:
     if len(t_s) == 0:
         return np.zeros(0, dtype=int)
@@ -133,8 +141,7 @@ def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wa
     (`start_item_seq`) reached in `events`, the path is captured only from then on: an approach that loops
     near the start pose before flying through it is not the path."""
     notes = []
-    start_after = _event_time(events or [], start_item_seq) if start_item_seq is not None else None
-    used, matches, matcher = match_track(plan, track, start_after_s=None if start_after is None else start_after - 2.0)
+    used, matches, matcher = track_matches(plan, track, events, start_item_seq)
     ref = matcher.ref
     xte = np.array([m.xte_m for m in matches])
     seg = np.array([m.segment for m in matches], dtype=int)

@@ -1,0 +1,122 @@
+"""The replay's entities streamed while a flight is flown (`harness fly … --rerun`, `--rerun-save OUT.rrd`).
+
+Off the flight's critical path: the flight only appends its truth samples and events to lists, as it does
+anyway; this observer's own thread picks up what is new every PERIOD_S of wall time and sends it as time
+columns. The flight never waits for it and nothing flows back, so the same seed still gives the same
+flight (the thread costs CPU, i.e. wall time, not sim time). Cross-track errors are matched as the score
+matches them: thinned to the score's rate, capture only from shortly before the start pose's item."""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import numpy as np
+import rerun as rr
+
+from harness.log import Track
+from harness.replay.flight import Event, FlightData
+from harness.replay.record import FlightRecorder
+from harness.score.match import ProgressMatcher
+from harness.score.score import MATCH_RATE_HZ
+
+PERIOD_S = 0.5
+WIND_EVERY = 25
+"""Wind arrow and series from every 25th truth sample (as the log's /sim/wind)."""
+START_MARGIN_S = 2.0
+"""Capture from this long before the start item is reached (as harness.score.track_matches)."""
+LEVELS = {"error": "ERROR", "timeout": "ERROR", "fence_breach": "WARN"}
+"""TextLog level by event kind (the flight's own event list keeps no level); INFO otherwise."""
+
+
+class LiveRerun:
+    """A flight observer (`start(flight)`, `stop()`) that streams the flight to a rerun recording."""
+
+    def __init__(self, rec: rr.RecordingStream, name: str, rgb: tuple[int, int, int], period_s: float = PERIOD_S):
+        self.rec, self.name, self.period_s = rec, name, period_s
+        self.recorder = FlightRecorder(rec, name, rgb)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._flight: Any = None
+        self._n = self._e = self._part = 0
+        self._t0: float | None = None
+        self._last_bin = -1.0
+        self._matcher: ProgressMatcher | None = None
+        self._start_after: float | None = None
+
+    def start(self, flight: Any) -> None:
+        """`flight` has plan, mission, fence, samples (TruthSample list) and events (dicts with t) — a harness.fly
+        Flight."""
+        self._flight = flight
+        self._matcher = ProgressMatcher.for_plan(flight.plan)
+        self.recorder.static_scene(flight)
+        self._thread = threading.Thread(target=self._run, name=f"rerun-live-{self.name}", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Send what is left and flush (called once the flight has ended, also after a failure)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        self._drain()
+        self.rec.flush()
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.period_s):
+            self._drain()
+
+    def _start_time(self, events: list[dict[str, Any]]) -> float | None:
+        seq = self._flight.mission.path_start_seq
+        if seq is None:
+            return -np.inf
+        for e in events:
+            if e["name"] == "item_reached" and e["data"].get("seq") == seq:
+                return e["t"] - START_MARGIN_S
+        return None
+
+    def _drain(self) -> None:
+        flight = self._flight
+        samples = flight.samples[self._n:]
+        events = flight.events[self._e:]
+        if self._start_after is None:
+            self._start_after = self._start_time(flight.events)
+        if not samples and not events:
+            return
+        self._n += len(samples)
+        self._e += len(events)
+        track = Track.from_truth(samples, flight.plan.origin) if samples else None
+        used, matches = self._match(track) if track is not None else (np.zeros(0, dtype=int), [])
+        reached = [e for e in events if e["name"] == "item_reached"]
+        batch_events = [Event(e["t"], e["name"], e["message"], LEVELS.get(e["name"], "INFO"))
+                        for e in events]
+        if track is None:
+            self.recorder.events(batch_events)
+            return
+        wind = samples[::WIND_EVERY]
+        part = FlightData(self.name, flight.out_dir, "live", flight.plan, flight.mission, flight.fence, track,
+                          batch_events, np.array([e["t"] for e in reached]),
+                          np.array([e["data"]["seq"] + 1 for e in reached], dtype=int),
+                          np.array([s.state.time_s for s in wind]), np.array([s.state.wind_ned_mps for s in wind]))
+        self.recorder.track(part, used, matches, f"/live/{self._part}")
+        self._part += 1
+
+    def _match(self, track: Track) -> tuple[np.ndarray, list]:
+        """The score's thinning (one sample per 1/MATCH_RATE_HZ bin from the first sample) and capture gate."""
+        if self._t0 is None:
+            self._t0 = float(track.t_s[0])
+        used, matches = [], []
+        plan = self._flight.plan
+        for i, t in enumerate(track.t_s):
+            b = np.floor((t - self._t0) * MATCH_RATE_HZ)
+            if b <= self._last_bin:
+                continue
+            self._last_bin = b
+            if self._start_after is None or t < self._start_after:
+                continue
+            course = np.arctan2(track.vel_ned_m_s[i, 0], track.vel_ned_m_s[i, 1])
+            m = self._matcher.update(track.enu_m[i, 0], track.enu_m[i, 1], track.enu_m[i, 2] / plan.altitude_agl_m,
+                                     course)
+            if m is not None:
+                used.append(i)
+                matches.append(m)
+        return np.array(used, dtype=int), matches

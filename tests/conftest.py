@@ -1,0 +1,30 @@
+"""Whole SITL flights shared by the test modules that read them (flown once per session: `harness fly`'s
+cards, and the replay's read-back of their logs)."""
+
+import pytest
+
+from harness.fly import Flight
+from harness.mission import mission_for_scenario
+from harness.sim.wind import WindSettings
+from planner.plan import plan_scenario
+from planner.scenario import load_scenario
+from tests.autopilot.sitl import free_instance
+
+
+def fly(name: str, tmp_path, wind_mps: float = 0.0, **kwargs):
+    scenario = load_scenario(name)
+    plan = plan_scenario(scenario)
+    mission, fence = mission_for_scenario(scenario, plan)
+    wind = WindSettings(wind_mps, 270.0, seed=1)
+    flight = Flight(scenario, plan, mission, fence, wind, 1, tmp_path, free_instance(), **kwargs)
+    return flight, flight.run()
+
+
+@pytest.fixture(scope="session")
+def scenario1_calm(tmp_path_factory):
+    return fly("scenario1", tmp_path_factory.mktemp("s1"))
+
+
+@pytest.fixture(scope="session")
+def scenario3_wind5(tmp_path_factory):
+    return fly("scenario3", tmp_path_factory.mktemp("s3"), wind_mps=5.0)
