@@ -14,6 +14,7 @@ import platform
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -63,6 +64,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     loop.add_argument("--sim-seconds", type=float, default=300.0)
     loop.add_argument("--instance", type=int, default=31)
     loop.set_defaults(run=run_loop)
+    rp = targets.add_parser("replay", help="harness replay of a log to an .rrd: read, match, send (wall and CPU)")
+    rp.add_argument("log", type=Path, help="an .mcap of harness fly (or a .ulg with --plan)")
+    rp.add_argument("--plan", type=Path, default=None)
+    rp.add_argument("--repeats", type=int, default=3)
+    rp.set_defaults(run=run_replay)
 
 
 def run_loop(args: argparse.Namespace) -> int:
@@ -101,6 +107,36 @@ def run_loop(args: argparse.Namespace) -> int:
                 wall, sim = time.monotonic() - t0, sitl.simulator.sim_time_s - s0
             print(f"| {rate} Hz | {'yes' if with_client else 'no'} | {sim:.0f} | {wall:.1f} | {sim / wall:.0f}× |",
                   flush=True)
+    return 0
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    """The replay's stages on one log, in this process (imports excluded): read the log, match the track as
+    the score does, send every entity to an .rrd. Wall and CPU (process) time, medians over repeats."""
+    import tempfile
+
+    from harness.replay import load_flight
+    from harness.replay.replay import open_recording, replay
+
+    stages: dict[str, list[tuple[float, float]]] = {"read": [], "match + send + write .rrd": [], "total": []}
+    for _ in range(args.repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        flight = load_flight(args.log, args.plan)
+        w1, c1 = time.perf_counter(), time.process_time()
+        with tempfile.TemporaryDirectory() as tmp:
+            rec = open_recording([flight.name], save=Path(tmp) / "replay.rrd")
+            replay([flight], rec)
+            rec.disconnect()
+        w2, c2 = time.perf_counter(), time.process_time()
+        stages["read"].append((w1 - w0, c1 - c0))
+        stages["match + send + write .rrd"].append((w2 - w1, c2 - c1))
+        stages["total"].append((w2 - w0, c2 - c0))
+    duration = flight.track.t_s[-1] - flight.track.t_s[0]
+    print(f"{args.log.name}: {duration / 60:.1f} min of flight, {len(flight.track)} track samples, "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    print("| stage | wall median (s) | CPU median (s) |\n|---|---|---|")
+    for name, runs in stages.items():
+        print(f"| {name} | {statistics.median(w for w, _ in runs):.2f} | {statistics.median(c for _, c in runs):.2f} |")
     return 0
 
 

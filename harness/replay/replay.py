@@ -41,7 +41,7 @@ def open_recording(names: Sequence[str], save: Path | None = None, web: bool = F
         save.parent.mkdir(parents=True, exist_ok=True)
         sinks.append(rr.FileSink(str(save)))
     if web:
-        server = rr.GrpcServerSink(port=WEB_GRPC_PORT)
+        server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=WEB_GRPC_PORT)
         sinks.append(server)
     if spawn:
         try:

@@ -194,3 +194,39 @@ def test_replay_never_writes_beside_the_log(sitl_log, tmp_path):
     before = sorted(p.name for p in tmp_path.iterdir())
     replay(tmp_path / "out", str(copy))
     assert sorted(p.name for p in tmp_path.iterdir()) == [*before, "out"]
+
+
+@pytest.fixture(scope="module")
+def live_flight(tmp_path_factory):
+    """Scenario 1 in calm air flown with the live observer streaming to an .rrd (as `fly --rerun-save`)."""
+    from harness.replay.live import LiveRerun
+    from harness.replay.record import colour
+    from harness.replay.replay import open_recording
+    from tests.conftest import fly
+
+    folder = tmp_path_factory.mktemp("live")
+    rec = open_recording(["live"], save=folder / "live.rrd")
+    _, result = fly("scenario1", folder, observers=(LiveRerun(rec, "live", colour(0)),))
+    rec.disconnect()
+    return result, folder / "live.rrd"
+
+
+def test_card_fly_rerun_save_streams_the_replays_entities_while_flying(live_flight, tmp_path):
+    result, path = live_flight
+    assert result.completed, result.reason
+    live = Rrd(path)
+    log, used, matches = mcap_reference(result.log_path)
+    static = ("map/track", "world/track", "map/footprints")  # live: one piece per batch, under <entity>/live/<k>
+    missing = {f"/live/{e}" for e in ENTITIES if e not in static} - live.entities
+    assert not missing, missing
+    for entity in static:
+        assert any(e.startswith(f"/live/{entity}/live/") for e in live.entities), entity
+    t = live.times_s("/live/map/aircraft")
+    assert len(t) == len(log.truth) and t[0] == pytest.approx(log.truth.t_s[0]) and t[-1] == pytest.approx(
+        log.truth.t_s[-1])
+    # on the coverage segments the live cross-track error is the score's, sample for sample
+    on = np.array([m.segment for m in matches]) >= 0
+    seg_t = live.times_s("/live/plots/xte/segments")
+    seg_v = np.array([v[0] for v in live.values("/live/plots/xte/segments", "Scalars:scalars")])
+    assert np.allclose(seg_t, log.truth.t_s[used[on]], atol=1e-6)
+    assert seg_v == pytest.approx([m.xte_m for m, o in zip(matches, on, strict=True) if o])
