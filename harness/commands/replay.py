@@ -42,14 +42,15 @@ def run(args: argparse.Namespace) -> int:
     paths = [Path(p) for p in args.logs]
     flights = []
     for path, name in zip(paths, unique_names(paths), strict=True):
-        flight = load_flight(path, args.plan, name).crop(args.t_from, args.t_to)
+        flight = load_flight(path, args.plan, name)
+        flight.crop(args.t_from, args.t_to)  # an empty window is refused before anything is sent
         if flight.truncated:
             err.print(f"[yellow]{path}: the log was cut off (writer killed?); replaying up to its last complete "
                       f"record at {flight.track.t_s[-1]:.1f} s[/yellow]")
         flights.append(flight)
     rec = open_recording([f.name for f in flights], save=args.save, web=args.web,
                          spawn=args.save is None and not args.web)
-    replay(flights, rec, lambda name: err.print(f"replaying {name}"))
+    replay(flights, rec, args.t_from, args.t_to, lambda name: err.print(f"replaying {name}"))
     if args.save is not None:
         rec.disconnect()
         err.print(f"recording written to {args.save} (open it with: rerun {args.save})")

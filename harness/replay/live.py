@@ -1,10 +1,10 @@
 """The replay's entities streamed while a flight is flown (`harness fly … --rerun`, `--rerun-save OUT.rrd`).
 
 Off the flight's critical path: the flight only appends its truth samples and events to lists, as it does
-anyway; this observer's own thread picks up what is new every PERIOD_S of wall time and sends it as time
-columns. The flight never waits for it and nothing flows back, so the same seed still gives the same
-flight (the thread costs CPU, i.e. wall time, not sim time). Cross-track errors are matched as the score
-matches them: thinned to the score's rate, capture only from shortly before the start pose's item."""
+anyway; this observer's own thread looks every PERIOD_S of wall time and, once BATCH_SIM_S of sim time has
+come in, sends it as time columns. The flight never waits for it and nothing flows back, so the same seed
+still gives the same flight (the thread costs CPU, i.e. wall time, not sim time). Cross-track errors are
+matched as the score matches them: thinned to the score's rate, capture from shortly before the start item."""
 
 from __future__ import annotations
 
@@ -21,6 +21,10 @@ from harness.score.match import ProgressMatcher
 from harness.score.score import MATCH_RATE_HZ
 
 PERIOD_S = 0.5
+BATCH_SIM_S = 5.0
+"""Send only once this much sim time has come in: the cost per batch (a few dozen rerun calls) stays a small
+part of the flight's however fast the machine runs it (at 1× sim speed 0.5 s of wall time would be 12
+samples a batch)."""
 WIND_EVERY = 25
 """Wind arrow and series from every 25th truth sample (as the log's /sim/wind)."""
 START_MARGIN_S = 2.0
@@ -58,7 +62,7 @@ class LiveRerun:
         self._stop.set()
         if self._thread is not None:
             self._thread.join()
-        self._drain()
+        self._drain(final=True)
         self.rec.flush()
 
     def _run(self) -> None:
@@ -74,9 +78,11 @@ class LiveRerun:
                 return e["t"] - START_MARGIN_S
         return None
 
-    def _drain(self) -> None:
+    def _drain(self, final: bool = False) -> None:
         flight = self._flight
         samples = flight.samples[self._n:]
+        if not final and (not samples or samples[-1].state.time_s - samples[0].state.time_s < BATCH_SIM_S):
+            return
         events = flight.events[self._e:]
         if self._start_after is None:
             self._start_after = self._start_time(flight.events)

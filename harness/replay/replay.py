@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import numpy as np
 import rerun as rr
 
 from harness.replay.blueprint import blueprint
@@ -56,14 +57,18 @@ def open_recording(names: Sequence[str], save: Path | None = None, web: bool = F
     return rec
 
 
-def replay(flights: Sequence[FlightData], rec: rr.RecordingStream,
-           progress: Callable[[str], None] | None = None) -> None:
-    """Send every flight: its static scene, then its whole track as time columns."""
+def replay(flights: Sequence[FlightData], rec: rr.RecordingStream, t_from_s: float | None = None,
+           t_to_s: float | None = None, progress: Callable[[str], None] | None = None) -> None:
+    """Send every flight: its static scene, then its track within [t_from_s, t_to_s] as time columns. The
+    track is matched whole (capture is at the path's start) and cut afterwards."""
     for i, flight in enumerate(flights):
         if progress:
             progress(flight.name)
-        recorder = FlightRecorder(rec, flight.name, colour(i))
-        recorder.static_scene(flight)
         used, matches = flight.matches()
-        recorder.track(flight, used, matches)
+        part = flight.crop(t_from_s, t_to_s)
+        first = int(np.searchsorted(flight.track.t_s, part.track.t_s[0]))
+        inside = (used >= first) & (used < first + len(part.track))
+        recorder = FlightRecorder(rec, flight.name, colour(i))
+        recorder.static_scene(part)
+        recorder.track(part, used[inside] - first, [m for m, k in zip(matches, inside, strict=True) if k])
     rec.flush()

@@ -146,6 +146,8 @@ def test_card_the_same_log_twice_gets_two_names(sitl_log, tmp_path):
     for name in (sitl_log.stem, f"{sitl_log.stem}-2"):
         t = rrd.times_s(f"/{name}/map/aircraft")
         assert t[0] >= 100.0 and t[-1] <= 200.0 and t[-1] - t[0] > 99.0
+        xte = rrd.times_s(f"/{name}/plots/xte/segments")  # matched on the whole track, then cut
+        assert len(xte) > 0 and xte.min() >= 100.0 and xte.max() <= 200.0
 
 
 def test_card_a_log_cut_off_mid_flight_replays_up_to_its_last_complete_record(sitl_log, tmp_path, capsys):
