@@ -24,6 +24,9 @@ from harness.score.footprint import spaced
 DATA = Path(__file__).resolve().parents[1] / "data" / "px4"
 ULOG = DATA / "scenario1-px4.ulg"
 PLAN = DATA / "scenario1-px4.plan.json"
+pytestmark = pytest.mark.timeout(1800)
+"""The first test here flies scenario 1 (a session fixture) inside its own time budget: seconds on a quiet
+machine, about ten minutes on a heavily shared one."""
 TIMED = ("map/aircraft", "world/aircraft", "plots/speed/airspeed", "plots/xte/segments", "plots/xte/turns",
          "plots/altitude_error", "events")
 
@@ -193,9 +196,9 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, make, argv, fragment
 def test_replay_never_writes_beside_the_log(sitl_log, tmp_path):
     copy = tmp_path / sitl_log.name
     shutil.copyfile(sitl_log, copy)
-    before = sorted(p.name for p in tmp_path.iterdir())
+    before = {p.name for p in tmp_path.iterdir()}
     replay(tmp_path / "out", str(copy))
-    assert sorted(p.name for p in tmp_path.iterdir()) == [*before, "out"]
+    assert {p.name for p in tmp_path.iterdir()} == before | {"out"}
 
 
 @pytest.fixture(scope="module")
