@@ -23,9 +23,10 @@ import math
 import os
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -56,6 +57,14 @@ FREE_TICK_WALL_S = 0.1
 """Wall time between two looks when the simulator runs freely (real PX4)."""
 HOLD_STALL_S = 60.0
 """Wall time the sim clock may stand still on its way to a hold before the flight is given up."""
+
+
+class FlightObserver(Protocol):
+    """Watches a flight from the side (live replay): `start(flight)` before it flies, `stop()` after."""
+
+    def start(self, flight: Flight) -> None: ...
+
+    def stop(self) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -131,7 +140,7 @@ class Flight:
                  px4_build: Path | None = None, sim_timeout_s: float | None = None,
                  status: Callable[[FlightStatus], None] | None = None, label: str | None = None,
                  speed_factor: float | None = None, param_overrides: dict[str, float] | None = None,
-                 stem: Path | None = None):
+                 stem: Path | None = None, observers: Sequence[FlightObserver] = ()):
         self.scenario, self.plan, self.mission, self.fence = scenario, plan, mission, fence
         self.wind, self.seed, self.instance, self.autopilot, self.px4_build = wind, seed, instance, autopilot, px4_build
         self.out_dir, self.speed_factor = out_dir, speed_factor
@@ -139,6 +148,9 @@ class Flight:
         """The ground station acts on held sim times only (see the module docstring)."""
         self.sim_timeout_s = sim_timeout_s or 3.0 * plan.flight_time_s + 600.0
         self.status = status
+        self.observers = tuple(observers)
+        """Started once the log holds the plan, stopped when the flight has ended (also on failure); they read
+        `samples` and `events` on their own threads and must not block (e.g. harness.replay.live)."""
         self.label = label or scenario.name
         """Stem of the log's file names (before the time stamp)."""
         self.param_overrides = dict(param_overrides or {})
@@ -178,6 +190,8 @@ class Flight:
             writer.write_plan(0.0, self.plan, self.mission, self.fence)
             writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": self.wind.speed_mps, "from_deg": self.wind.from_deg,
                                                      "turbulence": self.wind.turbulence, "seed": self.seed})
+            for observer in self.observers:
+                observer.start(self)
             try:
                 sitl = Sitl(options)
                 sitl.simulator.subscribe(lambda s: self._on_truth(writer, s))  # before it starts: every step logged
@@ -193,6 +207,8 @@ class Flight:
                 self._event(writer, "error", "interrupted by the user", "error")
                 raise
             finally:
+                for observer in self.observers:
+                    observer.stop()
                 wall = time.monotonic() - wall0
                 track = self._track() if len(self.samples) > 1 else None
                 score = self._score(writer, stem, wall, track) if track is not None else None

@@ -11,8 +11,9 @@ from harness.commands import (
     plan,
     preflight,
     regress,
+    replay,
     score,
     sitl,
 )
 
-COMMANDS = [fly, preflight, campaign, regress, compare, plan, export, score, sitl, aircraft, bench, experiment]
+COMMANDS = [fly, preflight, campaign, regress, compare, plan, export, score, replay, sitl, aircraft, bench, experiment]
