@@ -146,6 +146,7 @@ def test_scenario_files_hold_the_lengths_the_thesis_prints():
         assert load_scenario(name).reference[key] == length
 
 
+@pytest.mark.timeout(1800)  # the fixture plans all four cases; scenario 3 without re-entries solves ~14,000 GTSPs
 @pytest.mark.parametrize("key", list(thesis_lengths()), ids=lambda k: f"{k[0]}{'-no-reentry' if k[1] else ''}")
 def test_appendix_a_optimised_is_no_longer_than_the_thesis_and_images_every_region(optimised_plans, key):
     plan = optimised_plans[key]
