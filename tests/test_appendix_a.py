@@ -11,10 +11,8 @@ from __future__ import annotations
 
 import copy
 import json
-import os
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,21 +20,10 @@ from scipy.optimize import linear_sum_assignment
 
 from planner.geodesy import GeodeticOrigin
 from planner.scenario import MISSIONS_DIR
+from tests.thesis import thesis_text
 
-REPO = Path(__file__).resolve().parent.parent
 _LATLON = r"(\d+\.\d+)N/(\d+\.\d+)E"
 _XY = r"\[\s*(-?\d+)\s*,\s*(-?\d+)\s*\]"
-
-
-def thesis_text() -> str:
-    for parent in REPO.parents:
-        for path in sorted((parent / "shared" / "thesis").glob("*.txt")):
-            text = path.read_text()
-            if "Table A.1:" in text:
-                return text
-    if os.environ.get("CI"):
-        pytest.fail("thesis text not found in ../shared/thesis (CI must provide it)")
-    pytest.skip("thesis text not found in any parent's shared/thesis/")
 
 
 @dataclass

@@ -7,7 +7,6 @@ lengths the thesis prints (read from the thesis text itself)."""
 import json
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,21 +22,11 @@ from planner.scenario import load_scenario
 from planner.search import Problem, SolverOptions
 from planner.segments import region_segments
 from planner.strips import StripSettings, coverage, layout, optimized_segments, polish_offsets
+from tests.thesis import thesis_text
 
 F = 75.0
 CAMERA = StripSettings.for_footprint(F)  # 56.25 m along track, last image ≤ 10 m before the exit
 RECT = np.array([[0, 0], [300, 0], [300, 150], [0, 150]], dtype=float)
-THESIS = Path("000_bccde0de7b95942a.txt")
-
-
-def thesis_text() -> str:
-    """The thesis as text: ../shared/thesis beside the repository (as CI has it), or above a worktree."""
-    root = Path(__file__).resolve().parent.parent
-    for folder in (root.parent, *root.parents):
-        path = folder / "shared" / "thesis" / THESIS
-        if path.is_file():
-            return path.read_text()
-    raise FileNotFoundError(f"the thesis text {THESIS} is not in ../shared/thesis")
 
 
 def thesis_lengths() -> dict[tuple[str, bool], float]:
