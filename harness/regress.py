@@ -11,7 +11,6 @@ import datetime as dt
 import fnmatch
 import json
 import math
-import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +19,7 @@ from typing import Any
 from harness.campaign.report import versions
 from harness.campaign.row import Row
 from harness.campaign.spec import FlightSpec, matrix
+from harness.tomlfile import read_toml
 from planner.errors import InputError
 
 REPO = Path(__file__).resolve().parent.parent
@@ -50,12 +50,7 @@ class Matrix:
 
 
 def load_matrix(path: Path, extra_params: dict[str, float] | None = None) -> Matrix:
-    try:
-        doc = tomllib.loads(Path(path).read_text())
-    except OSError as exc:
-        raise InputError(f"cannot read the regression matrix {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    doc = read_toml(path, "regression matrix")
     try:
         f = doc["flights"]
         params = {str(k): float(v) for k, v in f.get("params", {}).items()} | (extra_params or {})

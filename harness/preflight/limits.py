@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from harness.tomlfile import read_toml
 from planner.errors import InputError
 
 DEFAULT_LIMITS = Path(__file__).resolve().parents[2] / "aircraft" / "maja" / "preflight.toml"
@@ -70,12 +70,7 @@ class Limits:
 
 def load_limits(path: Path = DEFAULT_LIMITS) -> Limits:
     """Every section and key must be there (a misspelt key must not silently fall back to a default)."""
-    try:
-        data = tomllib.loads(Path(path).read_text())
-    except OSError as exc:
-        raise InputError(f"cannot read thresholds file {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    data = read_toml(path, "thresholds file")
     sections: dict[str, Any] = {}
     for f in fields(Limits):
         if f.name == "path":
