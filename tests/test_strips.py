@@ -29,17 +29,20 @@ CAMERA = StripSettings.for_footprint(F)  # 56.25 m along track, last image ≤ 1
 RECT = np.array([[0, 0], [300, 0], [300, 150], [0, 150]], dtype=float)
 
 
+THESIS_SENTENCES = {
+    ("scenario1", False): r"length of the computed coverage path is (\d+) m",
+    ("scenario2", False): r"length of the final coverage path is (\d+) m",
+    ("scenario3", False): r"containing the re-entries, depicted in Figure 6\.7a is (\d+) m long",
+    ("scenario3", True): r"without the re-entries, depicted in Figure 6\.7b is (\d+) m",
+}
+"""The four path lengths of §6 (Appendix A's scenarios): the sentences that print them."""
+
+
 def thesis_lengths() -> dict[tuple[str, bool], float]:
-    """The four path lengths of §6 (Appendix A's scenarios), as the thesis's sentences print them."""
+    """The four lengths as the thesis text prints them."""
     text = " ".join(thesis_text().split())
-    patterns = {
-        ("scenario1", False): r"length of the computed coverage path is (\d+) m",
-        ("scenario2", False): r"length of the final coverage path is (\d+) m",
-        ("scenario3", False): r"containing the re-entries, depicted in Figure 6\.7a is (\d+) m long",
-        ("scenario3", True): r"without the re-entries, depicted in Figure 6\.7b is (\d+) m",
-    }
     out = {}
-    for key, pattern in patterns.items():
+    for key, pattern in THESIS_SENTENCES.items():
         found = re.findall(pattern, text)
         assert len(found) == 1, f"{pattern!r} found {len(found)} times in the thesis"
         out[key] = float(found[0])
@@ -136,7 +139,7 @@ def test_scenario_files_hold_the_lengths_the_thesis_prints():
 
 
 @pytest.mark.timeout(1800)  # the fixture plans all four cases; scenario 3 without re-entries solves ~14,000 GTSPs
-@pytest.mark.parametrize("key", list(thesis_lengths()), ids=lambda k: f"{k[0]}{'-no-reentry' if k[1] else ''}")
+@pytest.mark.parametrize("key", list(THESIS_SENTENCES), ids=lambda k: f"{k[0]}{'-no-reentry' if k[1] else ''}")
 def test_appendix_a_optimised_is_no_longer_than_the_thesis_and_images_every_region(optimised_plans, key):
     plan = optimised_plans[key]
     d = json.loads(json.dumps(plan.to_dict()))
@@ -147,7 +150,7 @@ def test_appendix_a_optimised_is_no_longer_than_the_thesis_and_images_every_regi
         assert plan.reentries == 0
 
 
-@pytest.mark.parametrize("key", list(thesis_lengths()), ids=lambda k: f"{k[0]}{'-no-reentry' if k[1] else ''}")
+@pytest.mark.parametrize("key", list(THESIS_SENTENCES), ids=lambda k: f"{k[0]}{'-no-reentry' if k[1] else ''}")
 def test_appendix_a_optimised_is_never_longer_than_the_thesis_strips_at_its_headings(optimised_plans, key):
     plan = optimised_plans[key]
     thesis = Problem.from_scenario(load_scenario(key[0]), key[1], SolverOptions())
