@@ -53,6 +53,11 @@ def parse_param_file(path: Path) -> dict[str, tuple[float, int]]:
     return out
 
 
+def param_values(path: Path) -> dict[str, float]:
+    """A parameter file's values by name (without their MAVLink types)."""
+    return {name: value for name, (value, _) in parse_param_file(path).items()}
+
+
 class ParamStore:
     """Ordered parameter table: the defaults shipped with the autopilot, overridden by a file."""
 

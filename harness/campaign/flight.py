@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from harness.autopilot.params import check_override_names, parse_param_file
+from harness.autopilot.params import check_override_names, param_values
 from harness.campaign.instances import claim_instance
 from harness.campaign.row import Row, flatten
 from harness.campaign.spec import FlightSpec
@@ -54,7 +54,7 @@ def check_flyable(spec: FlightSpec, planned: Planned) -> None:
     embedded autopilot does not know."""
     if spec.autopilot == "embedded":
         check_override_names(MAJA_PARAMS, dict(spec.params))
-    params = {name: value for name, (value, _) in parse_param_file(MAJA_PARAMS).items()}
+    params = param_values(MAJA_PARAMS)
     params.update(spec.params)
     check_wind(wind_of(spec), planned.plan, params)
 

@@ -93,9 +93,9 @@ def prepare(args: argparse.Namespace, console: Console, err: Console
 
 def maja_params(path: Path = MAJA_PARAMS) -> dict[str, float]:
     """A PX4 parameter file's values by name."""
-    from harness.autopilot.params import parse_param_file
+    from harness.autopilot.params import param_values
 
-    return {name: value for name, (value, _) in parse_param_file(path).items()}
+    return param_values(path)
 
 
 def fly_with_progress(err: Console, flight: Flight, description: str) -> FlightResult:

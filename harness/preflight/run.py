@@ -7,7 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from harness.autopilot.params import parse_param_file
+from harness.autopilot.params import param_values, parse_param_file
 from harness.mission.source import FlyableMission
 from harness.preflight.checks import (
     NO_GO,
@@ -66,7 +66,7 @@ def static_checks(req: PreflightRequest, params: dict[str, float]) -> list[Check
 def run_preflight(req: PreflightRequest, progress: Callable[[int, int], None] | None = None) -> PreflightReport:
     """`progress(done, total)` as the flights end."""
     t0 = time.monotonic()
-    params = {name: value for name, (value, _) in parse_param_file(req.params_path).items()}
+    params = param_values(req.params_path)
     report = PreflightReport(req, static_checks(req, params))
     c = req.conditions
     if report.failures and not req.fly_anyway:

@@ -19,7 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 import rerun as rr
 
-from harness.autopilot.params import parse_param_file
+from harness.autopilot.params import param_values
 from harness.replay.flight import FlightData
 from harness.score import Match, footprints, half_angle_tangents
 from harness.score.footprint import spaced
@@ -61,7 +61,7 @@ def time_column(t_s: np.ndarray) -> rr.TimeColumn:
 @functools.cache
 def limits() -> dict[str, float]:
     """The Maja's bank and pitch limits (deg) from its parameter file, drawn beside the flown attitude."""
-    params = {n: v for n, (v, _) in parse_param_file(MAJA_PARAMS).items()}
+    params = param_values(MAJA_PARAMS)
     return {k: params[k] for k in ("FW_R_LIM", "FW_P_LIM_MAX", "FW_P_LIM_MIN")}
 
 
