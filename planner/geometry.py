@@ -1,4 +1,5 @@
-"""Poses and angle conventions: ENU metres and radians inside; compass degrees only at the edges."""
+"""Poses and angle conventions (ENU metres and radians inside; compass degrees only at the edges), and the one
+union of areas every coverage measure uses."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 TWO_PI = 2.0 * math.pi
 
@@ -50,3 +52,14 @@ def coverage_heading_to_compass_deg(rho: float) -> float:
 def compass_deg_to_coverage_heading(bearing_deg: float) -> float:
     """Compass bearing of a coverage line → ρ ∈ [0, π)."""
     return float(np.mod(math.radians(90.0 - bearing_deg), math.pi))
+
+
+UNION_GRID_M = 1e-6
+"""Precision of `union_area`: a micrometre, far below any footprint, coarse enough to snap abutting edges."""
+
+
+def union_area(geoms: list[shapely.Geometry]) -> shapely.Geometry:
+    """The union of polygons, snapped to `UNION_GRID_M`. GEOS's floating overlay can drop a whole polygon
+    from a union of strips whose long sides abut (GEOS 3.14: nine abutting image rectangles, one lost, the
+    region measured 77 % imaged instead of 100 %); the snapped overlay does not."""
+    return shapely.union_all(geoms, grid_size=UNION_GRID_M)

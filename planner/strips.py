@@ -35,9 +35,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import shapely
 from shapely.geometry import Polygon
 
+from planner.geometry import union_area
 from planner.segments import RegionSegments, extent_in_band, strip_count
 
 if TYPE_CHECKING:
@@ -193,7 +193,7 @@ def coverage(regions: list[np.ndarray], p1: np.ndarray, p2: np.ndarray, footprin
         n = np.array([-u[1], u[0]]) * 0.5 * footprint
         a, b = a - reach_m * u, b + reach_m * u
         rects.append(Polygon([a + n, b + n, b - n, a - n]))
-    imaged = shapely.union_all(rects)
+    imaged = union_area(rects)
     return [float(Polygon(v).intersection(imaged).area / Polygon(v).area) for v in regions]
 
 

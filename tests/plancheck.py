@@ -6,8 +6,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import shapely
 from shapely.geometry import Polygon
+
+from planner.geometry import union_area
 
 TURN = {"L": 1.0, "R": -1.0}
 
@@ -122,7 +123,7 @@ def _check_coverage(plan: dict, segs: list[dict], f: float, min_coverage: float)
         n = np.array([-along[1], along[0]]) * f / 2.0
         p1, p2 = p1 - reach * along, p2 + reach * along
         strips.append(Polygon([p1 + n, p2 + n, p2 - n, p1 - n]))
-    swept = shapely.union_all(strips)
+    swept = union_area(strips)
     for region in plan["regions"]:
         poly = Polygon(region["vertices_enu"])
         ratio = poly.intersection(swept).area / poly.area

@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
-import shapely
 from shapely import affinity
 from shapely.geometry import Polygon, box
 
+from planner.geometry import union_area
 from planner.gtsp import build_instance, cost_matrix, solve_exact
 from planner.scenario import load_scenario
 from planner.segments import RegionSegments, region_segments, strip_count, width
@@ -53,7 +53,7 @@ def test_strips_cover_a_rotated_pentagon(heading_deg):
     n = np.array([-math.sin(segs.heading), math.cos(segs.heading)]) * f / 2
     strips = [Polygon([a + n, b + n, b - n, a - n]) for a, b in zip(segs.p1, segs.p2, strict=True)]
     poly = region.polygon
-    covered = poly.intersection(shapely.union_all(strips)).area
+    covered = poly.intersection(union_area(strips)).area
     assert covered / poly.area > 0.9999
 
 

@@ -11,7 +11,7 @@ import re
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from plancheck import check_plan
 
@@ -102,6 +102,7 @@ def convex_regions():
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(vertices=convex_regions(), heading=st.floats(0.0, math.pi, exclude_max=True),
        fraction=st.none() | st.floats(0.0, 1.0))
+@example(vertices=np.array([[-303.0, 0.0], [0.0, 0.0], [342.0, 1.0], [117.0, 135.0]]), heading=1.25, fraction=None)
 def test_optimised_strips_image_every_random_convex_region(vertices, heading, fraction):
     segs = optimized_segments(0, vertices, heading, F, fraction=fraction)
     thesis = region_segments(0, vertices, heading, F)

@@ -16,10 +16,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import shapely
 from scipy.spatial.transform import Rotation
 from shapely.geometry import Polygon
 
+from planner.geometry import union_area
 from planner.strips import ALONG_TRACK_RATIO
 
 FOOTPRINT_SPACING_M = 2.0
@@ -65,7 +65,7 @@ def imaged_area(quads: np.ndarray):
     """Union of the footprint quadrilaterals (NaN ones skipped) as a shapely geometry."""
     ok = ~np.isnan(quads).any(axis=(1, 2))
     polys = [Polygon(qd) for qd in quads[ok]]
-    return shapely.union_all([p if p.is_valid else p.buffer(0) for p in polys]) if polys else Polygon()
+    return union_area([p if p.is_valid else p.buffer(0) for p in polys]) if polys else Polygon()
 
 
 def coverage(regions: list[tuple[str, np.ndarray]], imaged) -> tuple[float, dict[str, float]]:
