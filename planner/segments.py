@@ -79,7 +79,7 @@ def extent_in_band(s: np.ndarray, w: np.ndarray, lo: np.ndarray | float, hi: np.
     s_next, w_next = np.roll(s, -1), np.roll(w, -1)
     dw = w_next - w
     for line in (lo, hi):
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t = (line - w) / dw
             at = s + t * (s_next - s)
         crossing = (dw != 0.0) & (t >= 0.0) & (t <= 1.0)

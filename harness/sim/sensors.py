@@ -72,16 +72,16 @@ def earth_field_ned_gauss(lat_deg: float, lon_deg: float, alt_amsl_m: float, yea
     return np.array([r.x, r.y, r.z]) * 1e-5  # nT -> gauss
 
 
-def ned_to_body(roll: float, pitch: float, yaw: float, v: np.ndarray) -> np.ndarray:
+def ned_to_body(roll: float, pitch: float, yaw: float, v) -> tuple[float, float, float]:
+    """NED vector `v` in the body frame (FRD) of a vehicle at these Euler angles (ZYX); plain floats, since it
+    runs at every exchange (a 3×3 numpy product costs more in call overhead than in arithmetic)."""
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
-    r_bn = np.array([
-        [cp * cy, cp * sy, -sp],
-        [sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp],
-        [cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp],
-    ])
-    return r_bn @ v
+    vn, ve, vd = (float(x) for x in v)
+    return (cp * cy * vn + cp * sy * ve + -sp * vd,
+            (sr * sp * cy - cr * sy) * vn + (sr * sp * sy + cr * cy) * ve + sr * cp * vd,
+            (cr * sp * cy + sr * sy) * vn + (cr * sp * sy - sr * cy) * ve + cr * cp * vd)
 
 
 class SensorModel:
@@ -96,23 +96,24 @@ class SensorModel:
         exchange rate (25 Hz embedded, 250 Hz PX4), so two autopilots fly through the same GPS error."""
         self._mag_ned = earth_field_ned_gauss(home_lat_deg, home_lon_deg, home_alt_amsl_m, mag_year)
         self._gps_walk = np.zeros(3)
+        n = self.noise
+        self._imu_sigma = np.repeat([n.accel_mps2, n.gyro_rps, n.mag_gauss, n.baro_hpa, n.diff_pressure_hpa,
+                                     n.temperature_degc], [3, 3, 3, 1, 1, 1])
 
     def imu(self, state: FdmState) -> ImuSample:
-        n, rng = self.noise, self._rng
-        accel = np.asarray(state.specific_force_frd_mps2) + rng.normal(0.0, n.accel_mps2, 3)
-        gyro = np.asarray(state.rates_frd_rps) + rng.normal(0.0, n.gyro_rps, 3)
-        mag = ned_to_body(state.roll_rad, state.pitch_rad, state.heading_rad, self._mag_ned)
-        mag = mag + rng.normal(0.0, n.mag_gauss, 3)
-        baro_hpa = state.pressure_pa / 100.0 + rng.normal(0.0, n.baro_hpa)
-        diff_hpa = state.dynamic_pressure_pa / 100.0 + rng.normal(0.0, n.diff_pressure_hpa)
+        """One IMU/mag/baro/airspeed sample: the 12 noise values in one draw, in the order of the fields."""
+        w = (self._rng.standard_normal(12) * self._imu_sigma).tolist()
+        f, r = state.specific_force_frd_mps2, state.rates_frd_rps
+        mx, my, mz = ned_to_body(state.roll_rad, state.pitch_rad, state.heading_rad, self._mag_ned)
+        baro_hpa = state.pressure_pa / 100.0 + w[9]
         return ImuSample(
-            accel_frd=(float(accel[0]), float(accel[1]), float(accel[2])),
-            gyro_frd=(float(gyro[0]), float(gyro[1]), float(gyro[2])),
-            mag_frd_gauss=(float(mag[0]), float(mag[1]), float(mag[2])),
-            abs_pressure_hpa=float(baro_hpa),
-            diff_pressure_hpa=float(diff_hpa),
+            accel_frd=(f[0] + w[0], f[1] + w[1], f[2] + w[2]),
+            gyro_frd=(r[0] + w[3], r[1] + w[4], r[2] + w[5]),
+            mag_frd_gauss=(mx + w[6], my + w[7], mz + w[8]),
+            abs_pressure_hpa=baro_hpa,
+            diff_pressure_hpa=state.dynamic_pressure_pa / 100.0 + w[10],
             pressure_alt_m=pressure_altitude_m(baro_hpa * 100.0),
-            temperature_degc=state.temperature_k - 273.15 + float(rng.normal(0.0, n.temperature_degc)),
+            temperature_degc=state.temperature_k - 273.15 + w[11],
         )
 
     def gps(self, state: FdmState, dt_s: float) -> GpsSample:
