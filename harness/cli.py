@@ -5,24 +5,26 @@ from __future__ import annotations
 import argparse
 import sys
 
-from harness.commands import COMMANDS
+from harness.commands import command_modules
 from planner.errors import InputError
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser for `argv` (default: every command's)."""
     parser = argparse.ArgumentParser(
         prog="harness",
         description="Plan fixed-wing multi-region coverage missions and fly them in SITL "
         "before the real flight.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for command in COMMANDS:
+    for command in command_modules(list(argv or [])):
         command.register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser(argv).parse_args(argv)
     try:
         return int(args.run(args) or 0)
     except InputError as exc:

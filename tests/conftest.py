@@ -1,6 +1,10 @@
 """Session-wide: plans are cached in a temporary folder, never in the user's ~/.cache; whole SITL flights
 shared by the test modules that read them (flown once per session: `harness fly`'s cards, and the replay's
-read-back of their logs)."""
+read-back of their logs).
+
+Run in parallel (`pytest -n 2`, `--dist loadgroup`), each module's tests stay on one worker, so a module's
+fixtures (a planned scenario, a flight) are made once, not once per worker; the modules that share the
+session's flights are one group."""
 
 import pytest
 
@@ -10,6 +14,16 @@ from harness.sim.wind import WindSettings
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
 from tests.autopilot.sitl import free_instance
+
+SESSION_FLIGHTS = {"scenario1_calm", "scenario3_wind5"}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    module = {item: item.nodeid.split("::")[0] for item in items}
+    sharing = {module[item] for item in items if SESSION_FLIGHTS & set(getattr(item, "fixturenames", ()))}
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group("session-flights" if module[item] in sharing else module[item]))
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -128,8 +128,9 @@ def test_optimised_path_is_never_longer_than_the_thesis_for_the_same_heading(ver
 
 @pytest.fixture(scope="module")
 def optimised_plans():
-    return {(name, no_reentry): plan_scenario(load_scenario(name), no_reentry,
-                                              options=SolverOptions(optimize_strips=True))
+    """The four plans as `harness plan --optimize-strips` makes them (its default solver, "auto")."""
+    options = SolverOptions(solver="auto", optimize_strips=True)
+    return {(name, no_reentry): plan_scenario(load_scenario(name), no_reentry, options=options)
             for name, no_reentry in thesis_lengths()}
 
 
@@ -139,7 +140,6 @@ def test_scenario_files_hold_the_lengths_the_thesis_prints():
         assert load_scenario(name).reference[key] == length
 
 
-@pytest.mark.timeout(1800)  # the fixture plans all four cases; scenario 3 without re-entries solves ~14,000 GTSPs
 @pytest.mark.parametrize("key", list(THESIS_SENTENCES), ids=lambda k: f"{k[0]}{'-no-reentry' if k[1] else ''}")
 def test_appendix_a_optimised_is_no_longer_than_the_thesis_and_images_every_region(optimised_plans, key):
     plan = optimised_plans[key]
