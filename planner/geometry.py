@@ -49,11 +49,6 @@ def coverage_heading_to_compass_deg(rho: float) -> float:
     return float(np.mod(90.0 - math.degrees(rho), 180.0))
 
 
-def compass_deg_to_coverage_heading(bearing_deg: float) -> float:
-    """Compass bearing of a coverage line → ρ ∈ [0, π)."""
-    return float(np.mod(math.radians(90.0 - bearing_deg), math.pi))
-
-
 UNION_GRID_M = 1e-6
 """Precision of `union_area`: a micrometre, far below any footprint, coarse enough to snap abutting edges."""
 

@@ -634,14 +634,6 @@ class Navigator:
         self._set_current(self.cur + 1)
         self._enter_item()
 
-    def _next_position(self, idx: int) -> NavItem | None:
-        for it in self.mission[idx + 1 :]:
-            if it.has_position:
-                return it
-            if it.command == mav.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-                return None
-        return None
-
     def _acceptance_radius(self, s: State) -> float:
         """PX4's fixed-wing rule: max(NAV_ACC_RAD, NPFG's switch distance NPFG_SW_DST_MLT x track-error bound
         (ground speed x NPFG_PERIOD x NPFG_DAMPING), at most 500 m). PX4 uses an item's own acceptance

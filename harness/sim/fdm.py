@@ -62,11 +62,6 @@ class FdmState:
     on_ground: bool
 
     @property
-    def vel_enu_mps(self) -> tuple[float, float, float]:
-        vn, ve, vd = self.vel_ned_mps
-        return (ve, vn, -vd)
-
-    @property
     def ground_speed_mps(self) -> float:
         return math.hypot(self.vel_ned_mps[0], self.vel_ned_mps[1])
 
