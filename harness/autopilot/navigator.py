@@ -369,10 +369,13 @@ class Navigator:
         self._convert_plans()
 
     def _update_landed(self, s: State) -> None:
+        """Landed below 1 m, slow and level; airborne again only above 2 m *and* faster over the ground than
+        PX4's LNDFW_VEL_XY_MAX: PX4's fixed-wing land detector trusts speeds, not height, and a GPS height
+        wanders by metres on the runway (which must not read as a flight and a landing)."""
         agl = s.z - (self.ground_z if self.ground_z is not None else s.z)
         gs = math.hypot(s.ve, s.vn)
         if self.landed:
-            if agl > 2.0:
+            if agl > 2.0 and gs > self.p["LNDFW_VEL_XY_MAX"]:
                 self.landed = False
                 self._has_flown = True
         elif agl < 1.0 and gs < 3.0 and abs(s.vu) < 0.5:

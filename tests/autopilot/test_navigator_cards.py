@@ -225,3 +225,33 @@ def test_card_a_home_given_from_outside_is_kept_at_arming(tmp_path):
     fly_to(nav, 0.0, 0.0, 0.0, 1.0)
     assert nav.arm(gcs_ok=True) is None
     assert nav.home == pytest.approx((100.0, 50.0, 10.0), abs=0.01)
+
+
+def test_card_armed_on_the_runway_with_gps_altitude_wander_stays_landed_and_still_launches(tmp_path):
+    """#14: the GPS's altitude wanders ±2.5 m while the aircraft sits still on the runway, armed in Hold (a
+    script that arms, then starts the mission). PX4's fixed-wing land detector does not use height, only
+    speeds (LNDFW_VEL_XY_MAX): the aircraft stays landed, is not "disarmed by landing", and still launches
+    when the mission starts."""
+    f = tmp_path / "p.params"
+    f.write_text("")
+    texts: list[str] = []
+    nav = Navigator(ParamStore(f), lambda sev, t: texts.append(t), lambda seq: None, lambda seq: None)
+    nav.set_origin(LAT, LON, ALT)
+    s = nav.state
+    s.valid, s.airspeed, s.ve, s.vn, s.vu = True, 0.0, 0.0, 0.0, 0.0
+    s.lat_deg, s.lon_deg, s.alt_m = LAT, LON, ALT
+    nav.step(s)  # ground level = here, on the gear
+    assert nav.landed and nav.arm(gcs_ok=True) is None
+    for k in range(1, 301):  # 30 s of sim time at 10 Hz, height error ±2.5 m
+        s.t, s.z = 0.1 * k, 2.5 * math.sin(0.7 * k)
+        nav.step(s)
+    assert nav.armed and nav.landed
+    assert "Landing detected" not in texts and "Disarmed by landing" not in texts
+    lat, lon, _ = nav.origin.to_geodetic(800.0, 0.0, 0.0)
+    wp = Item(0, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, math.nan,
+              round(lat * 1e7), round(lon * 1e7), 100.0, MISSION)
+    nav.set_plan(MISSION, [wp])
+    assert nav.set_mode(NavMode.MISSION) is None
+    s.t += 0.1
+    nav.step(s)
+    assert "Takeoff: launch" in texts
