@@ -39,19 +39,25 @@ NAV_POSITION_COMMANDS = frozenset(
     {
         mavlink.MAV_CMD_NAV_WAYPOINT,
         mavlink.MAV_CMD_NAV_LOITER_UNLIM,
-        mavlink.MAV_CMD_NAV_LOITER_TURNS,
         mavlink.MAV_CMD_NAV_LOITER_TIME,
         mavlink.MAV_CMD_NAV_LAND,
         mavlink.MAV_CMD_NAV_TAKEOFF,
         mavlink.MAV_CMD_NAV_LOITER_TO_ALT,
     }
 )
-MISSION_COMMANDS = NAV_POSITION_COMMANDS | {
-    mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
-    mavlink.MAV_CMD_DO_CHANGE_SPEED,
-    mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
-    mavlink.MAV_CMD_DO_LAND_START,
-}
+"""Mission commands with a position, taken in a global frame only. PX4 (mavlink_mission.cpp,
+`parse_mavlink_mission_item`) has no NAV_LOITER_TURNS: it answers MAV_MISSION_UNSUPPORTED, and so does this."""
+MISSION_FRAME_COMMANDS = frozenset(
+    {
+        mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+        mavlink.MAV_CMD_DO_CHANGE_SPEED,
+        mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+        mavlink.MAV_CMD_DO_LAND_START,
+    }
+)
+"""Mission commands without a position, taken in MAV_FRAME_MISSION only (PX4's list is longer; these are the
+ones this autopilot flies)."""
+MISSION_COMMANDS = NAV_POSITION_COMMANDS | MISSION_FRAME_COMMANDS
 POLYGON_COMMANDS = frozenset(
     {mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION}
 )
@@ -116,14 +122,19 @@ def item_from_msg(msg) -> Item:
 
 
 def validate_item(item: Item, mission_type: int) -> int:
-    """MAV_MISSION_ACCEPTED, or the MAV_MISSION_RESULT error that names what is wrong with the item."""
-    if item.command not in _ALLOWED[mission_type]:
-        return mavlink.MAV_MISSION_UNSUPPORTED
-    positional = item.command in NAV_POSITION_COMMANDS or mission_type != MISSION
-    if not positional:
-        return mavlink.MAV_MISSION_ACCEPTED
+    """MAV_MISSION_ACCEPTED, or the MAV_MISSION_RESULT error that names what is wrong with the item.
+
+    The frame decides first, as in PX4's `parse_mavlink_mission_item`: a global frame takes the commands with
+    a position (and fence and rally items), MAV_FRAME_MISSION the ones without, anything else is
+    MAV_MISSION_UNSUPPORTED_FRAME; a command the frame does not take is MAV_MISSION_UNSUPPORTED (so an RTL or
+    a speed change sent in a global frame is refused, as PX4 refuses it)."""
+    if item.frame == mavlink.MAV_FRAME_MISSION:
+        takes = MISSION_FRAME_COMMANDS if mission_type == MISSION else frozenset()
+        return mavlink.MAV_MISSION_ACCEPTED if item.command in takes else mavlink.MAV_MISSION_UNSUPPORTED
     if item.frame not in GLOBAL_FRAMES:
         return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
+    if item.command not in _ALLOWED[mission_type] - MISSION_FRAME_COMMANDS:
+        return mavlink.MAV_MISSION_UNSUPPORTED
     if not -900_000_000 <= item.x <= 900_000_000:
         return mavlink.MAV_MISSION_INVALID_PARAM5_X
     if not -1_800_000_000 <= item.y <= 1_800_000_000:

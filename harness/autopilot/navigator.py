@@ -43,7 +43,6 @@ LOITER_COMMANDS = frozenset(
     {
         mav.MAV_CMD_NAV_LOITER_UNLIM,
         mav.MAV_CMD_NAV_LOITER_TIME,
-        mav.MAV_CMD_NAV_LOITER_TURNS,
         mav.MAV_CMD_NAV_LOITER_TO_ALT,
     }
 )
@@ -122,8 +121,6 @@ class Navigator:
         self._leg_start: tuple[float, float] = (0.0, 0.0)
         self._loiter: tuple[float, float, float, float, bool] | None = None  # cx, cy, z, radius, cw
         self._item_arrived_t: float | None = None
-        self._loiter_angle = 0.0
-        self._last_angle: float | None = None
         self._rtl_phase = ""
         self._rtl_t = 0.0
         self._land: tuple[float, float, float, float, float] | None = None  # ax, ay, bx, by, ground z
@@ -599,8 +596,6 @@ class Navigator:
         """Prepare the current item: run DO items at once, reset per-item timers and the leg start."""
         s = self.state
         self._item_arrived_t = None
-        self._loiter_angle = 0.0
-        self._last_angle = None
         self._land = None
         while self.cur < len(self.mission):
             it = self.mission[self.cur]
@@ -717,8 +712,9 @@ class Navigator:
         self._fly_line(s, ax, ay, it.x, it.y, it.z, dt)
 
     def _run_loiter_item(self, s: State, it: NavItem, dist: float, alt_ok: bool, dt: float) -> None:
-        radius = abs(it.param3) if it.param3 != 0 else self.p["NAV_LOITER_RAD"]
-        cw = it.param3 >= 0
+        signed = it.param2 if it.command == mav.MAV_CMD_NAV_LOITER_TO_ALT else it.param3  # PX4's radius param
+        radius = abs(signed) if signed != 0 else self.p["NAV_LOITER_RAD"]
+        cw = signed >= 0
         if self._item_arrived_t is None:
             if dist <= radius + self.p["NAV_ACC_RAD"] and (
                 alt_ok or it.command == mav.MAV_CMD_NAV_LOITER_TO_ALT
@@ -733,15 +729,9 @@ class Navigator:
                 else:
                     self._fly_circle(s, it.x, it.y, radius, cw, it.z, dt)
                 return
-        angle = math.atan2(s.y - it.y, s.x - it.x)
-        if self._last_angle is not None:
-            self._loiter_angle += abs(wrap_pi(angle - self._last_angle))
-        self._last_angle = angle
         done = False
         if it.command == mav.MAV_CMD_NAV_LOITER_TIME:
             done = s.t - self._item_arrived_t >= it.param1
-        elif it.command == mav.MAV_CMD_NAV_LOITER_TURNS:
-            done = self._loiter_angle >= 2.0 * math.pi * it.param1
         elif it.command == mav.MAV_CMD_NAV_LOITER_TO_ALT:
             done = alt_ok
         if done:

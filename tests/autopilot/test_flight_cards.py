@@ -427,6 +427,10 @@ def test_card_land_mode_touches_down_and_disarms(takeoff_and_land):
 RUNWAY_DEG = 68.0  # the simulator starts the aircraft on its gear facing 68 deg (the thesis's heading)
 
 
+CLIMB_M = 30.0
+"""The survey card's NAV_LOITER_TO_ALT climbs this far above the mission altitude."""
+
+
 async def fly_survey_items(instance: int, truth: Truth) -> dict:
     from mavsdk.asyncio.plugins.action.action import ActionAsync
     from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
@@ -439,8 +443,8 @@ async def fly_survey_items(instance: int, truth: Truth) -> dict:
         rw = math.radians(RUNWAY_DEG)
         alt = 60.0
 
-        def nav(cmd, e, n, z, p1=0.0, p3=0.0):
-            return MissionItem(0, 6, cmd, 0, 1, p1, 0, p3, math.nan, *lat_lon_e7(e, n), z, 0)
+        def nav(cmd, e, n, z, p1=0.0, p2=0.0, p3=0.0):
+            return MissionItem(0, 6, cmd, 0, 1, p1, p2, p3, math.nan, *lat_lon_e7(e, n), z, 0)
 
         def do(cmd, p1=0.0, p2=0.0):
             return MissionItem(0, 2, cmd, 0, 1, p1, p2, 0, 0, 0, 0, 0.0, 0)
@@ -454,7 +458,7 @@ async def fly_survey_items(instance: int, truth: Truth) -> dict:
             nav(16, 800, 300, alt),
             do(206, 0.0),
             do(178, 0, 15.0),
-            nav(18, 700, 0, alt, p1=1.0, p3=85.0),  # NAV_LOITER_TURNS: one turn, clockwise
+            nav(31, 700, 0, alt + CLIMB_M, p2=85.0),  # NAV_LOITER_TO_ALT: circle (radius in param2) up 30 m
             nav(19, 300, 0, alt, p1=30.0, p3=-85.0),  # NAV_LOITER_TIME: 30 s, counter-clockwise
             nav(16, -approach * math.sin(rw), -approach * math.cos(rw), alt),
             nav(21, 0.0, 0.0, 0.0),  # NAV_LAND on the runway, at home
@@ -493,7 +497,7 @@ async def fly_survey_items(instance: int, truth: Truth) -> dict:
 
 @pytest.fixture(scope="module")
 def survey_items(tmp_path_factory):
-    """A mission with speed changes, camera triggering, loiter turns/time and a runway landing."""
+    """A mission with speed changes, camera triggering, loiter to altitude and loiter time, and a runway landing."""
     return fly_with_simulator(tmp_path_factory, fly_survey_items)
 
 
@@ -522,10 +526,11 @@ def test_card_camera_trigger_distance_is_recorded(survey_items):
     assert "Camera trigger distance 75.0 m" in texts and "Camera trigger distance 0.0 m" in texts
 
 
-def test_card_loiter_turns_and_loiter_time_last_as_long_as_asked(survey_items):
+def test_card_loiter_to_alt_climbs_and_loiter_time_lasts_as_long_as_asked(survey_items):
     progress = survey_items["progress"]
     t0, t1 = _window(progress, 7)
-    assert t1 - t0 >= 2 * math.pi * 85.0 / 16.0 * 0.9  # one turn (plus the way there)
+    climbed = max(r[3] for r in survey_items["truth"].rows if t0 <= r[0] <= t1)
+    assert climbed >= 60.0 + CLIMB_M - 10.0  # within NAV_FW_ALT_RAD of the item's altitude before it is left
     t0, t1 = _window(progress, 8)
     assert t1 - t0 >= 30.0
 
