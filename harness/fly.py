@@ -89,19 +89,23 @@ class FlightResult:
     """The flown truth, about the plan's origin."""
 
 
-def check_wind(wind: WindSettings, plan: CoveragePlan, params: dict[str, float]) -> list[str]:
-    """Refuse wind the Maja cannot fly in; warn where the planned turns cannot be held.
-
-    Refused: a steady wind that leaves less than `GROUND_SPEED_MARGIN_M_S` of ground speed upwind at
-    FW_AIRSPD_TRIM. Warned: downwind, a turn at ground speed V + W with the bank limit FW_R_LIM has radius
-    (V + W)² / (g·tan φ); above the plan's radius the autopilot cannot hold the Dubins arcs.
-    """
+def refuse_unflyable_wind(wind_speed_mps: float, params: dict[str, float]) -> None:
+    """Refuse (InputError) a steady wind that leaves less than `GROUND_SPEED_MARGIN_M_S` of ground speed upwind
+    at FW_AIRSPD_TRIM; it needs no plan, so commands refuse it before planning."""
     trim = params["FW_AIRSPD_TRIM"]
     limit = trim - GROUND_SPEED_MARGIN_M_S
-    if wind.speed_mps >= limit:
-        raise InputError(f"wind {wind.speed_mps:g} m/s is beyond what the Maja can fly: at its trim airspeed "
+    if wind_speed_mps >= limit:
+        raise InputError(f"wind {wind_speed_mps:g} m/s is beyond what the Maja can fly: at its trim airspeed "
                          f"FW_AIRSPD_TRIM = {trim:g} m/s it needs wind below {limit:g} m/s to keep "
                          f"{GROUND_SPEED_MARGIN_M_S:g} m/s of ground speed upwind")
+
+
+def check_wind(wind: WindSettings, plan: CoveragePlan, params: dict[str, float]) -> list[str]:
+    """Refuse wind the Maja cannot fly in (`refuse_unflyable_wind`); warn where the planned turns cannot be held:
+    downwind, a turn at ground speed V + W with the bank limit FW_R_LIM has radius (V + W)² / (g·tan φ); above
+    the plan's radius the autopilot cannot hold the Dubins arcs."""
+    refuse_unflyable_wind(wind.speed_mps, params)
+    trim = params["FW_AIRSPD_TRIM"]
     warnings = []
     bank = math.radians(params["FW_R_LIM"])
     radius = (trim + wind.speed_mps) ** 2 / (GRAVITY_M_S2 * math.tan(bank))

@@ -59,12 +59,12 @@ def run_campaign(specs: Sequence[FlightSpec], *, out_dir: Path, workers: int | N
 
         import_ray()
     specs = list(dict.fromkeys(specs))
+    for spec in specs:
+        check_flyable(spec)
     plans = dict(plans or {})
     for name in dict.fromkeys(s.scenario for s in specs):
         if name not in plans:
             plans[name] = plan_once(name)
-    for spec in specs:
-        check_flyable(spec, plans[spec.scenario])
     (out_dir / FLIGHTS_DIR).mkdir(parents=True, exist_ok=True)
     rows: dict[FlightSpec, Row] = {}
     if resume:

@@ -13,7 +13,7 @@ from harness.autopilot.params import check_override_names, param_values
 from harness.campaign.instances import claim_instance
 from harness.campaign.row import Row, flatten
 from harness.campaign.spec import FlightSpec
-from harness.fly import Flight, check_wind
+from harness.fly import Flight, refuse_unflyable_wind
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.sim.wind import WindSettings, parse_gust
 from harness.sitl import MAJA_PARAMS
@@ -49,14 +49,14 @@ def wind_of(spec: FlightSpec) -> WindSettings:
     return WindSettings(spec.wind_m_s, spec.wind_dir_deg, gusts=gusts, turbulence=spec.turbulence, seed=spec.seed)
 
 
-def check_flyable(spec: FlightSpec, planned: Planned) -> None:
+def check_flyable(spec: FlightSpec) -> None:
     """Refuse (InputError) a wind the Maja cannot fly in, with the spec's parameter overrides, and overrides the
-    embedded autopilot does not know."""
+    embedded autopilot does not know; before any planning."""
     if spec.autopilot == "embedded":
         check_override_names(MAJA_PARAMS, dict(spec.params))
     params = param_values(MAJA_PARAMS)
     params.update(spec.params)
-    check_wind(wind_of(spec), planned.plan, params)
+    refuse_unflyable_wind(spec.wind_m_s, params)
 
 
 def fly_spec(spec: FlightSpec, planned: Planned, out_dir: Path, px4_build: Path | None = None,

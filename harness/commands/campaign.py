@@ -17,6 +17,7 @@ from rich.table import Table
 from harness.autopilot.params import check_override_names
 from harness.campaign import ENGINES, FlightSpec, Planned, Row, matrix, parse_values, plot_campaign, run_campaign
 from harness.campaign.campaign import DEFAULT_WALL_TIMEOUT_S, done_row, row_path
+from harness.campaign.flight import check_flyable
 from harness.campaign.report import write_json
 from harness.commands.fly import DEFAULT_OUT
 from harness.commands.plan import add_planning_arguments, plan_from_args
@@ -145,7 +146,8 @@ def fly_campaign(args: argparse.Namespace, specs: list[FlightSpec], plans: dict[
 
 def run(args: argparse.Namespace) -> int:
     console, err = report_console(), Console(stderr=True)
-    specs_from_args(args, [load_scenario(name).name for name in args.scenarios])
+    for spec in specs_from_args(args, [load_scenario(name).name for name in args.scenarios]):
+        check_flyable(spec)  # before anything is planned
     engine_from_args(args)
     plans = plan_all(args, args.scenarios, err)
     specs = specs_from_args(args, list(plans))
