@@ -1,12 +1,10 @@
 """`harness compare SCENARIO --px4-build DIR`: the same mission flown by the embedded autopilot and by
 real PX4 SITL on the same aircraft, wind and seed; a side-by-side score table, one plot with both
-tracks, and the embedded autopilot's fidelity to PX4 (how far its tracking and time are from PX4's)."""
+tracks, and the embedded autopilot's fidelity to PX4 (the work: harness/compare.py)."""
 
 from __future__ import annotations
 
 import argparse
-import datetime as dt
-import json
 import math
 
 from rich.console import Console
@@ -16,20 +14,10 @@ from harness.commands.fly import add_flight_arguments, fly_with_progress, prepar
 from harness.commands.replay import live_observers
 from harness.commands.score import format_value
 from harness.commands.sitl import add_param_argument, add_px4_arguments, autopilot_from_args, param_overrides_from_args
-from harness.fly import Flight, FlightResult
+from harness.compare import AUTOPILOTS, FIDELITY_GOAL, FIDELITY_METRICS, compare_flights, fidelity
+from harness.fly import Flight
 from harness.score import Score
-from planner.errors import InputError
 
-AUTOPILOTS = ("embedded", "px4")
-FIDELITY_METRICS = {
-    "xte_segments_rms_m": "XTE segments RMS",
-    "xte_segments_p95_m": "XTE segments p95",
-    "path_time_s": "path time",
-}
-"""What the embedded autopilot must reproduce of PX4's flights (goal: within FIDELITY_GOAL). Time is the
-time on the planned path: the whole flight time also holds the time on the ground before arming, which
-runs on MAVSDK's wall-clock heartbeat and so lasts longer in sim time the faster the autopilot runs."""
-FIDELITY_GOAL = 0.25
 ROWS = (
     ("xte_segments_rms_m", "XTE segments RMS", "m"),
     ("xte_segments_p95_m", "XTE segments p95", "m"),
@@ -59,15 +47,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def fidelity(embedded: Score, px4: Score) -> dict[str, float]:
-    """Relative difference embedded vs PX4 of each FIDELITY_METRICS entry: (embedded − PX4) / PX4."""
-    out = {}
-    for key in FIDELITY_METRICS:
-        a, b = getattr(embedded, key), getattr(px4, key)
-        out[key] = (a - b) / b if b else math.nan
-    return out
-
-
 def print_comparison(console: Console, name: str, scores: dict[str, Score]) -> None:
     table = Table(title=f"{name}: embedded autopilot vs PX4 SITL")
     table.add_column("")
@@ -91,34 +70,20 @@ def print_comparison(console: Console, name: str, scores: dict[str, Score]) -> N
 
 
 def run(args: argparse.Namespace) -> int:
-    from harness.score.plot import plot_flights
-
     console, err = Console(), Console(stderr=True)
     px4 = autopilot_from_args(args, "px4")
     scenario, plan, mission, fence, wind = prepare(args, console, err)
-    results: dict[str, FlightResult] = {}
     live = live_observers(args, [f"{scenario.name}-{a}" for a in AUTOPILOTS])
+    flights = []
     for autopilot in AUTOPILOTS:
         options = px4 if autopilot == "px4" else {**px4, "autopilot": autopilot, "px4_build": None}
         label = f"{scenario.name}-{autopilot}"
         observers = (live[label],) if label in live else ()
-        flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, label=label, observers=observers,
-                        param_overrides=param_overrides_from_args(args), **options)
-        results[autopilot] = result = fly_with_progress(err, flight, f"{scenario.name}: {autopilot}")
-        if result.score is None or not result.completed:
-            raise InputError(f"the {autopilot} flight did not complete: {result.reason}; log {result.log_path}")
-    scores = {a: r.score for a, r in results.items()}
-    print_comparison(console, scenario.name, scores)
-    stem = args.out / f"{scenario.name}-compare-{dt.datetime.now(dt.UTC).strftime('%Y%m%dT%H%M%SZ')}"
-    report = {"scenario": scenario.name, "wind": {"speed_m_s": wind.speed_mps, "from_deg": wind.from_deg,
-                                                  "turbulence": wind.turbulence}, "seed": args.seed,
-              "logs": {a: str(r.log_path) for a, r in results.items()},
-              "scores": {a: s.to_dict() for a, s in scores.items()},
-              "fidelity": fidelity(scores["embedded"], scores["px4"]), "fidelity_goal": FIDELITY_GOAL}
-    stem.with_suffix(".json").write_text(json.dumps(report, indent=2))
-    tracks = [(a, r.track, scores[a]) for a, r in results.items()]
-    plot_flights(plan, tracks, stem.with_suffix(".png"),
-                 f"{scenario.name}, wind {wind.speed_mps:g} m/s from {wind.from_deg:g}°: embedded vs PX4 SITL (truth)")
-    console.print(f"comparison: {stem.with_suffix('.json')} and {stem.with_suffix('.png')}; logs "
-                  f"{', '.join(str(r.log_path) for r in results.values())}")
+        flights.append(Flight(scenario, plan, mission, fence, wind, args.seed, args.out, label=label,
+                              observers=observers, param_overrides=param_overrides_from_args(args), **options))
+    comparison = compare_flights(flights, lambda f: fly_with_progress(err, f, f"{scenario.name}: {f.autopilot}"),
+                                 args.out)
+    print_comparison(console, scenario.name, comparison.scores)
+    console.print(f"comparison: {comparison.json_path} and {comparison.png_path}; logs "
+                  f"{', '.join(str(r.log_path) for r in comparison.results.values())}")
     return 0
