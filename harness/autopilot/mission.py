@@ -57,7 +57,6 @@ MISSION_FRAME_COMMANDS = frozenset(
 )
 """Mission commands without a position, taken in MAV_FRAME_MISSION only (PX4's list is longer; these are the
 ones this autopilot flies)."""
-MISSION_COMMANDS = NAV_POSITION_COMMANDS | MISSION_FRAME_COMMANDS
 POLYGON_COMMANDS = frozenset(
     {mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION}
 )
@@ -66,7 +65,9 @@ CIRCLE_COMMANDS = frozenset(
 )
 FENCE_COMMANDS = POLYGON_COMMANDS | CIRCLE_COMMANDS | {mavlink.MAV_CMD_NAV_FENCE_RETURN_POINT}
 RALLY_COMMANDS = frozenset({mavlink.MAV_CMD_NAV_RALLY_POINT})
-_ALLOWED = {MISSION: MISSION_COMMANDS, FENCE: FENCE_COMMANDS, RALLY: RALLY_COMMANDS}
+_IN_GLOBAL_FRAME = {MISSION: NAV_POSITION_COMMANDS, FENCE: FENCE_COMMANDS, RALLY: RALLY_COMMANDS}
+_IN_MISSION_FRAME = {MISSION: MISSION_FRAME_COMMANDS, FENCE: frozenset(), RALLY: frozenset()}
+"""What each plan type takes in a global frame and in MAV_FRAME_MISSION."""
 
 
 @dataclass(frozen=True)
@@ -129,11 +130,11 @@ def validate_item(item: Item, mission_type: int) -> int:
     MAV_MISSION_UNSUPPORTED_FRAME; a command the frame does not take is MAV_MISSION_UNSUPPORTED (so an RTL or
     a speed change sent in a global frame is refused, as PX4 refuses it)."""
     if item.frame == mavlink.MAV_FRAME_MISSION:
-        takes = MISSION_FRAME_COMMANDS if mission_type == MISSION else frozenset()
-        return mavlink.MAV_MISSION_ACCEPTED if item.command in takes else mavlink.MAV_MISSION_UNSUPPORTED
+        ok = item.command in _IN_MISSION_FRAME[mission_type]
+        return mavlink.MAV_MISSION_ACCEPTED if ok else mavlink.MAV_MISSION_UNSUPPORTED
     if item.frame not in GLOBAL_FRAMES:
         return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
-    if item.command not in _ALLOWED[mission_type] - MISSION_FRAME_COMMANDS:
+    if item.command not in _IN_GLOBAL_FRAME[mission_type]:
         return mavlink.MAV_MISSION_UNSUPPORTED
     if not -900_000_000 <= item.x <= 900_000_000:
         return mavlink.MAV_MISSION_INVALID_PARAM5_X
