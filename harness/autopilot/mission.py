@@ -20,7 +20,10 @@ MISSION = mavlink.MAV_MISSION_TYPE_MISSION
 FENCE = mavlink.MAV_MISSION_TYPE_FENCE
 RALLY = mavlink.MAV_MISSION_TYPE_RALLY
 ALL_TYPES = mavlink.MAV_MISSION_TYPE_ALL
-MAX_ITEMS = {MISSION: 2000, FENCE: 256, RALLY: 32}
+MAX_ITEMS = {MISSION: 65534, FENCE: 63, RALLY: 7}
+"""PX4 SITL's capacities (mavlink_mission.h MAX_COUNT: dataman's NUM_MISSIONS_SUPPORTED on POSIX, UINT16_MAX − 1;
+DM_KEY_FENCE_POINTS_MAX − 1; DM_KEY_SAFE_POINTS_MAX − 1). A flight controller's NuttX build holds 500 mission
+items, not 65534."""
 ITEM_TIMEOUT_S = 0.25
 MAX_RETRIES = 5
 
@@ -45,18 +48,7 @@ NAV_POSITION_COMMANDS = frozenset(
         mavlink.MAV_CMD_NAV_LOITER_TO_ALT,
     }
 )
-"""Mission commands with a position, taken in a global frame only. PX4 (mavlink_mission.cpp,
-`parse_mavlink_mission_item`) has no NAV_LOITER_TURNS: it answers MAV_MISSION_UNSUPPORTED, and so does this."""
-MISSION_FRAME_COMMANDS = frozenset(
-    {
-        mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
-        mavlink.MAV_CMD_DO_CHANGE_SPEED,
-        mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
-        mavlink.MAV_CMD_DO_LAND_START,
-    }
-)
-"""Mission commands without a position, taken in MAV_FRAME_MISSION only (PX4's list is longer; these are the
-ones this autopilot flies)."""
+"""Mission commands with a position that this autopilot flies."""
 POLYGON_COMMANDS = frozenset(
     {mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION}
 )
@@ -65,9 +57,32 @@ CIRCLE_COMMANDS = frozenset(
 )
 FENCE_COMMANDS = POLYGON_COMMANDS | CIRCLE_COMMANDS | {mavlink.MAV_CMD_NAV_FENCE_RETURN_POINT}
 RALLY_COMMANDS = frozenset({mavlink.MAV_CMD_NAV_RALLY_POINT})
-_IN_GLOBAL_FRAME = {MISSION: NAV_POSITION_COMMANDS, FENCE: FENCE_COMMANDS, RALLY: RALLY_COMMANDS}
-_IN_MISSION_FRAME = {MISSION: MISSION_FRAME_COMMANDS, FENCE: frozenset(), RALLY: frozenset()}
-"""What each plan type takes in a global frame and in MAV_FRAME_MISSION."""
+ROI_COMMANDS = frozenset({mavlink.MAV_CMD_NAV_ROI, mavlink.MAV_CMD_DO_SET_ROI})
+IN_GLOBAL_FRAME = NAV_POSITION_COMMANDS | FENCE_COMMANDS | RALLY_COMMANDS | ROI_COMMANDS | {
+    mavlink.MAV_CMD_DO_SET_ROI_LOCATION, mavlink.MAV_CMD_NAV_VTOL_TAKEOFF, mavlink.MAV_CMD_NAV_VTOL_LAND,
+    mavlink.MAV_CMD_CONDITION_GATE,
+}
+IN_MISSION_FRAME = ROI_COMMANDS | {
+    mavlink.MAV_CMD_DO_JUMP, mavlink.MAV_CMD_DO_WINCH, mavlink.MAV_CMD_DO_GRIPPER, mavlink.MAV_CMD_DO_CHANGE_SPEED,
+    mavlink.MAV_CMD_DO_SET_HOME, mavlink.MAV_CMD_DO_LAND_START, mavlink.MAV_CMD_DO_TRIGGER_CONTROL,
+    mavlink.MAV_CMD_DO_DIGICAM_CONTROL, mavlink.MAV_CMD_DO_MOUNT_CONFIGURE, mavlink.MAV_CMD_DO_MOUNT_CONTROL,
+    mavlink.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, mavlink.MAV_CMD_SET_CAMERA_FOCUS,
+    mavlink.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE, mavlink.MAV_CMD_IMAGE_START_CAPTURE,
+    mavlink.MAV_CMD_IMAGE_STOP_CAPTURE, mavlink.MAV_CMD_VIDEO_START_CAPTURE, mavlink.MAV_CMD_VIDEO_STOP_CAPTURE,
+    mavlink.MAV_CMD_DO_CONTROL_VIDEO, mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST, mavlink.MAV_CMD_OBLIQUE_SURVEY,
+    mavlink.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL, mavlink.MAV_CMD_SET_CAMERA_MODE, mavlink.MAV_CMD_DO_VTOL_TRANSITION,
+    mavlink.MAV_CMD_NAV_DELAY, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, mavlink.MAV_CMD_DO_SET_ROI_WPNEXT_OFFSET,
+    mavlink.MAV_CMD_DO_SET_ROI_NONE, mavlink.MAV_CMD_CONDITION_DELAY, mavlink.MAV_CMD_CONDITION_DISTANCE,
+    mavlink.MAV_CMD_DO_SET_ACTUATOR,
+}
+"""What PX4's `parse_mavlink_mission_item` (mavlink_mission.cpp, 476b5d5594) takes in a global frame and in
+MAV_FRAME_MISSION. It checks neither the plan type (a waypoint in a fence upload is stored) nor coordinates; the
+ROI commands are taken only with an ROI mode it knows, NAV_LOITER_TURNS not at all. This autopilot flies a subset
+(`FLOWN_COMMANDS`); the navigator skips the others with a warning."""
+FLOWN_COMMANDS = NAV_POSITION_COMMANDS | {
+    mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, mavlink.MAV_CMD_DO_CHANGE_SPEED, mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+    mavlink.MAV_CMD_DO_LAND_START, mavlink.MAV_CMD_DO_JUMP,
+}
 
 
 @dataclass(frozen=True)
@@ -125,45 +140,25 @@ def item_from_msg(msg) -> Item:
 def validate_item(item: Item, mission_type: int) -> int:
     """MAV_MISSION_ACCEPTED, or the MAV_MISSION_RESULT error that names what is wrong with the item.
 
-    The frame decides first, as in PX4's `parse_mavlink_mission_item`: a global frame takes the commands with
-    a position (and fence and rally items), MAV_FRAME_MISSION the ones without, anything else is
-    MAV_MISSION_UNSUPPORTED_FRAME; a command the frame does not take is MAV_MISSION_UNSUPPORTED (so an RTL or
-    a speed change sent in a global frame is refused, as PX4 refuses it)."""
+    The frame decides first, as in PX4's `parse_mavlink_mission_item`: a global frame takes `IN_GLOBAL_FRAME`,
+    MAV_FRAME_MISSION `IN_MISSION_FRAME`, anything else is MAV_MISSION_UNSUPPORTED_FRAME; a command the frame
+    does not take is MAV_MISSION_UNSUPPORTED (so an RTL or a speed change sent in a global frame is refused, as
+    PX4 refuses it). Like PX4, no coordinate is range-checked here and a polygon's vertex count is only checked
+    to be at least three (docs/px4-upload-parity.md has PX4's own answers)."""
     if item.frame == mavlink.MAV_FRAME_MISSION:
-        ok = item.command in _IN_MISSION_FRAME[mission_type]
-        return mavlink.MAV_MISSION_ACCEPTED if ok else mavlink.MAV_MISSION_UNSUPPORTED
-    if item.frame not in GLOBAL_FRAMES:
+        if item.command not in IN_MISSION_FRAME:
+            return mavlink.MAV_MISSION_UNSUPPORTED
+        roi_modes = (mavlink.MAV_ROI_NONE, mavlink.MAV_ROI_WPNEXT, mavlink.MAV_ROI_WPINDEX)
+    elif item.frame in GLOBAL_FRAMES:
+        if item.command not in IN_GLOBAL_FRAME:
+            return mavlink.MAV_MISSION_UNSUPPORTED
+        roi_modes = (mavlink.MAV_ROI_LOCATION, mavlink.MAV_ROI_NONE)
+    else:
         return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
-    if item.command not in _IN_GLOBAL_FRAME[mission_type]:
-        return mavlink.MAV_MISSION_UNSUPPORTED
-    if not -900_000_000 <= item.x <= 900_000_000:
-        return mavlink.MAV_MISSION_INVALID_PARAM5_X
-    if not -1_800_000_000 <= item.y <= 1_800_000_000:
-        return mavlink.MAV_MISSION_INVALID_PARAM6_Y
-    if mission_type == MISSION and not math.isfinite(item.z):
-        return mavlink.MAV_MISSION_INVALID_PARAM7
-    if item.command in POLYGON_COMMANDS and not (item.param1 >= 3 and item.param1 == int(item.param1)):
+    if item.command in ROI_COMMANDS and int(item.param1) not in roi_modes:
         return mavlink.MAV_MISSION_INVALID_PARAM1
-    if item.command in CIRCLE_COMMANDS and not item.param1 > 0:
-        return mavlink.MAV_MISSION_INVALID_PARAM1
-    return mavlink.MAV_MISSION_ACCEPTED
-
-
-def validate_plan(items: list[Item], mission_type: int) -> int:
-    """Whole-plan checks: fence polygons must come as runs of exactly param1 vertices of one kind."""
-    if mission_type != FENCE:
-        return mavlink.MAV_MISSION_ACCEPTED
-    i = 0
-    while i < len(items):
-        item = items[i]
-        if item.command in POLYGON_COMMANDS:
-            n = int(item.param1)
-            run = items[i : i + n]
-            if len(run) != n or any(v.command != item.command or int(v.param1) != n for v in run):
-                return mavlink.MAV_MISSION_INVALID
-            i += n
-        else:
-            i += 1
+    if mission_type == FENCE and item.command in POLYGON_COMMANDS and int(item.param1 + 0.5) < 3:
+        return mavlink.MAV_MISSION_ERROR  # PX4's "Fence: too few vertices", found when it stores the vertex
     return mavlink.MAV_MISSION_ACCEPTED
 
 
@@ -270,10 +265,6 @@ class MissionServer:
             self._request(up)
             return
         self._upload = None
-        result = validate_plan(up.items, up.mission_type)
-        if result != mavlink.MAV_MISSION_ACCEPTED:
-            self._ack(partner, result, up.mission_type)
-            return
         self._accept(up.mission_type, up.items, partner)
 
     def _accept(self, mission_type: int, items: list[Item], partner: tuple[int, int]) -> None:
@@ -347,12 +338,12 @@ class MissionServer:
 
 def check_upload(items: list[Item], mission_type: int) -> tuple[int, int | None]:
     """What the vehicle answers to an upload of `items`: MAV_MISSION_ACCEPTED, or the MAV_MISSION_RESULT error
-    and the sequence number of the item it names (None for whole-plan errors): the checks `MissionServer`
-    applies during a transfer (size, each item, the plan), without a transfer."""
+    and the sequence number of the item it names (None for the plan's size): the checks `MissionServer`
+    applies during a transfer (size, then each item), without a transfer."""
     if len(items) > MAX_ITEMS[mission_type]:
         return mavlink.MAV_MISSION_NO_SPACE, None
     for item in items:
         result = validate_item(item, mission_type)
         if result != mavlink.MAV_MISSION_ACCEPTED:
             return result, item.seq
-    return validate_plan(items, mission_type), None
+    return mavlink.MAV_MISSION_ACCEPTED, None

@@ -100,6 +100,8 @@ class Navigator:
         self.ground_z: float | None = None
         self.landed = True
         self.mission_raw: list[mp.Item] = []
+        self._jumps_done: dict[int, int] = {}
+        """DO_JUMPs made so far, by the jump item's sequence number (PX4's do_jump_current_count)."""
         self.fence_raw: list[mp.Item] = []
         self.rally_raw: list[mp.Item] = []
         self.rally: list[tuple[float, float]] = []
@@ -148,6 +150,7 @@ class Navigator:
     def set_plan(self, mission_type: int, items: list[mp.Item]) -> None:
         if mission_type == mp.MISSION:
             self.mission_raw = list(items)
+            self._jumps_done = {}
             self.cur = 0
             self.mission_done = False
             self.last_item_reached = False
@@ -606,11 +609,29 @@ class Navigator:
                 self._notify(SEV_INFO, f"Camera trigger distance {it.param1:.1f} m")
             elif it.command == mav.MAV_CMD_DO_LAND_START:
                 pass
+            elif it.command == mav.MAV_CMD_DO_JUMP:
+                if self._jump(it):
+                    continue
+            elif it.command not in mp.FLOWN_COMMANDS:
+                self._notify(SEV_WARNING, f"Mission item {it.seq}: command {it.command} not flown here, skipped")
             else:
                 return
             self._on_reached(it.seq)
             self._set_current(self.cur + 1)
         self._finish_mission()
+
+    def _jump(self, it: NavItem) -> bool:
+        """DO_JUMP as PX4's mission does it: to item param1 while fewer than param2 jumps were made from here."""
+        target, repeats = int(it.param1), int(it.param2)
+        done = self._jumps_done.get(it.seq, 0)
+        if done >= repeats:
+            return False
+        if not 0 <= target < len(self.mission):
+            self._notify(SEV_WARNING, f"Mission item {it.seq}: DO_JUMP to item {target}, not in the mission")
+            return False
+        self._jumps_done[it.seq] = done + 1
+        self._set_current(target)
+        return True
 
     def _finish_mission(self) -> None:
         if not self.mission_done:

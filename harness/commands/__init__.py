@@ -10,10 +10,10 @@ import importlib
 from types import ModuleType
 
 COMMANDS = ("fly", "preflight", "campaign", "regress", "compare", "plan", "export", "score", "replay", "sitl",
-            "aircraft", "bench", "experiment")
+            "aircraft", "bench", "experiment", "upload-parity")
 
 
 def command_modules(argv: list[str]) -> list[ModuleType]:
     """The module of the command `argv` names (its first word), or all of them for anything else."""
     names = [argv[0]] if argv and argv[0] in COMMANDS else COMMANDS
-    return [importlib.import_module(f"harness.commands.{name}") for name in names]
+    return [importlib.import_module(f"harness.commands.{name.replace('-', '_')}") for name in names]

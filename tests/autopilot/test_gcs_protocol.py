@@ -138,14 +138,13 @@ def test_card_item_without_an_upload_gets_mission_error(gcs):
 
 
 def test_card_malformed_items_get_their_specific_error_and_keep_the_old_mission(gcs):
+    """The errors PX4's parser gives; like PX4 it does not range-check coordinates (latitude 91° is stored)."""
     good = [item(gcs, i) for i in range(2)]
     assert upload(gcs, good).type == m.MAV_MISSION_ACCEPTED
     cases = [
         (item(gcs, 0, command=31999), m.MAV_MISSION_UNSUPPORTED),
         (item(gcs, 0, frame=m.MAV_FRAME_LOCAL_NED), m.MAV_MISSION_UNSUPPORTED_FRAME),
-        (item(gcs, 0, lat=95.0), m.MAV_MISSION_INVALID_PARAM5_X),
-        (item(gcs, 0, lon=-190.0), m.MAV_MISSION_INVALID_PARAM6_Y),
-        (item(gcs, 0, alt=math.nan), m.MAV_MISSION_INVALID_PARAM7),
+        (item(gcs, 0, command=m.MAV_CMD_DO_SET_ROI, param1=float(m.MAV_ROI_WPNEXT)), m.MAV_MISSION_INVALID_PARAM1),
     ]
     for bad, expected in cases:
         assert upload(gcs, [bad, good[1]]).type == expected
@@ -153,19 +152,23 @@ def test_card_malformed_items_get_their_specific_error_and_keep_the_old_mission(
     assert [(i.x, i.z) for i in got] == [(i.x, i.z) for i in good]
 
 
-def test_card_too_many_items_get_no_space(gcs):
+def test_card_more_items_than_px4_sitl_holds_get_no_space(gcs):
     gcs.drain()
-    gcs.mav.mission_count_send(gcs.target, 1, 60000, m.MAV_MISSION_TYPE_MISSION)
+    gcs.mav.mission_count_send(gcs.target, 1, 65535, m.MAV_MISSION_TYPE_MISSION)
+    assert gcs.recv("MISSION_ACK").type == m.MAV_MISSION_NO_SPACE
+    gcs.mav.mission_count_send(gcs.target, 1, 64, m.MAV_MISSION_TYPE_FENCE)
     assert gcs.recv("MISSION_ACK").type == m.MAV_MISSION_NO_SPACE
 
 
-def test_card_fence_polygon_with_wrong_vertex_count_is_invalid_and_good_fence_round_trips(gcs):
+def test_card_fence_polygon_of_two_vertices_is_an_error_and_good_fence_round_trips(gcs):
+    """PX4 stores a polygon whose declared vertex count disagrees with the vertices sent, and refuses one of
+    fewer than three vertices with MAV_MISSION_ERROR (docs/px4-upload-parity.md)."""
     ft = m.MAV_MISSION_TYPE_FENCE
     inc = m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
     short = [item(gcs, i, inc, m.MAV_FRAME_GLOBAL, mission_type=ft, param1=4.0) for i in range(3)]
-    assert upload(gcs, short, ft).type == m.MAV_MISSION_INVALID
+    assert upload(gcs, short, ft).type == m.MAV_MISSION_ACCEPTED
     two = [item(gcs, i, inc, m.MAV_FRAME_GLOBAL, mission_type=ft, param1=2.0) for i in range(2)]
-    assert upload(gcs, two, ft).type == m.MAV_MISSION_INVALID_PARAM1
+    assert upload(gcs, two, ft).type == m.MAV_MISSION_ERROR
     fence = [item(gcs, i, inc, m.MAV_FRAME_GLOBAL, mission_type=ft, param1=4.0) for i in range(4)]
     fence.append(
         item(gcs, 4, m.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, m.MAV_FRAME_GLOBAL, mission_type=ft, param1=30.0)

@@ -255,3 +255,35 @@ def test_card_armed_on_the_runway_with_gps_altitude_wander_stays_landed_and_stil
     s.t += 0.1
     nav.step(s)
     assert "Takeoff: launch" in texts
+
+
+def waypoint(nav: Navigator, seq: int, east_m: float, north_m: float) -> Item:
+    lat, lon, _ = nav.origin.to_geodetic(east_m, north_m, 0.0)
+    return Item(seq, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, math.nan,
+                round(lat * 1e7), round(lon * 1e7), 100.0, MISSION)
+
+
+def test_card_do_jump_repeats_the_legs_as_often_as_param2_says_then_goes_on(tmp_path):
+    """PX4's DO_JUMP: back to item param1 while fewer than param2 jumps were made from this item."""
+    nav, _, reached = make_nav(tmp_path, 0)
+    jump = Item(2, m.MAV_FRAME_MISSION, m.MAV_CMD_DO_JUMP, 0, 1, 0.0, 2.0, 0, 0, 0, 0, 0.0, MISSION)
+    nav.set_plan(MISSION, [waypoint(nav, 0, 500.0, 0.0), waypoint(nav, 1, 500.0, 500.0), jump,
+                           waypoint(nav, 3, 0.0, 500.0)])
+    assert nav.arm(gcs_ok=True) is None
+    fly_to(nav, 0.0, 0.0, 100.0, 1.0)
+    nav.set_mode(NavMode.MISSION)
+    t = 2.0
+    for _ in range(3):
+        fly_to(nav, 500.0, 0.0, 100.0, t)
+        fly_to(nav, 500.0, 500.0, 100.0, t + 1.0)
+        t += 2.0
+    assert [seq for seq in reached if seq != 2] == [0, 1, 0, 1, 0, 1] and nav.cur == 3
+
+
+def test_card_a_command_px4_stores_but_this_autopilot_does_not_fly_is_skipped_with_a_warning(tmp_path):
+    nav, texts, reached = make_nav(tmp_path, 0)
+    digicam = Item(0, m.MAV_FRAME_MISSION, m.MAV_CMD_DO_DIGICAM_CONTROL, 0, 1, 0, 0, 0, 0, 0, 0, 0.0, MISSION)
+    nav.set_plan(MISSION, [digicam, waypoint(nav, 1, 500.0, 0.0)])
+    assert nav.set_mode(NavMode.MISSION) is None
+    assert reached == [0] and nav.cur == 1
+    assert f"Mission item 0: command {m.MAV_CMD_DO_DIGICAM_CONTROL} not flown here, skipped" in texts
