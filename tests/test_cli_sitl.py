@@ -39,3 +39,55 @@ async def test_card_harness_sitl_serves_mavsdk_and_stops_cleanly_on_ctrl_c():
         assert not _autopilot_running(instance)
     finally:
         stop_process(proc)
+
+
+async def test_card_a_users_mavsdk_script_arms_starts_and_finishes_a_mission_at_speed_factor_max():
+    """The ordinary PX4 SITL script — wait until armable, arm, start the mission, wait for it to finish — written
+    with wall-clock waits as a user writes it, against `harness sitl --speed-factor max`: the vehicle must not
+    disarm between arm and start (it did in 4 of 6 runs before the landed-state fix), and the box mission
+    (takeoff, four 400 m legs) must be reported finished."""
+    import math
+
+    import pymap3d
+    from mavsdk.asyncio.plugins.action.action import ActionAsync
+    from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
+    from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+    from mavsdk.plugins.mission_raw import MissionItem
+
+    from harness.sim.server import THESIS_HOME
+
+    def item(seq: int, command: int, east: float, north: float, p1: float = 0.0) -> MissionItem:
+        lat, lon, _ = pymap3d.enu2geodetic(east, north, 0.0, *THESIS_HOME)
+        return MissionItem(seq, 6, command, int(seq == 0), 1, p1, 0, 0, math.nan, round(float(lat) * 1e7),
+                           round(float(lon) * 1e7), 60.0, 0)
+
+    heading = math.radians(68.0)
+    box = [(300 * math.sin(heading) + de, 300 * math.cos(heading) + dn)
+           for de, dn in ((0, 0), (400, 0), (400, 400), (0, 400), (0, 0))]
+    items = [item(0, 22, *box[0], p1=15.0)] + [item(k + 1, 16, e, n) for k, (e, n) in enumerate(box[1:])]
+    instance = free_instance()
+    proc = subprocess.Popen([sys.executable, "-m", "harness.cli", "sitl", "--instance", str(instance),
+                             "--speed-factor", "max"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 30.0) as system:
+            tel, act, mission = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
+            await mission.upload_mission(items)
+            deadline = time.monotonic() + 60.0
+            while not (await tel.health()).is_armable:
+                assert time.monotonic() < deadline, "never armable"
+                await asyncio.sleep(0.2)
+            await act.arm()
+            deadline = time.monotonic() + 5.0
+            while not await tel.armed():  # MAVSDK learns it from the next HEARTBEAT, as with PX4
+                assert time.monotonic() < deadline, "arming acknowledged but never reported armed"
+                await asyncio.sleep(0.1)
+            await mission.start_mission()
+            deadline = time.monotonic() + 240.0
+            while not await mission.is_mission_finished():
+                assert await tel.armed(), "disarmed before the mission finished"
+                assert time.monotonic() < deadline, "mission not finished within 240 wall seconds"
+                await asyncio.sleep(0.5)
+            position = await tel.position()
+            assert position.relative_altitude_m > 40.0, "finished, but not flying at the mission's altitude"
+    finally:
+        stop_process(proc)
