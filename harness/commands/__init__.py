@@ -10,7 +10,7 @@ import importlib
 from types import ModuleType
 
 COMMANDS = ("fly", "preflight", "campaign", "regress", "compare", "plan", "export", "score", "replay", "sitl",
-            "aircraft", "bench", "experiment")
+            "aircraft", "bench", "experiment", "scenario")
 
 
 def command_modules(argv: list[str]) -> list[ModuleType]:

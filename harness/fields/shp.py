@@ -9,6 +9,7 @@ there is no .prj and they fit lon/lat); anything projected is refused rather tha
 from __future__ import annotations
 
 import re
+import struct
 from pathlib import Path
 
 import shapefile
@@ -35,22 +36,21 @@ def read_shapefile(path: Path) -> list[FieldPolygon]:
     where = f"{path} (shapefile)"
     _check_prj(path, where)
     try:
-        reader = shapefile.Reader(str(path))
-    except (shapefile.ShapefileException, OSError, ValueError) as exc:
+        with shapefile.Reader(str(path)) as reader:
+            shape_type, type_name = reader.shapeType, reader.shapeTypeName
+            fields = [f[0] for f in reader.fields[1:]]
+            records = list(reader.iterShapeRecords())
+    except (shapefile.ShapefileException, struct.error, OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{where}: not a readable shapefile ({exc})") from None
-    with reader:
-        if reader.shapeType not in POLYGON_SHAPE_TYPES and reader.shapeType != shapefile.NULL:
-            raise InputError(f"{where}: holds {reader.shapeTypeName} shapes; only polygons can be fields or "
-                             "no-fly zones")
-        fields = [f[0] for f in reader.fields[1:]]
-        name_field = next((f for f in ("name", "NAME", "Name") if f in fields), None)
-        records = list(reader.iterShapeRecords())
-        out: list[FieldPolygon] = []
-        for k, sr in enumerate(records):
-            if sr.shape.shapeType == shapefile.NULL:
-                continue
-            default = f"{path.stem} {k + 1}" if len(records) > 1 else path.stem
-            value = sr.record[name_field] if name_field else None
-            name = str(value).strip() if value not in (None, "") else default
-            out += polygons_from_geometry(sr.shape.__geo_interface__, name, where)
+    if shape_type not in (*POLYGON_SHAPE_TYPES, shapefile.NULL):
+        raise InputError(f"{where}: holds {type_name} shapes; only polygons can be fields or no-fly zones")
+    name_field = next((f for f in ("name", "NAME", "Name") if f in fields), None)
+    out: list[FieldPolygon] = []
+    for k, sr in enumerate(records):
+        if sr.shape.shapeType == shapefile.NULL:
+            continue
+        default = f"{path.stem} {k + 1}" if len(records) > 1 else path.stem
+        value = sr.record[name_field] if name_field else None
+        name = str(value).strip() if value not in (None, "") else default
+        out += polygons_from_geometry(sr.shape.__geo_interface__, name, where)
     return out
