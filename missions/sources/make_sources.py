@@ -50,7 +50,7 @@ def write_kml(path: Path, name: str, geometry: pg.Polygon) -> None:
     text = doc.to_string(prettyprint=True)
     if path.suffix == ".kmz":
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("doc.kml", text)
+            z.writestr(zipfile.ZipInfo("doc.kml", date_time=(2026, 1, 1, 0, 0, 0)), text)  # same bytes each run
     else:
         path.write_text(text)
 
@@ -63,7 +63,9 @@ def write_geojson(path: Path, features: list[tuple[str, list]]) -> None:
 
 
 def write_shapefile(path: Path, features: list[tuple[str, list[list[float]]]]) -> None:
-    """ESRI winding: outer rings clockwise."""
+    """ESRI winding: outer rings clockwise. pyshp appends to files that exist, so they go first."""
+    for suffix in (".shp", ".shx", ".dbf"):
+        path.with_suffix(suffix).unlink(missing_ok=True)
     with shapefile.Writer(str(path.with_suffix("")), shapeType=shapefile.POLYGON) as w:
         w.field("name", "C", 40)
         for name, enu in features:
