@@ -11,7 +11,7 @@ import tempfile
 from pathlib import Path
 
 from harness.fields import FORMAT_NAMES, read_fields
-from harness.fields.scenario import area_m2, new_scenario, parse_origin, parse_pose
+from harness.fields.scenario import FRAMES, area_m2, new_scenario, parse_origin, parse_pose
 from planner.errors import InputError
 from planner.scenario import DEFAULT_CRUISE_SPEED_M_S, DEFAULT_TURN_RADIUS_M, Scenario, load_scenario
 
@@ -58,6 +58,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help=f"cruise speed (default {DEFAULT_CRUISE_SPEED_M_S:g} m/s)")
     new.add_argument("--no-fly-margin", type=float, metavar="M",
                      help="keep-out margin around every no-fly zone (default: half the footprint width)")
+    new.add_argument("--frame", choices=FRAMES, default="enu",
+                     help="how polygons are written: enu (default; enu_m metres about the origin, like the shipped "
+                     "missions) or lonlat (GeoJSON geometry in the files' own lon/lat)")
     new.add_argument("--name", help="scenario name (default: the output file's stem)")
     new.add_argument("-o", "--out", metavar="OUT.json", help="write here (default: print the JSON)")
     new.set_defaults(run=run_new)
@@ -73,7 +76,7 @@ def run_new(args: argparse.Namespace) -> int:
     data = new_scenario(
         fields, start, end, no_fly=no_fly, name=name, origin=origin, altitude_agl_m=args.altitude_agl,
         fov_deg=fov, footprint_m=args.footprint, turn_radius_m=args.turn_radius,
-        cruise_speed_m_s=args.cruise_speed, no_fly_margin_m=args.no_fly_margin,
+        cruise_speed_m_s=args.cruise_speed, no_fly_margin_m=args.no_fly_margin, frame=args.frame,
     )
     text = json.dumps(data, indent=1) + "\n"
     scenario = _validated(text, Path(args.out) if args.out else None)

@@ -1,8 +1,10 @@
 """Assemble a scenario dict (missions/README.md) from imported fields, no-fly zones and the CLI's numbers.
 
-Regions and no-fly zones are written as GeoJSON Polygons in the files' own lon/lat (RFC 7946 winding:
-exterior counter-clockwise, holes clockwise), so nothing is lost to a conversion; the planner's loader
-turns them into ENU about the scenario's origin. Poses are written in the frame they were given in.
+Regions and no-fly zones are written in one of the schema's two forms: "enu" (default) as `enu_m` (+ `holes`)
+metres about the origin, like the shipped missions and readable by every consumer of the scenario (the
+planner and `harness preflight`'s no-fly check); "lonlat" as GeoJSON Polygons in the files' own lon/lat,
+nothing lost to a conversion. Either way exteriors run counter-clockwise and holes clockwise (RFC 7946,
+and the planner's `Region`). Poses are written in the frame they were given in.
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ from planner.geodesy import GeodeticOrigin
 
 SCHEMA = "coverage-harness/scenario/1"
 ENU_PREFIX = "enu:"
+FRAMES = ("enu", "lonlat")
+ENU_DECIMALS = 3
+"""ENU vertices are written to the millimetre: far below anything a field boundary or the planner resolves."""
 
 
 @dataclass(frozen=True)
@@ -81,17 +86,32 @@ def default_origin(fields: Sequence[FieldPolygon]) -> GeodeticOrigin:
     return GeodeticOrigin(float(pts[:, 1].min()), float(pts[:, 0].min()), 0.0)
 
 
-def _closed(ring: np.ndarray) -> list[list[float]]:
-    return [*ring.tolist(), ring[0].tolist()]
+def _oriented(ring: np.ndarray, ccw: bool) -> np.ndarray:
+    return ring if shapely.LinearRing(ring).is_ccw == ccw else ring[::-1]
+
+
+def _rings(field: FieldPolygon) -> list[np.ndarray]:
+    """Exterior counter-clockwise, then the holes clockwise (lon/lat and ENU wind the same way)."""
+    return [_oriented(field.exterior, True), *(_oriented(h, False) for h in field.holes)]
+
+
+def _enu(ring: np.ndarray, origin: GeodeticOrigin) -> np.ndarray:
+    return origin.to_enu(ring[:, 1], ring[:, 0])[:, :2]
 
 
 def geojson_polygon(field: FieldPolygon) -> dict[str, Any]:
-    """The field as a GeoJSON Polygon, exterior counter-clockwise and holes clockwise (RFC 7946 §3.1.6)."""
-    def oriented(ring: np.ndarray, ccw: bool) -> np.ndarray:
-        return ring if shapely.LinearRing(ring).is_ccw == ccw else ring[::-1]
+    """The field as a GeoJSON Polygon in lon/lat, rings closed (RFC 7946 §3.1.6)."""
+    return {"type": "Polygon", "coordinates": [[*r.tolist(), r[0].tolist()] for r in _rings(field)]}
 
-    rings = [oriented(field.exterior, True), *(oriented(h, False) for h in field.holes)]
-    return {"type": "Polygon", "coordinates": [_closed(r) for r in rings]}
+
+def enu_polygon(field: FieldPolygon, origin: GeodeticOrigin) -> dict[str, Any]:
+    """The field as `enu_m` (and `holes` if it has any): metres about `origin`, rings not closed."""
+    rings = [np.round(_enu(r, origin), ENU_DECIMALS).tolist() for r in _rings(field)]
+    return {"enu_m": rings[0], **({"holes": rings[1:]} if len(rings) > 1 else {})}
+
+
+def _entry(p: FieldPolygon, origin: GeodeticOrigin, frame: str) -> dict[str, Any]:
+    return {"name": p.name, **(enu_polygon(p, origin) if frame == "enu" else {"geometry": geojson_polygon(p)})}
 
 
 def _unique_names(polygons: Sequence[FieldPolygon], what: str) -> None:
@@ -117,12 +137,16 @@ def new_scenario(
     turn_radius_m: float,
     cruise_speed_m_s: float,
     no_fly_margin_m: float | None = None,
+    frame: str = "enu",
 ) -> dict[str, Any]:
-    """The scenario dict; the loader (`planner.scenario`) is what validates it."""
+    """The scenario dict with its polygons in `frame` ("enu" or "lonlat"); the loader (`planner.scenario`)
+    is what validates it."""
+    if frame not in FRAMES:
+        raise InputError(f"unknown frame {frame!r}; known: {', '.join(FRAMES)}")
     if not fields:
         raise InputError("a scenario needs at least one field (--fields FILE)")
     if (fov_deg is None) == (footprint_m is None):
-        raise InputError("give the camera's fov_deg or the footprint width, not both")
+        raise InputError("give exactly one of the camera's fov_deg and the footprint width")
     _unique_names(fields, "field")
     _unique_names(no_fly, "no-fly zone")
     for zone in no_fly:
@@ -144,9 +168,9 @@ def new_scenario(
         data["footprint_m"] = footprint_m
     data["turn_radius_m"] = turn_radius_m
     data["cruise_speed_m_s"] = cruise_speed_m_s
-    data["regions"] = [{"name": f.name, "geometry": geojson_polygon(f)} for f in fields]
+    data["regions"] = [_entry(f, origin, frame) for f in fields]
     if no_fly:
-        data["no_fly"] = [{"name": z.name, "geometry": geojson_polygon(z)} for z in no_fly]
+        data["no_fly"] = [_entry(z, origin, frame) for z in no_fly]
         if no_fly_margin_m is not None:
             data["no_fly_margin_m"] = no_fly_margin_m
     sources = dict.fromkeys(p.source for p in [*fields, *no_fly])
@@ -156,7 +180,4 @@ def new_scenario(
 
 def area_m2(field: FieldPolygon, origin: GeodeticOrigin) -> float:
     """The field's area minus its holes in m², in ENU about `origin` (for the command's summary)."""
-    def enu(ring: np.ndarray) -> np.ndarray:
-        return origin.to_enu(ring[:, 1], ring[:, 0])[:, :2]
-
-    return Polygon(enu(field.exterior), [enu(h) for h in field.holes]).area
+    return Polygon(_enu(field.exterior, origin), [_enu(h, origin) for h in field.holes]).area

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 import shapefile
+import shapely
 
 from harness.cli import main
 from planner.scenario import load_scenario
@@ -145,3 +146,21 @@ def test_bad_coordinate_strings(capsys, tmp_path, flag, value, fragment):
 
 def test_same_field_twice_is_refused_by_name(capsys, tmp_path):
     expect_error(capsys, tmp_path, "field name 'west' appears twice", "--fields", SHP, SHP, *POSES)
+
+
+def test_a_no_fly_zone_with_a_hole_is_refused(capsys, tmp_path):
+    expect_error(capsys, tmp_path, "no-fly zone 'meadow' has a hole", "--fields", SHP,
+                 "--no-fly", str(SOURCES / "field-pond.geojson"), *POSES)
+
+
+@pytest.mark.parametrize("frame", ["enu", "lonlat"])
+@pytest.mark.parametrize("source, holes", [("fields-powerline.shp", [0, 0]), ("field-pond.geojson", [1])])
+def test_exteriors_are_written_counter_clockwise_and_holes_clockwise(capsys, frame, source, holes):
+    # the shapefile's outer rings are clockwise (ESRI), the GeoJSON's exterior counter-clockwise (RFC 7946)
+    assert main(["scenario", "new", "--fields", str(SOURCES / source), *POSES, "--frame", frame]) == 0
+    regions = json.loads(capsys.readouterr().out)["regions"]
+    rings = [[r["enu_m"], *r.get("holes", [])] if frame == "enu" else r["geometry"]["coordinates"] for r in regions]
+    assert [len(r) - 1 for r in rings] == holes
+    for exterior, *inner in rings:
+        assert shapely.LinearRing(exterior).is_ccw
+        assert all(not shapely.LinearRing(h).is_ccw for h in inner)

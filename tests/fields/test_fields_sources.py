@@ -57,7 +57,7 @@ def test_shipped_source_reimports_to_the_issue_geometry_within_1cm(source):
             assert_ring_within_1cm(enu(got), want)
 
 
-def scenario_new(tmp_path, example):
+def scenario_new(tmp_path, example, frame):
     fields, no_fly = EXAMPLES[example]
     out = tmp_path / f"{example}.json"
     argv = ["scenario", "new", "--fields", *(str(SOURCES / f) for f in fields)]
@@ -65,15 +65,23 @@ def scenario_new(tmp_path, example):
         argv += ["--no-fly", *(str(SOURCES / f) for f in no_fly)]
     argv += ["--origin", "50.4314,13.8013,300", "--start", "enu:-250,-150,90", "--end", "enu:-250,-200,270",
              "--altitude-agl", "100", "--fov-deg", "41.112090439166934", "--turn-radius", "85",
-             "--cruise-speed", "15", "-o", str(out)]
+             "--cruise-speed", "15", "--frame", frame, "-o", str(out)]
     return main(argv), out
 
 
+def written_enu_rings(entry):
+    """Exterior and holes in ENU metres, from either form the command writes."""
+    if "enu_m" in entry:
+        return [np.asarray(entry["enu_m"]), *(np.asarray(h) for h in entry.get("holes", []))]
+    return [enu(np.asarray(r)[:-1]) for r in entry["geometry"]["coordinates"]]
+
+
+@pytest.mark.parametrize("frame", ["enu", "lonlat"])
 @pytest.mark.parametrize("example", list(EXAMPLES))
-def test_scenario_new_assembles_each_example_as_the_readme_says(tmp_path, example):
+def test_scenario_new_assembles_each_example_as_the_readme_says(tmp_path, example, frame):
     if example == "field-l" and not LOADER_TAKES_HOLES:
         pytest.skip("a non-convex region loads once fields-planner's planner/scenario.py is merged")
-    code, out = scenario_new(tmp_path, example)
+    code, out = scenario_new(tmp_path, example, frame)
     assert code == 0
     data = json.loads(out.read_text())
     assert data["origin"] == {"lat_deg": 50.4314, "lon_deg": 13.8013, "alt_amsl_m": 300.0}
@@ -87,10 +95,10 @@ def test_scenario_new_assembles_each_example_as_the_readme_says(tmp_path, exampl
         written = data.get(key, [])
         assert [w["name"] for w in written] == [name for name, _, _ in expected]
         for w, (_name, exterior, holes) in zip(written, expected, strict=True):
-            rings = [np.asarray(r)[:-1] for r in w["geometry"]["coordinates"]]
-            assert_ring_within_1cm(enu(rings[0]), exterior)
+            rings = written_enu_rings(w)
+            assert_ring_within_1cm(rings[0], exterior)
             assert len(rings) - 1 == len(holes)
             for got, want in zip(rings[1:], holes, strict=True):
-                assert_ring_within_1cm(enu(got), want)
+                assert_ring_within_1cm(got, want)
     scenario = scenario_from_dict(data)
     assert [r.name for r in scenario.regions] == [name for f in fields for name, _, _ in EXPECTED[f]]
