@@ -106,7 +106,7 @@ def geojson_polygon(field: FieldPolygon) -> dict[str, Any]:
 
 def enu_polygon(field: FieldPolygon, origin: GeodeticOrigin) -> dict[str, Any]:
     """The field as `enu_m` (and `holes` if it has any): metres about `origin`, rings not closed."""
-    rings = [np.round(_enu(r, origin), ENU_DECIMALS).tolist() for r in _rings(field)]
+    rings = [(np.round(_enu(r, origin), ENU_DECIMALS) + 0.0).tolist() for r in _rings(field)]  # + 0.0: no -0.0
     return {"enu_m": rings[0], **({"holes": rings[1:]} if len(rings) > 1 else {})}
 
 
