@@ -26,7 +26,7 @@ FORMAT_NAMES = "KML (.kml), KMZ (.kmz), GeoJSON (.geojson, .json), ESRI shapefil
 
 
 def read_fields(path: str | Path) -> list[FieldPolygon]:
-    """Every polygon in the file, in file order; a file without one is an error."""
+    """Every polygon in the file (in file order, but for KML see harness/fields/kml.py); none is an error."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")

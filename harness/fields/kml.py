@@ -1,7 +1,8 @@
 """KML and KMZ (zipped KML) through fastkml: every Placemark's Polygon or MultiGeometry, named by <name>.
 
 KML's outerBoundaryIs/innerBoundaryIs become exterior and holes; fastkml gives them as pygeoif shapes
-whose `__geo_interface__` is GeoJSON, so the rest is the GeoJSON path."""
+whose `__geo_interface__` is GeoJSON, so the rest is the GeoJSON path. Placemarks come in fastkml's order,
+which puts a container's sub-folders before its own placemarks; regions are known by name, not position."""
 
 from __future__ import annotations
 

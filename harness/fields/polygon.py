@@ -20,7 +20,7 @@ POLYGON_TYPES = ("Polygon", "MultiPolygon", "GeometryCollection")
 
 @dataclass(frozen=True)
 class FieldPolygon:
-    """A field or no-fly polygon as read: rings (n, 2) of [lon_deg, lat_deg], not closed, in file order."""
+    """A field or no-fly polygon as read: rings (n, 2) of [lon_deg, lat_deg], not closed, wound as in the file."""
 
     name: str
     exterior: np.ndarray

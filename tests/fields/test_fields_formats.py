@@ -12,7 +12,7 @@ import pygeoif.geometry as pg
 import pytest
 import shapefile
 import shapely
-from fastkml import Document, Placemark, kml
+from fastkml import Document, Folder, Placemark, kml
 
 from harness.fields import read_fields
 from planner.geodesy import GeodeticOrigin
@@ -44,7 +44,7 @@ def same_ring(got, closed_ring):
 
 def check_field_with_pond_and_two_parts(polys, field_name="field", parts_name="parts"):
     by_name = {p.name: p for p in polys}
-    assert list(by_name) == [field_name, f"{parts_name} 1", f"{parts_name} 2"]
+    assert sorted(by_name) == [field_name, f"{parts_name} 1", f"{parts_name} 2"]
     same_ring(by_name[field_name].exterior, ring(FIELD))
     assert len(by_name[field_name].holes) == 1
     same_ring(by_name[field_name].holes[0], ring(POND))
@@ -56,12 +56,12 @@ def check_field_with_pond_and_two_parts(polys, field_name="field", parts_name="p
 def kml_text():
     field = pg.Polygon(ring(FIELD), [ring(POND, ccw=False)])
     parts = pg.MultiPolygon.from_polygons(pg.Polygon(ring(PART_A)), pg.Polygon(ring(PART_B)))
-    doc = Document(name="farm", features=[Placemark(name="field", geometry=field),
-                                          Placemark(name="parts", geometry=parts)])
+    folder = Folder(name="north", features=[Placemark(name="parts", geometry=parts)])
+    doc = Document(name="farm", features=[Placemark(name="field", geometry=field), folder])
     return kml.KML(features=[doc]).to_string(prettyprint=True)
 
 
-def test_kml_placemarks_give_a_field_with_its_pond_and_a_multigeometry_in_two_parts(tmp_path):
+def test_kml_placemarks_give_a_field_with_its_pond_and_a_multigeometry_in_a_folder_in_two_parts(tmp_path):
     path = tmp_path / "farm.kml"
     path.write_text(kml_text())
     check_field_with_pond_and_two_parts(read_fields(path))
