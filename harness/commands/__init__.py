@@ -10,7 +10,7 @@ import importlib
 from types import ModuleType
 
 COMMANDS = ("fly", "preflight", "campaign", "regress", "compare", "plan", "export", "score", "replay", "sitl",
-            "aircraft", "bench", "experiment", "upload-parity")
+            "aircraft", "bench", "experiment", "scenario", "upload-parity")
 
 
 def command_modules(argv: list[str]) -> list[ModuleType]:
