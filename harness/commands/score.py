@@ -13,6 +13,7 @@ from rich.table import Table
 from harness.log import Track, read_log
 from harness.log.reference import load_reference
 from harness.score import Score, score_log
+from harness.score.nofly import describe
 from planner.errors import InputError
 from planner.plan import CoveragePlan
 
@@ -58,6 +59,8 @@ def print_score(console: Console, name: str, score: Score) -> None:
     table.add_row("distance on the path", f"{score.distance_m:.0f} m")
     table.add_row("energy", f(score.energy_wh, "Wh"))
     table.add_row("fence breaches", str(score.fence_breaches))
+    for name, zone in score.no_fly.items():
+        table.add_row(f"no-fly zone {name}", describe(zone))
     if score.wall_time_s:
         table.add_row("wall time / real-time factor", f"{score.wall_time_s:.1f} s / {score.real_time_factor:.1f}×")
     for note in score.notes:

@@ -21,7 +21,7 @@ from mcap.stream_reader import StreamReader
 
 from harness.log.writer import truth_message
 from harness.mission.build import Mission
-from harness.mission.fence import Fence
+from harness.mission.fence import Exclusion, Fence
 from harness.mission.items import MissionItem
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
@@ -128,10 +128,17 @@ class FlightLog:
         m, plan = self.messages.get("/plan/fence"), self.plan
         if not m or plan is None:
             return None
-        feature = json.loads(m[-1]["geojson"])["features"][0]
-        lonlat = np.asarray(feature["geometry"]["coordinates"][0][:-1], dtype=float)
-        enu = plan.origin.to_enu(lonlat[:, 1], lonlat[:, 0])[:, :2]
-        return Fence(enu, float(feature["properties"]["max_altitude_m"]), str(feature["properties"]["source"]))
+        features = json.loads(m[-1]["geojson"])["features"]
+
+        def enu(feature: dict[str, Any]) -> np.ndarray:
+            lonlat = np.asarray(feature["geometry"]["coordinates"][0][:-1], dtype=float)
+            return plan.origin.to_enu(lonlat[:, 1], lonlat[:, 0])[:, :2]
+
+        fence = next(f for f in features if f["properties"]["kind"] == "fence")
+        zones = tuple(Exclusion(str(f["properties"]["name"]), enu(f), float(f["properties"]["margin_m"]))
+                      for f in features if f["properties"]["kind"] == "no_fly")
+        return Fence(enu(fence), float(fence["properties"]["max_altitude_m"]), str(fence["properties"]["source"]),
+                     zones)
 
     @property
     def events(self) -> list[dict[str, Any]]:

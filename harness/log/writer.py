@@ -186,7 +186,7 @@ class FlightLogWriter:
             self.write("/plan/mission", t, mission_to_dict(mission))
         if fence is not None:
             g = to_geojson(plan, None, fence)
-            g["features"] = [f for f in g["features"] if f["properties"]["kind"] == "fence"]
+            g["features"] = [f for f in g["features"] if f["properties"]["kind"] in ("fence", "no_fly")]
             self.write("/plan/fence", t, {"geojson": json.dumps(g)})
 
     def write_truth(self, sample: TruthSample) -> None:

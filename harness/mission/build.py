@@ -52,13 +52,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from harness.mission.fence import Fence, default_fence, require_inside, scenario_fence
+from harness.mission.fence import Fence, default_fence, require_inside, scenario_fence, with_no_fly
 from harness.mission.items import (
     DO_SET_CAM_TRIGG_DIST,
     FRAME_GLOBAL,
     FRAME_GLOBAL_RELATIVE_ALT,
     FRAME_MISSION,
     MISSION_TYPE_FENCE,
+    NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
     NAV_FENCE_POLYGON_VERTEX_INCLUSION,
     NAV_LOITER_UNLIM,
     NAV_RETURN_TO_LAUNCH,
@@ -350,25 +351,31 @@ def build_mission(plan: CoveragePlan, home: Home, fence: Fence | None = None,
 
 
 def fence_items(fence: Fence, origin: GeodeticOrigin) -> tuple[MissionItem, ...]:
-    """One inclusion polygon as MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION items (param1 = vertex count),
-    exactly as MAVSDK's `.plan` importer produces them."""
-    n = len(fence.polygon_enu)
-    return renumber([
-        MissionItem(0, FRAME_GLOBAL, NAV_FENCE_POLYGON_VERTEX_INCLUSION, 0, 0, float(n), 0.0, 0.0, 0.0,
-                    deg_to_e7(lat), deg_to_e7(lon), 0.0, MISSION_TYPE_FENCE)
-        for lat, lon in fence.vertices_deg(origin)
-    ])
+    """The inclusion polygon as MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION items, then each no-fly zone as
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION items (param1 = the polygon's vertex count), exactly as MAVSDK's
+    `.plan` importer produces them."""
+    polygons = [(NAV_FENCE_POLYGON_VERTEX_INCLUSION, fence.polygon_enu)]
+    polygons += [(NAV_FENCE_POLYGON_VERTEX_EXCLUSION, zone.polygon_enu) for zone in fence.exclusions]
+    items = []
+    for command, enu in polygons:
+        geo = origin.to_geodetic(enu[:, 0], enu[:, 1])
+        items += [MissionItem(0, FRAME_GLOBAL, command, 0, 0, float(len(enu)), 0.0, 0.0, 0.0, deg_to_e7(lat),
+                              deg_to_e7(lon), 0.0, MISSION_TYPE_FENCE) for lat, lon, _ in geo]
+    return renumber(items)
 
 
 def mission_for_scenario(scenario: Scenario, plan: CoveragePlan, options: MissionOptions | None = None,
                          refuse_outside: bool = True) -> tuple[Mission, Fence]:
-    """Home, fence (the scenario's, else the default around everything planned) and mission of a plan;
-    refuses (InputError naming the point) a fence that does not contain the path and every waypoint, unless
-    `refuse_outside` is False (preflight, which reports that as a no-go item instead)."""
+    """Home, fence (the scenario's, else the default around everything planned, with the scenario's no-fly
+    zones as exclusion polygons) and mission of a plan; refuses (InputError naming the point) a fence that does
+    not contain the path and every waypoint, or has one of them in a no-fly zone (PX4's mission feasibility
+    check refuses such a waypoint too), unless `refuse_outside` is False (preflight, which reports that as a
+    no-go item instead)."""
     home = home_from_scenario(scenario)
     bare = build_mission(plan, home, None, options)
     waypoints = bare.positions_enu(plan.origin)
     fence = scenario_fence(scenario) or default_fence(plan, np.vstack([waypoints[:, :2], [[home.x, home.y]]]))
+    fence = with_no_fly(fence, getattr(scenario, "no_fly", ()))
     if not refuse_outside:
         return build_mission(plan, home, fence, options), fence
     path = plan.points(1.0)

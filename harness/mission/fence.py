@@ -7,12 +7,17 @@ aircraft that misses a waypoint and circles back, or loiters at home with radius
 at the end of the climb, updrafts). The buffer's round corners are polygons with 4 segments per quarter
 circle, simplified to 2 m (a few dozen vertices instead of hundreds: PX4 and QGC keep fences small),
 so the true buffer is at least cos(π/16)·b − 2 m ≥ 97 % of the stated b = 2·R + 50 m everywhere.
+
+No-fly zones ride on the fence as exclusion polygons (MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, as PX4
+takes them): the polygon is the zone itself, so PX4 reacts (GF_ACTION) only to a real entry; the zone's
+margin is the clearance the planner keeps and the score states, never part of the uploaded polygon.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any, Protocol
 
 import numpy as np
 import shapely
@@ -29,13 +34,36 @@ _QUAD_SEGS = 4
 _SIMPLIFY_M = 2.0
 
 
+class Zone(Protocol):
+    """What a no-fly zone must offer (the scenario's `NoFlyZone`): ENU vertices (n, 2) and a margin in metres."""
+
+    name: str
+    vertices: np.ndarray
+    margin_m: float
+
+
+@dataclass(frozen=True)
+class Exclusion:
+    """A no-fly zone as the fence carries it: (n, 2) ENU metres, counter-clockwise, and its stated margin."""
+
+    name: str
+    polygon_enu: np.ndarray
+    margin_m: float
+
+    @property
+    def polygon(self) -> Polygon:
+        return Polygon(self.polygon_enu)
+
+
 @dataclass(frozen=True)
 class Fence:
-    """Inclusion polygon (n, 2) in ENU metres, counter-clockwise, and a ceiling in metres above home."""
+    """Inclusion polygon (n, 2) in ENU metres, counter-clockwise, a ceiling in metres above home, and the
+    exclusion polygons (no-fly zones) inside it."""
 
     polygon_enu: np.ndarray
     max_altitude_m: float
     source: str
+    exclusions: tuple[Exclusion, ...] = ()
 
     @property
     def polygon(self) -> Polygon:
@@ -43,17 +71,41 @@ class Fence:
 
     def vertices_deg(self, origin: GeodeticOrigin) -> list[tuple[float, float]]:
         """(lat, lon) vertices in degrees, e.g. for `harness.sim.server.FenceSpec`."""
-        geo = origin.to_geodetic(self.polygon_enu[:, 0], self.polygon_enu[:, 1])
-        return [(float(lat), float(lon)) for lat, lon, _ in geo]
+        return _deg(origin, self.polygon_enu)
+
+    def exclusions_deg(self, origin: GeodeticOrigin) -> list[tuple[str, list[tuple[float, float]]]]:
+        """(name, (lat, lon) vertices in degrees) of each exclusion polygon, as `FenceSpec` takes them."""
+        return [(zone.name, _deg(origin, zone.polygon_enu)) for zone in self.exclusions]
 
     def first_outside(self, points_enu: np.ndarray) -> int | None:
-        """Index of the first point (x, y[, z]) outside the polygon or above the ceiling, else None."""
+        """Index of the first point (x, y[, z]) outside the polygon, above the ceiling or inside an exclusion
+        polygon, else None."""
         pts = np.atleast_2d(np.asarray(points_enu, dtype=float))
         out = ~shapely.contains_xy(self.polygon, pts[:, 0], pts[:, 1])
         if pts.shape[1] > 2:
             out |= pts[:, 2] > self.max_altitude_m
+        for zone in self.exclusions:
+            out |= shapely.intersects_xy(zone.polygon, pts[:, 0], pts[:, 1])
         hits = np.flatnonzero(out)
         return int(hits[0]) if hits.size else None
+
+    def breach(self, point_enu: np.ndarray) -> str | None:
+        """How the point (x, y[, z]) breaches the fence ("above the ceiling, …", "outside the polygon",
+        "inside the no-fly zone NAME"), else None."""
+        p = np.asarray(point_enu, dtype=float)
+        if len(p) > 2 and p[2] > self.max_altitude_m:
+            return f"above the ceiling, {p[2]:.0f} m > {self.max_altitude_m:.0f} m"
+        if not shapely.contains_xy(self.polygon, p[0], p[1]):
+            return "outside the polygon"
+        for zone in self.exclusions:
+            if shapely.intersects_xy(zone.polygon, p[0], p[1]):
+                return f"inside the no-fly zone {zone.name!r}"
+        return None
+
+
+def _deg(origin: GeodeticOrigin, enu: np.ndarray) -> list[tuple[float, float]]:
+    geo = origin.to_geodetic(enu[:, 0], enu[:, 1])
+    return [(float(lat), float(lon)) for lat, lon, _ in geo]
 
 
 def default_fence(plan: CoveragePlan, extra_points_enu: np.ndarray | None = None) -> Fence:
@@ -112,14 +164,20 @@ def _fence_points(d: dict[str, Any], origin: GeodeticOrigin, where: str) -> np.n
     return pts
 
 
+def with_no_fly(fence: Fence, zones: Sequence[Zone]) -> Fence:
+    """The fence with each no-fly zone as an exclusion polygon (counter-clockwise, as the inclusion polygon)."""
+    exclusions = tuple(Exclusion(z.name, np.asarray(shapely.geometry.polygon.orient(Polygon(z.vertices), sign=1.0)
+                                                    .exterior.coords)[:-1], float(z.margin_m)) for z in zones)
+    return replace(fence, exclusions=fence.exclusions + exclusions)
+
+
 def require_inside(fence: Fence, points_enu: np.ndarray, origin: GeodeticOrigin, what: str) -> None:
-    """Refuse (InputError naming the first offending point) unless every point is inside the fence."""
+    """Refuse (InputError naming the first offending point) unless every point is inside the fence and outside
+    its exclusion polygons."""
     i = fence.first_outside(points_enu)
     if i is None:
         return
     p = np.atleast_2d(points_enu)[i]
     lat, lon, _ = origin.to_geodetic(p[0], p[1])
-    where = "above the ceiling" if len(p) > 2 and p[2] > fence.max_altitude_m else "outside the polygon"
-    alt = f", {p[2]:.0f} m > {fence.max_altitude_m:.0f} m" if len(p) > 2 and p[2] > fence.max_altitude_m else ""
     raise InputError(f"the fence ({fence.source}) does not contain the {what}: point {i} at "
-                     f"E {p[0]:.1f} m N {p[1]:.1f} m (lat {lat:.6f}, lon {lon:.6f}) is {where}{alt}")
+                     f"E {p[0]:.1f} m N {p[1]:.1f} m (lat {lat:.6f}, lon {lon:.6f}) is {fence.breach(p)}")

@@ -1,5 +1,5 @@
 """GeoJSON (RFC 7946, [lon, lat]) of a mission: regions, planned path, mission waypoints (as points and as
-the straight-line path PX4 flies through them), fence."""
+the straight-line path PX4 flies through them), fence and its no-fly zones (exclusion polygons)."""
 
 from __future__ import annotations
 
@@ -52,4 +52,8 @@ def to_geojson(plan: CoveragePlan, mission: Mission | None = None, fence: Fence 
                       "properties": {"kind": "fence", "inclusion": True, "max_altitude_m": fence.max_altitude_m,
                                      "source": fence.source},
                       "geometry": {"type": "Polygon", "coordinates": [_ring(o, fence.polygon_enu)]}})
+        feats += [{"type": "Feature",
+                   "properties": {"kind": "no_fly", "inclusion": False, "name": zone.name, "margin_m": zone.margin_m},
+                   "geometry": {"type": "Polygon", "coordinates": [_ring(o, zone.polygon_enu)]}}
+                  for zone in fence.exclusions]
     return {"type": "FeatureCollection", "features": feats}

@@ -25,7 +25,9 @@ NAV_RETURN_TO_LAUNCH = 20
 NAV_TAKEOFF = 22
 DO_SET_CAM_TRIGG_DIST = 206
 NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
+NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
 NAV_FENCE_CIRCLE_INCLUSION = 5003
+POLYGON_VERTEX_COMMANDS = (NAV_FENCE_POLYGON_VERTEX_INCLUSION, NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
 NAV_RALLY_POINT = 5100
 
 # MAV_MISSION_TYPE
@@ -40,6 +42,7 @@ COMMAND_NAMES = {
     NAV_TAKEOFF: "NAV_TAKEOFF",
     DO_SET_CAM_TRIGG_DIST: "DO_SET_CAM_TRIGG_DIST",
     NAV_FENCE_POLYGON_VERTEX_INCLUSION: "NAV_FENCE_POLYGON_VERTEX_INCLUSION",
+    NAV_FENCE_POLYGON_VERTEX_EXCLUSION: "NAV_FENCE_POLYGON_VERTEX_EXCLUSION",
     NAV_FENCE_CIRCLE_INCLUSION: "NAV_FENCE_CIRCLE_INCLUSION",
     NAV_RALLY_POINT: "NAV_RALLY_POINT",
 }
@@ -105,6 +108,16 @@ class MissionItem:
 
 def deg_to_e7(deg: float) -> int:
     return round(deg * DEG_E7)
+
+
+def fence_runs(items: tuple[MissionItem, ...] | list[MissionItem]) -> list[tuple[MissionItem, ...]]:
+    """Fence items grouped as PX4's geofence reads them: a polygon's param1 vertices together, other items alone."""
+    runs, i = [], 0
+    while i < len(items):
+        n = max(int(items[i].param1), 1) if items[i].command in POLYGON_VERTEX_COMMANDS else 1
+        runs.append(tuple(items[i:i + n]))
+        i += n
+    return runs
 
 
 def renumber(items: list[MissionItem]) -> tuple[MissionItem, ...]:

@@ -30,10 +30,13 @@ from harness.mission.items import (
     MISSION_TYPE_FENCE,
     MISSION_TYPE_RALLY,
     NAV_FENCE_CIRCLE_INCLUSION,
+    NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
     NAV_FENCE_POLYGON_VERTEX_INCLUSION,
     NAV_RALLY_POINT,
+    POLYGON_VERTEX_COMMANDS,
     MissionItem,
     deg_to_e7,
+    fence_runs,
     renumber,
 )
 from planner.errors import InputError
@@ -64,19 +67,15 @@ def _item_json(it: MissionItem) -> dict[str, Any]:
 
 
 def to_qgc_plan(mission: Mission) -> dict[str, Any]:
-    polygons, circles, i = [], [], 0
-    fence = mission.fence_items
-    while i < len(fence):
-        it = fence[i]
-        if it.command == NAV_FENCE_POLYGON_VERTEX_INCLUSION:
-            n = int(it.param1)
-            polygons.append({"inclusion": True, "polygon": [[v.lat_deg, v.lon_deg] for v in fence[i:i + n]],
-                             "version": 1})
-            i += n
+    polygons, circles = [], []
+    for run in fence_runs(mission.fence_items):
+        it = run[0]
+        if it.command in POLYGON_VERTEX_COMMANDS:
+            polygons.append({"inclusion": it.command == NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                             "polygon": [[v.lat_deg, v.lon_deg] for v in run], "version": 1})
         elif it.command == NAV_FENCE_CIRCLE_INCLUSION:
             circles.append({"circle": {"center": [it.lat_deg, it.lon_deg], "radius": it.param1},
                             "inclusion": True, "version": 1})
-            i += 1
         else:
             raise ValueError(f"fence item {it.seq}: command {it.command} is not written to .plan files")
     return {
@@ -177,11 +176,11 @@ def read_qgc_dict(d: dict[str, Any], where: str = ".plan") -> tuple[Mission, lis
                                  "complex items are supported")
         fence = []
         for poly in d.get("geoFence", {}).get("polygons", []):
-            if not poly.get("inclusion", True):
-                raise InputError(f"{where}: exclusion fence polygons are not supported")
+            command = NAV_FENCE_POLYGON_VERTEX_INCLUSION if poly.get("inclusion", True) else \
+                NAV_FENCE_POLYGON_VERTEX_EXCLUSION
             vs = poly["polygon"]
-            fence += [MissionItem(0, FRAME_GLOBAL, NAV_FENCE_POLYGON_VERTEX_INCLUSION, 0, 0, float(len(vs)), 0.0,
-                                  0.0, 0.0, deg_to_e7(lat), deg_to_e7(lon), 0.0, MISSION_TYPE_FENCE)
+            fence += [MissionItem(0, FRAME_GLOBAL, command, 0, 0, float(len(vs)), 0.0, 0.0, 0.0, deg_to_e7(lat),
+                                  deg_to_e7(lon), 0.0, MISSION_TYPE_FENCE)
                       for lat, lon in vs]
         for c in d.get("geoFence", {}).get("circles", []):
             lat, lon = c["circle"]["center"]

@@ -18,7 +18,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,8 +26,15 @@ import shapely
 from shapely.geometry import Polygon
 
 from harness.mission.build import Mission, MissionOptions, mission_for_scenario
-from harness.mission.fence import Fence, default_fence
-from harness.mission.items import FRAME_MISSION, NAV_FENCE_POLYGON_VERTEX_INCLUSION, NAV_TAKEOFF
+from harness.mission.fence import Exclusion, Fence, default_fence
+from harness.mission.items import (
+    FRAME_MISSION,
+    NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    NAV_TAKEOFF,
+    MissionItem,
+    fence_runs,
+)
 from harness.mission.qgc import read_qgc_plan_surveys
 from planner.dubins import shortest_path
 from planner.errors import InputError
@@ -93,7 +100,8 @@ def _scenario_of(plan: CoveragePlan) -> Scenario:
 def load_qgc_mission(path: str | Path, params: dict[str, float]) -> FlyableMission:
     """A `.plan` from QGroundControl: flown item for item; surveys give the regions and the reference path.
     The fence is the plan's inclusion polygon (ceiling GF_MAX_VER_DIST, where PX4 keeps it), else the
-    default fence around the path and waypoints."""
+    default fence around the path and waypoints; the plan's exclusion polygons stay its no-fly zones (margin 0:
+    a .plan states none)."""
     mission, surveys = read_qgc_plan_surveys(path)
     if not surveys:
         raise InputError(f"{path}: the plan has no survey complex item, so there are no regions to check coverage "
@@ -151,14 +159,22 @@ def _spacing(segments: list[PlannedSegment]) -> float | None:
 
 
 def _plan_fence(mission: Mission, origin: GeodeticOrigin, plan: CoveragePlan, params: dict[str, float]) -> Fence:
-    polygon = [it for it in mission.fence_items if it.command == NAV_FENCE_POLYGON_VERTEX_INCLUSION]
+    runs = fence_runs(mission.fence_items)
+    inclusion = [r for r in runs if r[0].command == NAV_FENCE_POLYGON_VERTEX_INCLUSION]
+    exclusions = tuple(Exclusion(f"exclusion polygon {k + 1}", _polygon_enu(origin, r), 0.0)
+                       for k, r in enumerate(r for r in runs if r[0].command == NAV_FENCE_POLYGON_VERTEX_EXCLUSION))
     ceiling = float(params.get("GF_MAX_VER_DIST", 0.0)) or plan.altitude_agl_m + 50.0
-    if not polygon:
+    if not inclusion:
         waypoints = mission.positions_enu(origin)
-        return default_fence(plan, np.vstack([waypoints[:, :2], [[0.0, 0.0]]]))
-    n = int(polygon[0].param1)
-    xy = origin.to_enu(np.array([v.lat_deg for v in polygon[:n]]), np.array([v.lon_deg for v in polygon[:n]]))[:, :2]
+        return replace(default_fence(plan, np.vstack([waypoints[:, :2], [[0.0, 0.0]]])), exclusions=exclusions)
+    return Fence(_polygon_enu(origin, inclusion[0]), ceiling, "the plan's geofence, ceiling GF_MAX_VER_DIST",
+                 exclusions)
+
+
+def _polygon_enu(origin: GeodeticOrigin, vertices: tuple[MissionItem, ...]) -> np.ndarray:
+    """A fence polygon's vertices in ENU, counter-clockwise; refused when degenerate or self-crossing."""
+    xy = _enu(origin, np.array([(v.lat_deg, v.lon_deg) for v in vertices]))
     poly = shapely.geometry.polygon.orient(Polygon(xy), sign=1.0)
     if not poly.is_valid or poly.area <= 0:
         raise InputError("the plan's geofence polygon is degenerate or crosses itself")
-    return Fence(np.asarray(poly.exterior.coords)[:-1], ceiling, "the plan's geofence, ceiling GF_MAX_VER_DIST")
+    return np.asarray(poly.exterior.coords)[:-1]

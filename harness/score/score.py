@@ -1,4 +1,4 @@
-"""The score of a flown track against its plan: tracking, coverage, time, energy, fence, completion."""
+"""The score of a flown track against its plan: tracking, coverage, time, energy, fence, no-fly zones, completion."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from harness.mission.build import Mission
 from harness.mission.fence import Fence
 from harness.score.footprint import coverage, footprints, half_angle_tangents, imaged_area, spaced
 from harness.score.match import Match, ProgressMatcher
+from harness.score.nofly import inside_any, no_fly
 from planner.errors import InputError
 from planner.geometry import wrap_pi
 from planner.plan import CoveragePlan
@@ -60,6 +61,9 @@ class Score:
     mission_finished: bool | None = None
     """The autopilot reported the item that ends the path reached (None: no mission events in the log)."""
     notes: list[str] = field(default_factory=list)
+    no_fly: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Per no-fly zone of the fence (`harness.score.nofly.no_fly`): truth samples inside, closest approach of the
+    track, the margin and whether it was kept."""
 
     def to_dict(self) -> dict[str, Any]:
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
@@ -111,13 +115,15 @@ def _thin(t_s: np.ndarray, rate_hz: float) -> np.ndarray:
 
 
 def fence_breaches(fence: Fence | None, track: Track) -> int:
-    """Times the true track went from inside the fence (polygon and ceiling) to outside."""
+    """Times the true track went from inside the fence (polygon and ceiling, out of its exclusion polygons) to
+    outside, as PX4's geofence counts a breach."""
     if fence is None or len(track) == 0:
         return 0
     import shapely
 
     outside = ~shapely.contains_xy(fence.polygon, track.enu_m[:, 0], track.enu_m[:, 1])
     outside |= track.enu_m[:, 2] > fence.max_altitude_m
+    outside |= inside_any(fence.exclusions, track.enu_m[:, :2])
     return int(np.count_nonzero(outside[1:] & ~outside[:-1]) + bool(outside[0]))
 
 
@@ -181,7 +187,8 @@ def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wa
     return Score(completed, float(progress), s_rms, s_p95, s_max, t_rms, t_p95, t_max, a_rms, a_max, h_rms,
                  air_mean, air_min, bank_max,
                  {"overall": overall, "regions": per_region}, flight_time, path_time, distance, energy,
-                 fence_breaches(fence, track), wall_time_s, rtf, int(used.size), reached, finished, notes)
+                 fence_breaches(fence, track), wall_time_s, rtf, int(used.size), reached, finished, notes,
+                 no_fly(fence.exclusions if fence else (), track.enu_m))
 
 
 def _event_time(events: list[dict[str, Any]], seq: int) -> float | None:

@@ -1,4 +1,5 @@
-"""Geofence monitor: checks the TRUE state against an inclusion polygon and a height ceiling.
+"""Geofence monitor: checks the TRUE state against an inclusion polygon, a height ceiling and exclusion
+polygons (no-fly zones).
 
 Independent of what the autopilot believes, so a test can tell whether the aircraft really left
 the fence (and when), not just whether the autopilot noticed.
@@ -24,12 +25,14 @@ class Breach:
     north_m: float
     up_m: float
     limit: str
-    """"polygon" (left the inclusion polygon) or "max_altitude" (above the ceiling)."""
+    """"polygon" (left the inclusion polygon), "max_altitude" (above the ceiling) or "no-fly zone NAME"
+    (entered that exclusion polygon)."""
 
 
 @dataclass
 class GeofenceMonitor:
-    """Inclusion polygon (ENU metres about origin) and a ceiling in metres above the origin.
+    """Inclusion polygon (ENU metres about origin), a ceiling in metres above the origin, and named exclusion
+    polygons (ENU metres) that must not be entered.
 
     Reports a Breach when a limit goes from respected to violated; `breaches` keeps them all.
     """
@@ -39,6 +42,7 @@ class GeofenceMonitor:
     origin_lat_deg: float
     origin_lon_deg: float
     origin_alt_amsl_m: float
+    exclusions_en_m: Sequence[tuple[str, Sequence[tuple[float, float]]]] = ()
     breaches: list[Breach] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -48,7 +52,10 @@ class GeofenceMonitor:
         if not self._poly.is_valid:
             raise InputError("the fence polygon is not simple (it crosses itself)")
         shapely.prepare(self._poly)
-        self._outside = {"polygon": False, "max_altitude": False}
+        self._zones = {f"no-fly zone {name}": shapely.Polygon(v) for name, v in self.exclusions_en_m}
+        for zone in self._zones.values():
+            shapely.prepare(zone)
+        self._outside = {"polygon": False, "max_altitude": False} | dict.fromkeys(self._zones, False)
 
     @classmethod
     def from_latlon(
@@ -58,21 +65,27 @@ class GeofenceMonitor:
         origin_lat_deg: float,
         origin_lon_deg: float,
         origin_alt_amsl_m: float,
+        exclusions_deg: Sequence[tuple[str, Sequence[tuple[float, float]]]] = (),
     ) -> GeofenceMonitor:
         """Fence from (lat, lon) vertices in degrees; ENU about the given origin (usually home)."""
-        en = []
-        for lat, lon in vertices_deg:
-            e, n, _ = pymap3d.geodetic2enu(lat, lon, origin_alt_amsl_m, origin_lat_deg, origin_lon_deg,
-                                           origin_alt_amsl_m)
-            en.append((float(e), float(n)))
-        return cls(en, max_alt_m, origin_lat_deg, origin_lon_deg, origin_alt_amsl_m)
+
+        def en(vertices: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+            out = []
+            for lat, lon in vertices:
+                e, n, _ = pymap3d.geodetic2enu(lat, lon, origin_alt_amsl_m, origin_lat_deg, origin_lon_deg,
+                                               origin_alt_amsl_m)
+                out.append((float(e), float(n)))
+            return out
+
+        return cls(en(vertices_deg), max_alt_m, origin_lat_deg, origin_lon_deg, origin_alt_amsl_m,
+                   [(name, en(v)) for name, v in exclusions_deg])
 
     def check_enu(self, time_s: float, east_m: float, north_m: float, up_m: float) -> list[Breach]:
         """New breaches at this position (empty while inside, or while still outside)."""
         now = {
             "polygon": not shapely.contains_xy(self._poly, east_m, north_m),
             "max_altitude": up_m > self.max_alt_m,
-        }
+        } | {limit: shapely.intersects_xy(zone, east_m, north_m) for limit, zone in self._zones.items()}
         new = [Breach(time_s, east_m, north_m, up_m, limit)
                for limit, out in now.items() if out and not self._outside[limit]]
         self._outside = now

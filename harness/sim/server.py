@@ -59,10 +59,12 @@ class SimulatorTimeout(RuntimeError):
 
 @dataclass(frozen=True)
 class FenceSpec:
-    """Inclusion polygon as (lat, lon) degrees and a ceiling in metres above home."""
+    """Inclusion polygon as (lat, lon) degrees, a ceiling in metres above home, and named exclusion polygons
+    (no-fly zones) as (lat, lon) degrees."""
 
     vertices_deg: Sequence[tuple[float, float]]
     max_alt_m: float
+    exclusions_deg: Sequence[tuple[str, Sequence[tuple[float, float]]]] = ()
 
 
 @dataclass(frozen=True)
@@ -147,7 +149,7 @@ class Simulator:
                                    config.home_alt_amsl_m, config.noise)
         self.fence = (GeofenceMonitor.from_latlon(config.fence.vertices_deg, config.fence.max_alt_m,
                                                   config.home_lat_deg, config.home_lon_deg,
-                                                  config.home_alt_amsl_m)
+                                                  config.home_alt_amsl_m, config.fence.exclusions_deg)
                       if config.fence else None)
         self.events: list[SimEvent] = []
         self.error: Exception | None = None

@@ -1,14 +1,16 @@
-"""Navigator cards with a hand-set state (no simulator): every GF_ACTION, arming checks, mode
-refusals and mission bookkeeping, all hand-checkable."""
+"""Navigator cards with a hand-set state (no simulator): every GF_ACTION, a no-fly zone (exclusion polygon)
+entered, arming checks, mode refusals and mission bookkeeping, all hand-checkable."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
+import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as m
 
-from harness.autopilot.mission import FENCE, MISSION, Item
+from harness.autopilot.mission import FENCE, MISSION, Item, check_upload
 from harness.autopilot.modes import NavMode
 from harness.autopilot.navigator import Navigator
 from harness.autopilot.params import ParamStore
@@ -255,3 +257,48 @@ def test_card_armed_on_the_runway_with_gps_altitude_wander_stays_landed_and_stil
     s.t += 0.1
     nav.step(s)
     assert "Takeoff: launch" in texts
+
+
+def harness_fence_with_a_zone(nav: Navigator) -> list[Item]:
+    """The harness's own fence upload (`harness.mission.fence_items`): a 400 m square inclusion polygon around
+    home and a 100 m square no-fly zone whose near edge is 100 m east of home, as MAVSDK sends them."""
+    from dataclasses import astuple
+
+    from harness.mission import Fence, fence_items
+    from harness.mission.fence import Exclusion
+    from planner.geodesy import GeodeticOrigin
+
+    square = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
+    zone = Exclusion("farmstead", np.array([150.0, 0.0]) + 50.0 * square, 30.0)
+    fence = Fence(400.0 * square, 150.0, "card", (zone,))
+    return [Item(*astuple(it)) for it in fence_items(fence, GeodeticOrigin(LAT, LON, ALT))]
+
+
+def test_card_an_exclusion_polygon_is_accepted_as_px4_accepts_it(tmp_path):
+    nav, _, _ = make_nav(tmp_path, 3)
+    items = harness_fence_with_a_zone(nav)
+    assert [it.command for it in items] == ([m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION] * 4
+                                            + [m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION] * 4)
+    assert check_upload(items, FENCE) == (m.MAV_MISSION_ACCEPTED, None)
+    nav.set_plan(FENCE, items)
+    assert (len(nav.fence.inclusion_polygons), len(nav.fence.exclusion_polygons)) == (1, 1)
+    # PX4's "Fence: too few vertices": an exclusion polygon of two vertices is refused at its first vertex (seq 4)
+    two = [replace(it, param1=2.0) for it in items[4:6]]
+    assert check_upload(items[:4] + two, FENCE) == (m.MAV_MISSION_INVALID_PARAM1, 4)
+
+
+@pytest.mark.parametrize(("action", "mode", "terminated"),
+                         [(1, NavMode.HOLD, False), (3, NavMode.RTL, False), (4, NavMode.HOLD, True)])
+def test_card_flying_into_a_no_fly_zone_is_a_breach_and_gf_action_reacts(tmp_path, action, mode, terminated):
+    nav, texts, _ = make_nav(tmp_path, action)
+    nav.set_plan(FENCE, harness_fence_with_a_zone(nav))
+    assert nav.arm(gcs_ok=True) is None
+    t = 1.0
+    for x in np.arange(0.0, 99.0, 7.5):  # east at 15 m/s, 50 m up, up to 1 m short of the zone's edge
+        fly_to(nav, float(x), 0.0, 50.0, t)
+        t += 0.5
+    assert nav.mode == NavMode.HOLD and not nav.events, "a breach before the zone"
+    fly_to(nav, 105.0, 0.0, 50.0, t)  # 5 m into it
+    assert nav.mode == mode and nav.terminated == terminated
+    assert nav.events[-1][1] == "geofence breach: inside exclusion zone"
+    assert any("Geofence breached: inside exclusion zone" in text for text in texts)
