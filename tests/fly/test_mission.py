@@ -377,3 +377,79 @@ def test_thesis_scenario_missions_keep_the_chord_tolerance_and_usable_acceptance
     assert min(it.param2 for it in mission.items if it.command == NAV_WAYPOINT) >= 4.5
     assert len(mission.items) < 150
     assert fence.first_outside(plan.points(1.0)[:, :2]) is None
+
+
+def fence_with_a_zone(plan):
+    """The default fence of the two-strip plan with a 60 m square no-fly zone north of the field, 110 m clear
+    of the path (as the planner would leave one)."""
+    from harness.mission.fence import with_no_fly
+
+    class Zone:
+        name, margin_m = "farmstead", 37.5
+        vertices = np.array([[120.0, 270.0], [120.0, 330.0], [180.0, 330.0], [180.0, 270.0]])  # clockwise
+
+    path = LineString(plan.points(1.0)[:, :2])
+    assert shapely.Polygon(Zone.vertices).distance(path) > 2 * Zone.margin_m
+    return with_no_fly(default_fence(plan, np.array([[plan.end.x, plan.end.y]])), [Zone])
+
+
+def test_a_no_fly_zone_goes_up_as_exclusion_vertices_after_the_inclusion_polygon(plan):
+    fence = fence_with_a_zone(plan)
+    (zone,) = fence.exclusions
+    assert shapely.Polygon(zone.polygon_enu).exterior.is_ccw
+    m = build_mission(plan, Home(plan.end.x, plan.end.y, plan.end.heading), fence)
+    n = len(fence.polygon_enu)
+    assert [(it.command, it.param1) for it in m.fence_items] == [(5001, n)] * n + [(5002, 4)] * 4
+    back = plan.origin.to_enu(np.array([it.lat_deg for it in m.fence_items[n:]]),
+                              np.array([it.lon_deg for it in m.fence_items[n:]]))[:, :2]
+    assert np.allclose(back, zone.polygon_enu, atol=0.02)
+
+
+def test_qgc_plan_round_trip_keeps_the_no_fly_zone_as_an_exclusion_polygon(plan, tmp_path):
+    m = build_mission(plan, Home(plan.end.x, plan.end.y, plan.end.heading), fence_with_a_zone(plan))
+    path = tmp_path / "zone.plan"
+    write_qgc_plan(m, path)
+    polygons = json.loads(path.read_text())["geoFence"]["polygons"]
+    assert [(p["inclusion"], len(p["polygon"])) for p in polygons] == [(True, len(m.fence_items) - 4), (False, 4)]
+    assert read_qgc_plan(path).fence_items == m.fence_items
+
+
+def test_mavsdk_imports_the_exclusion_polygon_of_an_exported_plan_as_the_same_items(plan, tmp_path):
+    import subprocess
+    import sys
+
+    from harness.mission import MissionItem
+
+    m = build_mission(plan, Home(plan.end.x, plan.end.y, plan.end.heading), fence_with_a_zone(plan))
+    path = tmp_path / "zone.plan"
+    write_qgc_plan(m, path)
+    proc = subprocess.run([sys.executable, "-c", IMPORTER, str(path), str(_free_udp_port())], capture_output=True,
+                          text=True, timeout=60)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    assert lines, f"MAVSDK import produced nothing (exit {proc.returncode}): {proc.stderr[-500:]}"
+    assert tuple(MissionItem(**d) for d in json.loads(lines[-1])["geofence_items"]) == m.fence_items
+
+
+def test_a_waypoint_inside_a_no_fly_zone_is_refused_naming_the_zone(plan):
+    fence = fence_with_a_zone(plan)
+    require_inside(fence, plan.points(1.0)[:, :2], plan.origin, "planned path")
+    with pytest.raises(InputError, match=r"mission waypoints: point 1 at E 150\.0 m N 300\.0 m .* is inside the "
+                                         r"no-fly zone 'farmstead'"):
+        require_inside(fence, np.array([[-250.0, -150.0, 100.0], [150.0, 300.0, 100.0]]), plan.origin,
+                       "mission waypoints")
+
+
+def test_the_no_fly_zone_reaches_the_geojson_and_the_simulators_truth_monitor(plan):
+    from harness.sim.geofence import GeofenceMonitor
+
+    fence = fence_with_a_zone(plan)
+    zones = [f for f in to_geojson(plan, None, fence)["features"] if f["properties"]["kind"] == "no_fly"]
+    assert [(f["properties"]["name"], f["properties"]["margin_m"], f["properties"]["inclusion"]) for f in zones] == [
+        ("farmstead", 37.5, False)]
+    o = plan.origin
+    monitor = GeofenceMonitor.from_latlon(fence.vertices_deg(o), fence.max_altitude_m, o.lat_deg, o.lon_deg,
+                                          o.alt_amsl_m, fence.exclusions_deg(o))
+    assert not monitor.check_enu(0.0, 110.0, 300.0, 100.0)  # 10 m west of the zone
+    assert [b.limit for b in monitor.check_enu(1.0, 125.0, 300.0, 100.0)] == ["no-fly zone farmstead"]
+    assert not monitor.check_enu(2.0, 150.0, 300.0, 100.0)  # still inside: one breach per entry
+    assert not monitor.check_enu(3.0, 190.0, 300.0, 100.0) and not monitor.outside
