@@ -68,3 +68,24 @@ async def test_card_mavsdk_can_set_telemetry_rates_the_autopilot_streams(instanc
             tel.set_rate_position_velocity_ned,
         ):
             await set_rate(10.0)
+
+
+async def test_card_mavsdk_uploads_an_exclusion_polygon_and_reads_it_back(instance, autopilot):
+    """The harness's fence upload with a no-fly zone (inclusion polygon, then the zone's
+    MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION vertices) is accepted and comes back item for item."""
+    import numpy as np
+    from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
+
+    from harness.mission import Fence, MissionItem, fence_items
+    from harness.mission.fence import Exclusion
+    from planner.geodesy import GeodeticOrigin
+
+    square = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
+    fence = Fence(500.0 * square, 150.0, "card", (Exclusion("pond", np.array([200.0, 0.0]) + 40.0 * square, 30.0),))
+    items = fence_items(fence, GeodeticOrigin(50.432, 13.807, 300.0))
+    async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 15.0) as system:
+        mr = MissionRawAsync(system)
+        await mr.upload_geofence([it.to_mavsdk() for it in items])
+        back = tuple(MissionItem.from_mavsdk(it) for it in await mr.download_geofence())
+    assert [it.command for it in back] == [5001] * 4 + [5002] * 4
+    assert [(it.command, it.param1, it.x, it.y) for it in back] == [(it.command, it.param1, it.x, it.y) for it in items]
