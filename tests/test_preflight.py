@@ -188,3 +188,16 @@ def test_mission_argument_is_told_apart_by_suffix_and_plan_schema(plan1):
     assert mission_kind(REPO / "missions" / "scenario1.json") == "scenario"
     assert mission_kind(plan1) == "plan.json"
     assert mission_kind(SURVEY_PLAN) == ".plan"
+
+
+def test_a_qgc_plans_exclusion_polygon_is_its_fences_no_fly_zone(tmp_path):
+    d = json.loads(SURVEY_PLAN.read_text())
+    pond = [[50.4400, 13.8100], [50.4400, 13.8110], [50.4406, 13.8110], [50.4406, 13.8100]]
+    d["geoFence"]["polygons"].append({"inclusion": False, "polygon": pond, "version": 1})
+    path = tmp_path / "survey_with_pond.plan"
+    path.write_text(json.dumps(d))
+    m = load_qgc_mission(path, maja_params())
+    (zone,) = m.fence.exclusions
+    assert (zone.name, zone.margin_m) == ("exclusion polygon 1", 0.0)  # a .plan states no margin
+    assert zone.polygon.area == pytest.approx(71.1 * 66.7, rel=0.01)  # 0.001° of longitude by 0.0006° of latitude
+    assert [it.command for it in m.mission.fence_items].count(5002) == 4
