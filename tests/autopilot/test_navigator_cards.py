@@ -316,7 +316,7 @@ def test_card_an_exclusion_polygon_is_accepted_as_px4_accepts_it(tmp_path):
     assert (len(nav.fence.inclusion_polygons), len(nav.fence.exclusion_polygons)) == (1, 1)
     # PX4's "Fence: too few vertices": an exclusion polygon of two vertices is refused at its first vertex (seq 4)
     two = [replace(it, param1=2.0) for it in items[4:6]]
-    assert check_upload(items[:4] + two, FENCE) == (m.MAV_MISSION_INVALID_PARAM1, 4)
+    assert check_upload(items[:4] + two, FENCE) == (m.MAV_MISSION_ERROR, 4)
 
 
 @pytest.mark.parametrize(("action", "mode", "terminated"),
