@@ -52,6 +52,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from harness.autopilot.mission import FENCE, MAX_ITEMS
 from harness.mission.fence import Fence, default_fence, require_inside, scenario_fence, with_no_fly
 from harness.mission.items import (
     DO_SET_CAM_TRIGG_DIST,
@@ -361,6 +362,10 @@ def fence_items(fence: Fence, origin: GeodeticOrigin) -> tuple[MissionItem, ...]
         geo = origin.to_geodetic(enu[:, 0], enu[:, 1])
         items += [MissionItem(0, FRAME_GLOBAL, command, 0, 0, float(len(enu)), 0.0, 0.0, 0.0, deg_to_e7(lat),
                               deg_to_e7(lon), 0.0, MISSION_TYPE_FENCE) for lat, lon, _ in geo]
+    if len(items) > MAX_ITEMS[FENCE]:
+        raise InputError(f"the fence has {len(items)} vertices ({len(fence.polygon_enu)} inclusion, "
+                         f"{len(items) - len(fence.polygon_enu)} in {len(fence.exclusions)} no-fly zones); PX4 holds "
+                         f"{MAX_ITEMS[FENCE]} and answers more with NO_SPACE: give the no-fly zones fewer vertices")
     return renumber(items)
 
 

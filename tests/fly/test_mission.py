@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -28,6 +29,8 @@ from harness.mission import (
     trigger_distance_m,
     write_qgc_plan,
 )
+from harness.mission.build import fence_items
+from harness.mission.fence import Exclusion
 from harness.mission.items import (
     DO_SET_CAM_TRIGG_DIST,
     FRAME_GLOBAL_RELATIVE_ALT,
@@ -37,7 +40,10 @@ from harness.mission.items import (
     NAV_WAYPOINT,
 )
 from planner.errors import InputError
+from planner.geodesy import GeodeticOrigin
 from planner.scenario import scenario_from_dict
+
+ORIGIN = GeodeticOrigin(50.4314, 13.8013, 300.0)
 
 TOL = 2.0
 
@@ -453,3 +459,15 @@ def test_the_no_fly_zone_reaches_the_geojson_and_the_simulators_truth_monitor(pl
     assert [b.limit for b in monitor.check_enu(1.0, 125.0, 300.0, 100.0)] == ["no-fly zone farmstead"]
     assert not monitor.check_enu(2.0, 150.0, 300.0, 100.0)  # still inside: one breach per entry
     assert not monitor.check_enu(3.0, 190.0, 300.0, 100.0) and not monitor.outside
+
+
+def test_a_fence_beyond_px4s_63_items_is_refused_before_any_upload():
+    """PX4 holds 63 fence items (MAX_COUNT, DM_KEY_FENCE_POINTS_MAX − 1) and answers more with NO_SPACE."""
+    square = np.array([[-2000.0, -2000.0], [2000.0, -2000.0], [2000.0, 2000.0], [-2000.0, 2000.0]])
+    angles = np.linspace(0.0, 2.0 * np.pi, 30, endpoint=False)
+    round_zone = np.column_stack([300.0 + 50.0 * np.cos(angles), 50.0 * np.sin(angles)])
+    fits = Fence(square, 120.0, "test", exclusions=(Exclusion("pond", round_zone, 0.0),))
+    assert len(fence_items(fits, ORIGIN)) == 34
+    zones = (Exclusion("pond", round_zone, 0.0), Exclusion("wood", round_zone + 400.0, 0.0))
+    with pytest.raises(InputError, match=r"the fence has 64 vertices .* PX4 holds 63"):
+        fence_items(replace(fits, exclusions=zones), ORIGIN)
