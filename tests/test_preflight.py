@@ -140,6 +140,18 @@ def test_card_plan_px4_would_reject_at_upload_is_no_go(tmp_path, capsys):
     assert "MAV_MISSION_UNSUPPORTED_FRAME at mission item 4" in report["checks"][0]["value"]
 
 
+def test_card_mission_longer_than_a_flight_controller_holds_is_no_go(tmp_path, capsys):
+    """PX4 SITL takes 65534 mission items, PX4 on a flight controller 500: preflight judges the flight controller."""
+    plan = json.loads(SURVEY_PLAN.read_text())
+    survey = plan["mission"]["items"][1]["TransectStyleComplexItem"]["Items"]
+    survey[3:3] = [dict(survey[3]) for _ in range(500 - len(survey) + 2)]
+    path = tmp_path / "long.plan"
+    path.write_text(json.dumps(plan))
+    out = tmp_path / "long"
+    code, lines, report = preflight(capsys, path, "--out", out)
+    assert_static_no_go(code, lines, report, "mission: fits a flight controller", out)
+
+
 @pytest.mark.parametrize(("name", "value", "item"), [("GF_ACTION", "0", "GF_ACTION"),
                                                       ("RTL_RETURN_ALT", "200.0", "RTL_RETURN_ALT")])
 def test_card_parameter_file_with_unsafe_geofence_or_rtl_action_is_no_go(plan1, tmp_path, capsys, name, value,

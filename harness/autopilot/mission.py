@@ -22,8 +22,9 @@ RALLY = mavlink.MAV_MISSION_TYPE_RALLY
 ALL_TYPES = mavlink.MAV_MISSION_TYPE_ALL
 MAX_ITEMS = {MISSION: 65534, FENCE: 63, RALLY: 7}
 """PX4 SITL's capacities (mavlink_mission.h MAX_COUNT: dataman's NUM_MISSIONS_SUPPORTED on POSIX, UINT16_MAX − 1;
-DM_KEY_FENCE_POINTS_MAX − 1; DM_KEY_SAFE_POINTS_MAX − 1). A flight controller's NuttX build holds 500 mission
-items, not 65534."""
+DM_KEY_FENCE_POINTS_MAX − 1; DM_KEY_SAFE_POINTS_MAX − 1)."""
+FLIGHT_CONTROLLER_MISSION_ITEMS = 500
+"""What a flight controller's NuttX build of PX4 holds (navigation.h NUM_MISSIONS_SUPPORTED), not SITL's 65534."""
 ITEM_TIMEOUT_S = 0.25
 MAX_RETRIES = 5
 

@@ -11,7 +11,7 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import unary_union
 
-from harness.autopilot.mission import FENCE, MISSION, RALLY, Item, check_upload
+from harness.autopilot.mission import FENCE, FLIGHT_CONTROLLER_MISSION_ITEMS, MISSION, RALLY, Item, check_upload
 from harness.mission.items import FRAME_MISSION, NAV_LOITER_UNLIM, NAV_TAKEOFF, MissionItem
 from harness.mission.source import FlyableMission
 from harness.preflight.limits import Limits
@@ -217,6 +217,10 @@ def mission_checks(m: FlyableMission, params: dict[str, float], c: Conditions, l
                      f"{len(m.mission.rally_items)} rally items accepted", "MAV_MISSION_ACCEPTED for each plan",
                      _verdict(not problems), "MAVLink mission protocol as PX4 checks it "
                      "(harness/autopilot/mission.py)"))
+    count = len(m.mission.items)
+    out.append(Check("mission", "fits a flight controller", f"{count} mission items",
+                     f"≤ {FLIGHT_CONTROLLER_MISSION_ITEMS}", _verdict(count <= FLIGHT_CONTROLLER_MISSION_ITEMS),
+                     "PX4 on NuttX: NUM_MISSIONS_SUPPORTED (SITL holds 65534)"))
     req = int(params.get("MIS_TKO_LAND_REQ", 0))
     commands = [it.command for it in m.mission.items]
     takeoff = any(cmd in (NAV_TAKEOFF, NAV_VTOL_TAKEOFF) for cmd in commands)
