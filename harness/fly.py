@@ -18,28 +18,32 @@ station looks every 0.1 s of wall time: its flights are close, not identical, ru
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import datetime as dt
 import math
 import os
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 
-from harness.autopilot.params import write_with_overrides
+from harness.autopilot.params import param_values, write_with_overrides
+from harness.faults import Fault, resolve_faults
 from harness.gcs import ground_station, route_mavsdk_logs, start_mission, sync_with_autopilot, wait_armable
-from harness.log import FlightLogWriter, Track
+from harness.linkproxy import GcsLinkProxy
+from harness.log import FlightLogWriter, Track, read_log
 from harness.log.writer import Telemetry
 from harness.mission import Fence, Mission, fence_items, home_from_scenario
 from harness.score import Score, score_track
+from harness.score.failsafe import failsafe_section, px4_mode_name
 from harness.score.match import ProgressMatcher
 from harness.sim.server import FenceSpec, TruthSample
 from harness.sim.wind import WindSettings
-from harness.sitl import MAJA_PARAMS, Sitl, SitlOptions
+from harness.sitl import MAJA_PARAMS, MAVSDK_BASE_PORT, Sitl, SitlOptions
 from planner.errors import InputError
 from planner.geometry import enu_rad_to_compass_deg
 from planner.plan import CoveragePlan
@@ -57,6 +61,13 @@ FREE_TICK_WALL_S = 0.1
 """Wall time between two looks when the simulator runs freely (real PX4)."""
 HOLD_STALL_S = 60.0
 """Wall time the sim clock may stand still on its way to a hold before the flight is given up."""
+HOME_HOLD_S = 30.0
+"""After a fault, sim seconds the aircraft must stay over home (within NAV_LOITER_RAD + HOME_MARGIN_M) for the
+flight to end as returned home."""
+HOME_MARGIN_M = 30.0
+AIRBORNE_AGL_M = 10.0
+SYNC_ATTEMPTS = 5
+"""Round trips tried per tick on a lossy link before the ground station gives up on it."""
 
 
 class FlightObserver(Protocol):
@@ -87,6 +98,8 @@ class FlightResult:
     wall_time_s: float
     track: Track | None = None
     """The flown truth, about the plan's origin."""
+    failsafe_outcome: str | None = None
+    """After an injected fault: "home" (returned and held over home) or "landed"; None otherwise."""
 
 
 def refuse_unflyable_wind(wind_speed_mps: float, params: dict[str, float]) -> None:
@@ -119,6 +132,42 @@ def _level(mavsdk_level: str) -> str:
     return {"warn": "warning", "err": "error"}.get(mavsdk_level, mavsdk_level)
 
 
+def mission_end_estimate_s(mission: Mission, plan: CoveragePlan, trim_airspeed_m_s: float) -> float:
+    """Sim time the mission should end at: armed at ARM_AT_S, then its items' polyline from home at trim
+    airspeed (in still air; what `--fault` checks T against)."""
+    home = mission_home_xy(mission, plan)
+    pts = [home, *(xy for _, *xy in mission_items_enu(mission, plan))]
+    length = float(np.sum(np.hypot(*np.diff(np.asarray(pts), axis=0).T)))
+    return ARM_AT_S + length / trim_airspeed_m_s
+
+
+def mission_items_enu(mission: Mission, plan: CoveragePlan) -> list[tuple[int, float, float]]:
+    """(seq, x, y) of the mission items that have a position, about the plan's origin."""
+    out = []
+    for it in mission.items:
+        if it.x == 0 and it.y == 0:
+            continue
+        x, y, _ = plan.origin.to_enu(it.x * 1e-7, it.y * 1e-7, plan.origin.alt_amsl_m)
+        out.append((it.seq, float(x), float(y)))
+    return out
+
+
+def mission_home_xy(mission: Mission, plan: CoveragePlan) -> tuple[float, float]:
+    lat, lon, _ = mission.home_deg
+    x, y, _ = plan.origin.to_enu(lat, lon, plan.origin.alt_amsl_m)
+    return float(x), float(y)
+
+
+def flight_faults(faults: Sequence[Fault], mission: Mission, plan: CoveragePlan, params: dict[str, float]
+                  ) -> list[Fault]:
+    """The `--fault`s against this mission: `farthest` made an item, T or N beyond the flight refused."""
+    if not faults:
+        return []
+    return resolve_faults(list(faults), mission_items_enu(mission, plan), len(mission.items),
+                          mission_home_xy(mission, plan),
+                          mission_end_estimate_s(mission, plan, params["FW_AIRSPD_TRIM"]))
+
+
 def log_name(scenario: str, now: dt.datetime | None = None) -> str:
     now = now or dt.datetime.now(dt.UTC)
     return f"{scenario}-{now.strftime('%Y%m%dT%H%M%SZ')}"
@@ -144,7 +193,7 @@ class Flight:
                  px4_build: Path | None = None, sim_timeout_s: float | None = None,
                  status: Callable[[FlightStatus], None] | None = None, label: str | None = None,
                  speed_factor: float | None = None, param_overrides: dict[str, float] | None = None,
-                 stem: Path | None = None, observers: Sequence[FlightObserver] = ()):
+                 stem: Path | None = None, observers: Sequence[FlightObserver] = (), faults: Sequence[Fault] = ()):
         self.scenario, self.plan, self.mission, self.fence = scenario, plan, mission, fence
         self.wind, self.seed, self.instance, self.autopilot, self.px4_build = wind, seed, instance, autopilot, px4_build
         self.out_dir, self.speed_factor = out_dir, speed_factor
@@ -167,6 +216,18 @@ class Flight:
         self._lock = threading.Lock()
         self.autopilot_pid: int | None = None
         self._sim_events_seen = 0
+        self.faults = list(faults)
+        """Resolved faults (`flight_faults`): injected on the sim clock as the flight reaches them."""
+        self.proxy: GcsLinkProxy | None = None
+        self._pending = list(self.faults)
+        self._active: list[tuple[Fault, dict]] = []
+        self.faults_begun: list[dict] = []
+        self.vehicle_modes: list[tuple[float, str]] = []
+        self.vehicle_texts: list[tuple[float, str]] = []
+        self._heard_seen = 0
+        self._home_since: float | None = None
+        self._airborne = False
+        self._loiter_radius_m = 0.0
 
     def run(self) -> FlightResult:
         stem = self.stem or output_folder(self.out_dir) / log_name(self.label)
@@ -188,9 +249,14 @@ class Flight:
             ulog_path=stem.with_suffix(".ulg") if self.autopilot == "px4" else None,
             speed_factor=self.speed_factor, hold_at_s=ARM_AT_S if self.synchronous else None,
         )
+        self._loiter_radius_m = param_values(params).get("NAV_LOITER_RAD", 80.0)
         wall0 = time.monotonic()
         reason, completed = "not started", False
-        with FlightLogWriter(log_path) as writer:
+        outcome = None
+        with contextlib.ExitStack() as stack, FlightLogWriter(log_path) as writer:
+            if any(f.is_link for f in self.faults):
+                self.proxy = stack.enter_context(GcsLinkProxy(MAVSDK_BASE_PORT + self.instance, self._sim_time,
+                                                              self.seed))
             writer.write_plan(0.0, self.plan, self.mission, self.fence)
             writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": self.wind.speed_mps, "from_deg": self.wind.from_deg,
                                                      "turbulence": self.wind.turbulence, "seed": self.seed})
@@ -203,6 +269,8 @@ class Flight:
                     self.autopilot_pid = sitl.autopilot.pid
                     completed, reason = asyncio.run(self._fly(sitl, writer))
                     self._drain_sim_events(sitl, writer)
+                    self._drain_heard(writer)
+                    outcome = self._outcome
             except (RuntimeError, OSError) as exc:
                 reason = f"SITL failed: {exc}"
                 self._event(writer, "error", reason, "error")
@@ -216,7 +284,9 @@ class Flight:
                 wall = time.monotonic() - wall0
                 track = self._track() if len(self.samples) > 1 else None
                 score = self._score(writer, stem, wall, track) if track is not None else None
-        return FlightResult(log_path, score, completed, reason, wall, track)
+        if score is not None and score.failsafe is not None:
+            score = self._check_log_kept(log_path, stem, score)
+        return FlightResult(log_path, score, completed, reason, wall, track, outcome)
 
     def _on_truth(self, writer: FlightLogWriter, sample: TruthSample) -> None:
         writer.write_truth(sample)
@@ -244,10 +314,13 @@ class Flight:
         from mavsdk.exceptions import MavsdkError
 
         route_mavsdk_logs(lambda level, message: self._event(writer, "gcs", message, _level(level)))
+        self._outcome = None
         try:
+            self._update_faults(writer, set())
             if self.synchronous:
                 await self._advance(sitl, ARM_AT_S)
-            async with ground_station(sitl.options.mavsdk_address) as system:
+            address = self.proxy.mavsdk_address if self.proxy is not None else sitl.options.mavsdk_address
+            async with ground_station(address) as system:
                 await wait_armable(system, self._sim_time, sitl.autopilot_alive)
                 await self._configure_fence(system, writer)
                 mission_raw = MissionRawAsync(system)
@@ -298,8 +371,85 @@ class Flight:
             await asyncio.sleep(FREE_TICK_WALL_S)
             return
         held = sitl.simulator.held_at
-        await self._advance(sitl, (held if held is not None else self._sim_time()) + GCS_TICK_S)
-        await sync_with_autopilot(system)
+        now = held if held is not None else self._sim_time()
+        await self._advance(sitl, min(now + GCS_TICK_S, self._next_fault_time(now)))
+        if self.proxy is not None and self.proxy.silent:
+            return  # the ground station hears nothing: no round trip to wait for
+        from mavsdk.exceptions import MavsdkError
+
+        for attempt in range(SYNC_ATTEMPTS):
+            try:
+                await sync_with_autopilot(system)
+                return
+            except MavsdkError:
+                if attempt == SYNC_ATTEMPTS - 1:
+                    raise RuntimeError(f"the ground station lost the autopilot: {SYNC_ATTEMPTS} round trips "
+                                       f"unanswered at t = {self._sim_time():.1f} s") from None
+
+    def _next_fault_time(self, after: float) -> float:
+        """The next sim time after `after` at which a fault starts or ends (inf: none)."""
+        times = [f.at_s for f in self._pending if f.at_s is not None]
+        times += [entry["end_s"] for _, entry in self._active if entry["end_s"] is not None]
+        return min((t for t in times if t > after + 1e-6), default=math.inf)
+
+    def _update_faults(self, writer: FlightLogWriter, reached: set[int]) -> None:
+        """Start the faults whose time or mission item has come, end those whose duration is over."""
+        t = self._sim_time()
+        for f in list(self._pending):
+            if (f.at_s is not None and t >= f.at_s - 1e-6) or (f.at_item is not None and f.at_item in reached):
+                self._pending.remove(f)
+                entry = {"kind": f.kind, "text": f.text, "t_s": t,
+                         "end_s": t + f.duration_s if f.duration_s is not None else None}
+                self._set_fault(f, True)
+                self._active.append((f, entry))
+                self.faults_begun.append(entry)
+                self._event(writer, "fault", f"fault injected: {f.text}", "warning", fault=f.kind)
+        for f, entry in list(self._active):
+            if entry["end_s"] is not None and t >= entry["end_s"] - 1e-6:
+                self._active.remove((f, entry))
+                self._set_fault(f, False)
+                self._event(writer, "fault_end", f"fault ended: {f.text}", fault=f.kind)
+
+    def _set_fault(self, f: Fault, on: bool) -> None:
+        if f.kind == "datalink-loss":
+            self.proxy.silent = on
+        elif f.kind == "packet-loss":
+            self.proxy.loss = f.value if on else 0.0
+
+    def _drain_heard(self, writer: FlightLogWriter) -> None:
+        """What the vehicle transmitted (heard on its side of the link) into the log's events."""
+        if self.proxy is None:
+            return
+        for h in self.proxy.heard[self._heard_seen:]:
+            if h.kind == "mode":
+                name = px4_mode_name(int(h.value))
+                self.vehicle_modes.append((h.t_s, name))
+                writer.write_event(h.t_s, "vehicle_mode", f"the vehicle transmitted mode {name}", "info", mode=name)
+            else:
+                self.vehicle_texts.append((h.t_s, str(h.value)))
+                writer.write_event(h.t_s, "vehicle_text", str(h.value), "info")
+        self._heard_seen = len(self.proxy.heard)
+
+    def _failsafe_end(self) -> str | None:
+        """After a fault, once airborne: "landed" once back on the ground; "home" once returning (the vehicle
+        transmits RETURN_TO_LAUNCH) and over home for HOME_HOLD_S; else None."""
+        if not self.faults_begun or self._latest is None:
+            return None
+        s = self._latest.state
+        if s.alt_agl_m > AIRBORNE_AGL_M:
+            self._airborne = True
+        if not self._airborne:
+            return None
+        x, y, _ = self.plan.origin.to_enu(s.lat_deg, s.lon_deg, s.alt_amsl_m)
+        if s.alt_agl_m < 1.0 and math.hypot(s.vel_ned_mps[0], s.vel_ned_mps[1]) < 1.0:
+            return "landed"
+        home = home_from_scenario(self.scenario)
+        returning = bool(self.vehicle_modes) and self.vehicle_modes[-1][1] == "RETURN_TO_LAUNCH"
+        if not returning or math.hypot(x - home.x, y - home.y) > self._loiter_radius_m + HOME_MARGIN_M:
+            self._home_since = None
+            return None
+        self._home_since = self._home_since if self._home_since is not None else s.time_s
+        return "home" if s.time_s - self._home_since >= HOME_HOLD_S else None
 
     async def _watch(self, sitl: Sitl, writer: FlightLogWriter, system, mission_raw) -> tuple[bool, str]:
         from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
@@ -322,6 +472,8 @@ class Flight:
             while True:
                 await self._tick(sitl, system)
                 self._drain_sim_events(sitl, writer)
+                self._drain_heard(writer)
+                self._update_faults(writer, state["reached"])
                 mode = (await telemetry.flight_mode()).name
                 if mode != state["mode"]:
                     state["mode"] = mode
@@ -346,6 +498,13 @@ class Flight:
                     self._event(writer, "mission_finished", f"the autopilot reached mission item {end_item}, the "
                                                             f"end of the path; it now holds over home")
                     return True, "mission finished"
+                outcome = self._failsafe_end()
+                if outcome is not None:
+                    self._outcome = outcome
+                    message = ("the aircraft landed after the fault" if outcome == "landed" else
+                               f"the aircraft returned home after the fault and held there {HOME_HOLD_S:g} s")
+                    self._event(writer, "failsafe_end", message, outcome=outcome)
+                    return False, message
                 if not sitl.autopilot_alive():
                     message = f"the autopilot process died at t = {self._sim_time():.1f} s of sim time"
                     self._event(writer, "error", message, "error")
@@ -370,7 +529,25 @@ class Flight:
 
         score = score_track(self.plan, track, self.fence, wall_time_s, self.events, self.mission.path_end_seq,
                             self.mission.path_start_seq)
+        if self.faults_begun:
+            home = home_from_scenario(self.scenario)
+            score = replace(score, failsafe=failsafe_section(
+                self.faults_begun, self.vehicle_modes, self.vehicle_texts, track, (home.x, home.y),
+                self._loiter_radius_m, self.fence, self.proxy.battery_pct if self.proxy else None))
         writer.write_score(track.t_s[-1], score.to_dict())
         score.save(stem.with_suffix(".score.json"))
         plot_flight(self.plan, track, score, stem.with_suffix(".png"))
+        return score
+
+    def _check_log_kept(self, log_path: Path, stem: Path, score: Score) -> Score:
+        """Read the closed log back: did it keep every truth record up to the end? Into the failsafe section
+        and the .score.json (the log's own /score record was written before this could be known)."""
+        with self._lock:
+            flown = len(self.samples)
+        log = read_log(log_path)
+        truth = log.messages.get("/sim/truth", [])
+        kept = {"log_truth_records": len(truth), "truth_samples_flown": flown,
+                "log_complete": len(truth) == flown and bool(truth)}
+        score = replace(score, failsafe=[{**entry, **kept} for entry in score.failsafe])
+        score.save(stem.with_suffix(".score.json"))
         return score

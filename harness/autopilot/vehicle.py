@@ -20,6 +20,7 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from harness.autopilot import mission as mp
+from harness.autopilot.failsafe import Failsafe
 from harness.autopilot.modes import MainMode, NavMode, custom_mode, from_px4
 from harness.autopilot.navigator import Navigator
 from harness.autopilot.params import (
@@ -107,6 +108,11 @@ class Vehicle:
         self.peers: list[tuple[str, int]] = [("127.0.0.1", GCS_BASE_PORT + instance), ("127.0.0.1", QGC_PORT)]
         self.sim = SimLink(instance, self.sysid)
         self.nav = Navigator(params, self._statustext, self._item_reached, self._mission_current)
+        self.failsafe = Failsafe(params, self._statustext)
+        self._gcs_heard_t: float | None = None
+        """Sim time anything last came from a ground station: the datalink failsafe's clock. PX4 counts GCS
+        heartbeats, but MAVSDK sends those on the wall clock, which may be many sim seconds apart; the harness's
+        ground station talks to the vehicle every tick of sim time."""
         self.missions = mp.MissionServer(self._send, self.nav.set_plan, wall_clock)
         if home is not None:
             self.nav.set_home_geodetic(*home)
@@ -235,6 +241,7 @@ class Vehicle:
             nav.state.t = t
             self._sim_t = t
             self._sim_wall = self._wall()
+            self.failsafe.update(t, None if self._gcs_heard_t is None else t - self._gcs_heard_t, nav)
             out = nav.step(nav.state) if nav.state.valid else nav.out
             self.sim.send_controls(time_usec, out, nav.armed and not nav.terminated)
             self.steps += 1
@@ -438,6 +445,7 @@ class Vehicle:
                 return
             except OSError:
                 return
+            self._gcs_heard_t = self._sim_t
             if addr not in self.peers and len(self.peers) < MAX_PEERS:
                 self.peers.append(addr)
             self._reset_parser()

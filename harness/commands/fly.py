@@ -21,7 +21,8 @@ from harness.commands.sitl import (
     param_overrides_from_args,
     wind_from_args,
 )
-from harness.fly import Flight, FlightResult, FlightStatus, check_wind, output_folder
+from harness.faults import KINDS, parse_fault
+from harness.fly import Flight, FlightResult, FlightStatus, check_wind, flight_faults, output_folder
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.mission.source import FlyableMission, load_plan_json, load_qgc_mission, mission_kind
 from harness.sim.wind import WindSettings
@@ -40,6 +41,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_speed_factor_argument(p, None, "max: as fast as the loop goes; with the embedded autopilot the flight "
                                        "is the same at any factor")
     add_param_argument(add_autopilot_arguments(p))
+    p.add_argument("--fault", action="append", default=[], metavar="KIND@T[+S]",
+                   help=f"inject a fault (repeatable): KIND one of {', '.join(KINDS)} (packet-loss=P, "
+                        f"sim-stall=S); T sim seconds, farthest (the mission item farthest from home) or item=N; "
+                        f"+S ends it after S sim seconds")
     p.set_defaults(run=run)
 
 
@@ -115,16 +120,43 @@ def fly_with_progress(err: Console, flight: Flight, description: str) -> FlightR
 def run(args: argparse.Namespace) -> int:
     console, err = Console(), Console(stderr=True)
     autopilot = autopilot_from_args(args)
+    faults = [parse_fault(spec) for spec in args.fault]
     scenario, plan, mission, fence, wind = prepare(args, console, err)
+    params = maja_params()
+    params.update(param_overrides_from_args(args))
+    faults = flight_faults(faults, mission, plan, params)
     live = live_observers(args, [scenario.name])
     flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, speed_factor=args.speed_factor,
-                    param_overrides=param_overrides_from_args(args), observers=tuple(live.values()), **autopilot)
+                    param_overrides=param_overrides_from_args(args), observers=tuple(live.values()),
+                    faults=faults, **autopilot)
     result = fly_with_progress(err, flight, f"flying {scenario.name}")
     if result.score is not None:
         print_score(console, scenario.name, result.score)
     console.print(f"log: {result.log_path} (score and plot beside it)")
     if args.rerun_save:
         console.print(f"rerun recording: {args.rerun_save}")
-    if not result.completed:
+    if result.score is not None and result.score.failsafe:
+        print_failsafe(console, result.score.failsafe)
+    if not result.completed and result.failsafe_outcome is None:
         raise InputError(f"flight not completed: {result.reason}; the log is kept at {result.log_path}")
     return 0
+
+
+def print_failsafe(console: Console, entries: list[dict]) -> None:
+    """The score's failsafe section, one small table per fault."""
+    from rich.table import Table
+
+    for e in entries:
+        table = Table(title=f"failsafe: {e['fault']}", show_header=False)
+        table.add_column("", style="bold")
+        table.add_column("")
+        table.add_row("fault at", f"{e['fault_t_s']:.1f} s (flying {e['mode_at_fault'] or 'unknown'})")
+        modes = " → ".join(f"{m['mode']} after {m['after_s']:.1f} s" for m in e["reaction_modes"]) or "none"
+        table.add_row("reaction", modes)
+        table.add_row("reached home / landed", f"{'yes' if e['reached_home'] else 'no'} / "
+                                               f"{'yes' if e['landed'] else 'no'}")
+        table.add_row("fence breaches after the fault", str(e["fence_breaches_after_fault"]))
+        table.add_row("battery left", "—" if e["battery_left_pct"] is None else f"{e['battery_left_pct']:.0f} %")
+        table.add_row("log complete", f"{'yes' if e.get('log_complete') else 'no'} "
+                                      f"({e.get('log_truth_records')} of {e.get('truth_samples_flown')} truth records)")
+        console.print(table)

@@ -60,6 +60,8 @@ class Score:
     mission_finished: bool | None = None
     """The autopilot reported the item that ends the path reached (None: no mission events in the log)."""
     notes: list[str] = field(default_factory=list)
+    failsafe: list[dict[str, Any]] | None = None
+    """One entry per injected fault (harness.score.failsafe); None for a flight without faults."""
 
     def to_dict(self) -> dict[str, Any]:
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}

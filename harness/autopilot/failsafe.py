@@ -1,0 +1,86 @@
+"""PX4's commander failsafes (src/modules/commander/failsafe/), reduced to the conditions this autopilot sees.
+
+Datalink: the ground station is lost once nothing was heard from it for COM_DL_LOSS_T seconds of sim time
+("Connection to ground station lost"); NAV_DLL_ACT picks the action (0 none, 1 Hold, 2 Return, 3 Land,
+5 Terminate, 6 Lockdown), not while landing. As in PX4's framework, a Hold/Return/Land action is delayed by
+COM_FAIL_ACT_T seconds in Hold ("Failsafe activated, entering Hold for N seconds"); Return and Land then
+stay until the user changes mode (ClearCondition OnModeChangeOrDisarm), a Hold action ends when the link
+comes back ("GCS connection regained") and the vehicle resumes the mode it flew.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from pymavlink.dialects.v20 import common as mav
+
+from harness.autopilot.modes import NavMode
+from harness.autopilot.params import ParamStore
+
+DLL_ACTIONS = {1: NavMode.HOLD, 2: NavMode.RTL, 3: NavMode.LAND}
+"""NAV_DLL_ACT values that are a mode (5 Terminate and 6 Lockdown are handled apart)."""
+NAV_DLL_TERMINATE = 5
+NAV_DLL_LOCKDOWN = 6
+
+
+class Failsafe:
+    """Decides, once per control step, whether a failsafe takes the vehicle over, and into which mode."""
+
+    def __init__(self, params: ParamStore, notify: Callable[[int, str], None]) -> None:
+        self.p = params
+        self._notify = notify
+        self.gcs_lost = False
+        self.action: NavMode | None = None
+        """The failsafe mode now in force (None: the user's mode flies)."""
+        self._pending: tuple[float, NavMode] | None = None
+        """(sim time, mode) the delayed action starts at, while the vehicle holds."""
+        self._resume: NavMode | None = None
+
+    def update(self, t: float, gcs_quiet_s: float | None, nav) -> None:
+        """`gcs_quiet_s`: sim seconds since the ground station was last heard (None: never heard, not
+        monitored, as PX4 before the first GCS heartbeat); `nav` the Navigator it acts on."""
+        lost = gcs_quiet_s is not None and gcs_quiet_s > self.p["COM_DL_LOSS_T"]
+        if lost and not self.gcs_lost:
+            self.gcs_lost = True
+            self._notify(mav.MAV_SEVERITY_INFO, "Connection to ground station lost")
+            if nav.armed and not nav.landed and nav.mode != NavMode.LAND:
+                self._trigger(t, round(self.p["NAV_DLL_ACT"]), nav)
+        elif not lost and self.gcs_lost:
+            self.gcs_lost = False
+            self._notify(mav.MAV_SEVERITY_INFO, "GCS connection regained")
+            if self._pending is not None or self.action == NavMode.HOLD:
+                self._pending = self.action = None
+                if self._resume is not None:
+                    nav.set_mode(self._resume, "failsafe cleared")
+        if self._pending is not None and nav.mode != NavMode.HOLD:
+            self._pending = self.action = None  # the user switched mode during the delay: taken over
+        if self._pending is not None and t >= self._pending[0]:
+            mode = self._pending[1]
+            self._pending = None
+            self.action = mode
+            nav.set_mode(mode, "failsafe")
+        if self.action is not None and self._pending is None and nav.mode != self.action:
+            self.action = None  # the user chose another mode: taken over
+
+    def _trigger(self, t: float, act: int, nav) -> None:
+        if act == NAV_DLL_TERMINATE:
+            nav.terminated = True
+            self._notify(mav.MAV_SEVERITY_CRITICAL, "Failsafe activated, triggering Terminate")
+            return
+        if act == NAV_DLL_LOCKDOWN:
+            nav.armed = False
+            self._notify(mav.MAV_SEVERITY_CRITICAL, "Failsafe activated, triggering Disarm")
+            return
+        mode = DLL_ACTIONS.get(act)
+        if mode is None:
+            return
+        self._resume = nav.mode
+        delay = self.p["COM_FAIL_ACT_T"]
+        if delay > 0.1 and mode != NavMode.HOLD:
+            self._notify(mav.MAV_SEVERITY_CRITICAL, f"Failsafe activated, entering Hold for {round(delay)} seconds")
+            nav.set_mode(NavMode.HOLD, "failsafe")
+            self.action = NavMode.HOLD
+            self._pending = (t + delay, mode)
+            return
+        self.action = mode
+        nav.set_mode(mode, "failsafe")

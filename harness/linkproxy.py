@@ -1,0 +1,129 @@
+"""A small UDP proxy on the ground-station link (MAVSDK ↔ autopilot) that can fall silent or lose packets.
+
+The autopilot (embedded or PX4) sends its ground-station traffic to UDP 14540+N; the proxy listens there
+in MAVSDK's place and MAVSDK connects to the proxy instead (`udpout://127.0.0.1:PORT`). It forwards every
+datagram both ways unless the link is `silent` (datalink loss: nothing passes) or a seeded draw drops it
+(`loss`, each direction on its own). It also listens, like a receiver on the aircraft's side of the radio,
+to what the vehicle transmitted: its mode changes and status texts, stamped with the sim time, are kept in
+`heard` whether the ground station got them or not — that is how a flight records a failsafe's reaction
+while its ground station hears nothing.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import random
+import select
+import socket
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from planner.errors import InputError
+
+
+@dataclass(frozen=True)
+class Heard:
+    t_s: float
+    kind: str
+    """"mode" (HEARTBEAT custom_mode changed) or "text" (STATUSTEXT)."""
+    value: int | str
+
+
+class GcsLinkProxy:
+    """Forwarder between the autopilot's port `autopilot_port` and MAVSDK (`mavsdk_address`), on a thread."""
+
+    def __init__(self, autopilot_port: int, sim_time: Callable[[], float], seed: int = 0) -> None:
+        self.sim_time = sim_time
+        self.silent = False
+        self.loss = 0.0
+        self._rng = random.Random(seed)
+        self.forwarded = {"up": 0, "down": 0}
+        """Datagrams passed: up = ground station → autopilot, down = autopilot → ground station."""
+        self.dropped = {"up": 0, "down": 0}
+        self.heard: list[Heard] = []
+        self.battery_pct: float | None = None
+        """The vehicle's last BATTERY_STATUS battery_remaining, percent."""
+        self._mode: int | None = None
+        self._mav = mavlink.MAVLink(None)
+        self._mav.robust_parsing = True
+        self._air = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self._air.bind(("0.0.0.0", autopilot_port))
+        except OSError as exc:
+            self._air.close()
+            raise InputError(f"cannot listen on UDP {autopilot_port} for the ground-station link proxy: "
+                             f"{exc.strerror}") from exc
+        self._ground = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._ground.bind(("127.0.0.1", 0))
+        self._autopilot_addr: tuple[str, int] | None = None
+        self._gcs_addr: tuple[str, int] | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="gcs-link-proxy", daemon=True)
+
+    @property
+    def mavsdk_address(self) -> str:
+        return f"udpout://127.0.0.1:{self._ground.getsockname()[1]}"
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)
+        self._air.close()
+        self._ground.close()
+
+    def __enter__(self) -> GcsLinkProxy:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def _passes(self, direction: str) -> bool:
+        """Whether this datagram gets through: never while silent; else drawn against `loss` (one draw each,
+        so the same seed and traffic drop the same packets)."""
+        lost = self.silent or (self.loss > 0.0 and self._rng.random() < self.loss)
+        (self.dropped if lost else self.forwarded)[direction] += 1
+        return not lost
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                ready = select.select([self._air, self._ground], [], [], 0.1)[0]
+            except (OSError, ValueError):
+                return
+            for sock in ready:
+                try:
+                    data, addr = sock.recvfrom(65536)
+                except OSError:
+                    continue
+                if sock is self._air:
+                    self._autopilot_addr = addr
+                    self._listen(data)
+                    if self._gcs_addr is not None and self._passes("down"):
+                        with contextlib.suppress(OSError):
+                            self._ground.sendto(data, self._gcs_addr)
+                else:
+                    self._gcs_addr = addr
+                    if self._autopilot_addr is not None and self._passes("up"):
+                        with contextlib.suppress(OSError):
+                            self._air.sendto(data, self._autopilot_addr)
+
+    def _listen(self, data: bytes) -> None:
+        try:
+            msgs = self._mav.parse_buffer(data) or []
+        except Exception:  # a garbled datagram is not the proxy's business
+            return
+        for msg in msgs:
+            kind = msg.get_type()
+            if kind == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS and msg.custom_mode != self._mode:
+                self._mode = msg.custom_mode
+                self.heard.append(Heard(self.sim_time(), "mode", msg.custom_mode))
+            elif kind == "STATUSTEXT":
+                self.heard.append(Heard(self.sim_time(), "text", msg.text))
+            elif kind == "BATTERY_STATUS" and msg.battery_remaining >= 0:
+                self.battery_pct = float(msg.battery_remaining)
