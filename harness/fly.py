@@ -68,6 +68,9 @@ HOME_MARGIN_M = 30.0
 AIRBORNE_AGL_M = 10.0
 SYNC_ATTEMPTS = 5
 """Round trips tried per tick on a lossy link before the ground station gives up on it."""
+LOSSY_TICK_S = 3.0
+"""Sim time between the ground station's looks while packets are being lost: each look is a round trip that
+MAVSDK retries on its wall-clock timeout; well inside COM_DL_LOSS_T, so the vehicle still hears it."""
 
 
 class FlightObserver(Protocol):
@@ -257,6 +260,7 @@ class Flight:
             if any(f.is_link for f in self.faults):
                 self.proxy = stack.enter_context(GcsLinkProxy(MAVSDK_BASE_PORT + self.instance, self._sim_time,
                                                               self.seed))
+                self._update_faults(writer, set())  # those due at 0 s: a lossy link from the first packet
             writer.write_plan(0.0, self.plan, self.mission, self.fence)
             writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": self.wind.speed_mps, "from_deg": self.wind.from_deg,
                                                      "turbulence": self.wind.turbulence, "seed": self.seed})
@@ -316,7 +320,6 @@ class Flight:
         route_mavsdk_logs(lambda level, message: self._event(writer, "gcs", message, _level(level)))
         self._outcome = None
         try:
-            self._update_faults(writer, set())
             if self.synchronous:
                 await self._advance(sitl, ARM_AT_S)
             address = self.proxy.mavsdk_address if self.proxy is not None else sitl.options.mavsdk_address
@@ -365,14 +368,16 @@ class Flight:
                                    f"{self.fence.max_altitude_m:.0f} m: around the uploaded fence polygon")
 
     async def _tick(self, sitl: Sitl, system) -> None:
-        """Until the ground station's next look: GCS_TICK_S of sim time, held, with MAVSDK caught up to it
-        (synchronous); else FREE_TICK_WALL_S of wall time."""
+        """Until the ground station's next look: GCS_TICK_S of sim time (LOSSY_TICK_S on a lossy link; sooner
+        where a fault starts or ends), held, with MAVSDK caught up to it (synchronous); else FREE_TICK_WALL_S
+        of wall time."""
         if not self.synchronous:
             await asyncio.sleep(FREE_TICK_WALL_S)
             return
         held = sitl.simulator.held_at
         now = held if held is not None else self._sim_time()
-        await self._advance(sitl, min(now + GCS_TICK_S, self._next_fault_time(now)))
+        tick = LOSSY_TICK_S if self.proxy is not None and self.proxy.loss > 0 else GCS_TICK_S
+        await self._advance(sitl, min(now + tick, self._next_fault_time(now)))
         if self.proxy is not None and self.proxy.silent:
             return  # the ground station hears nothing: no round trip to wait for
         from mavsdk.exceptions import MavsdkError
@@ -473,7 +478,6 @@ class Flight:
                 await self._tick(sitl, system)
                 self._drain_sim_events(sitl, writer)
                 self._drain_heard(writer)
-                self._update_faults(writer, state["reached"])
                 mode = (await telemetry.flight_mode()).name
                 if mode != state["mode"]:
                     state["mode"] = mode
@@ -484,6 +488,7 @@ class Flight:
                         state["reached"].add(seq)
                         self._event(writer, "item_reached", f"mission item {seq} reached", seq=seq)
                 state["current"] = max(state["current"], p.current)
+                self._update_faults(writer, state["reached"])
                 xte = None
                 if self._latest is not None:
                     s = self._latest.state

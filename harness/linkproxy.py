@@ -16,6 +16,7 @@ import random
 import select
 import socket
 import threading
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -43,12 +44,16 @@ class GcsLinkProxy:
         self.forwarded = {"up": 0, "down": 0}
         """Datagrams passed: up = ground station → autopilot, down = autopilot → ground station."""
         self.dropped = {"up": 0, "down": 0}
+        self.offered: Counter[tuple[str, str]] = Counter()
+        """MAVLink messages offered to the link, by (direction, message type), whether they got through or not:
+        what shows a protocol retrying (the same MISSION_ITEM_INT sent again after a loss)."""
         self.heard: list[Heard] = []
         self.battery_pct: float | None = None
         """The vehicle's last BATTERY_STATUS battery_remaining, percent."""
         self._mode: int | None = None
-        self._mav = mavlink.MAVLink(None)
-        self._mav.robust_parsing = True
+        self._parsers = {"up": mavlink.MAVLink(None), "down": mavlink.MAVLink(None)}
+        for parser in self._parsers.values():
+            parser.robust_parsing = True
         self._air = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self._air.bind(("0.0.0.0", autopilot_port))
@@ -103,21 +108,28 @@ class GcsLinkProxy:
                     continue
                 if sock is self._air:
                     self._autopilot_addr = addr
-                    self._listen(data)
+                    self._listen(self._parse("down", data))
                     if self._gcs_addr is not None and self._passes("down"):
                         with contextlib.suppress(OSError):
                             self._ground.sendto(data, self._gcs_addr)
                 else:
                     self._gcs_addr = addr
+                    self._parse("up", data)
                     if self._autopilot_addr is not None and self._passes("up"):
                         with contextlib.suppress(OSError):
                             self._air.sendto(data, self._autopilot_addr)
 
-    def _listen(self, data: bytes) -> None:
+    def _parse(self, direction: str, data: bytes) -> list:
+        """The datagram's MAVLink messages, counted in `offered`."""
         try:
-            msgs = self._mav.parse_buffer(data) or []
+            msgs = self._parsers[direction].parse_buffer(data) or []
         except Exception:  # a garbled datagram is not the proxy's business
-            return
+            return []
+        for msg in msgs:
+            self.offered[direction, msg.get_type()] += 1
+        return msgs
+
+    def _listen(self, msgs: list) -> None:
         for msg in msgs:
             kind = msg.get_type()
             if kind == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS and msg.custom_mode != self._mode:

@@ -4,8 +4,9 @@ Follows the protocol as mavlink.io specifies it and PX4 implements it: uploads a
 MISSION_REQUEST_INT (never the legacy MISSION_REQUEST, which MAVSDK rejects), out-of-sequence items
 are dropped and the expected one re-requested, every error ends the transfer with a MISSION_ACK
 carrying the specific MAV_MISSION_RESULT and leaves the stored plan untouched, and a stalled upload
-is re-requested every 250 ms (wall clock: it is a link timeout, not a flight timeout) and cancelled
-after five retries.
+is re-requested every 250 ms (wall clock: it is a link timeout, not a flight timeout) and cancelled once
+nothing has come from the ground station for 5 s (PX4's MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT; a fixed
+number of retries would give up on a lossy link that still delivers).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ RALLY = mavlink.MAV_MISSION_TYPE_RALLY
 ALL_TYPES = mavlink.MAV_MISSION_TYPE_ALL
 MAX_ITEMS = {MISSION: 2000, FENCE: 256, RALLY: 32}
 ITEM_TIMEOUT_S = 0.25
-MAX_RETRIES = 5
+PROTOCOL_TIMEOUT_S = 5.0
 
 GLOBAL_FRAMES = frozenset(
     {
@@ -174,7 +175,8 @@ class _Upload:
     partner: tuple[int, int]
     items: list[Item]
     last_request_s: float
-    retries: int = 0
+    last_heard_s: float
+    """Wall time of the partner's last message in this transfer."""
 
 
 class MissionServer:
@@ -239,7 +241,7 @@ class MissionServer:
             self._upload = None
             self._accept(mtype, [], partner)
             return
-        self._upload = _Upload(mtype, msg.count, partner, [], 0.0)
+        self._upload = _Upload(mtype, msg.count, partner, [], 0.0, self._clock())
         self._request(self._upload)
 
     def _item(self, msg, partner: tuple[int, int]) -> None:
@@ -251,6 +253,7 @@ class MissionServer:
             else:
                 self._ack(partner, mavlink.MAV_MISSION_ERROR, msg.mission_type)
             return
+        up.last_heard_s = self._clock()
         if msg.mission_type != up.mission_type:
             self._upload = None
             self._ack(partner, mavlink.MAV_MISSION_ERROR, msg.mission_type)
@@ -265,7 +268,6 @@ class MissionServer:
             self._ack(partner, result, up.mission_type)
             return
         up.items.append(item)
-        up.retries = 0
         if len(up.items) < up.count:
             self._request(up)
             return
@@ -333,15 +335,15 @@ class MissionServer:
         self._ack(partner, mavlink.MAV_MISSION_ACCEPTED, mtype)
 
     def poll(self) -> None:
-        """Re-request a stalled upload item; cancel the upload after MAX_RETRIES."""
+        """Re-request a stalled upload item; cancel the upload after PROTOCOL_TIMEOUT_S without a word from the
+        ground station."""
         up = self._upload
         if up is None or self._clock() - up.last_request_s < ITEM_TIMEOUT_S:
             return
-        if up.retries >= MAX_RETRIES:
+        if self._clock() - up.last_heard_s >= PROTOCOL_TIMEOUT_S:
             self._upload = None
             self._ack(up.partner, mavlink.MAV_MISSION_OPERATION_CANCELLED, up.mission_type)
             return
-        up.retries += 1
         self._request(up)
 
 

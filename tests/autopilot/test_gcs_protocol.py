@@ -185,10 +185,13 @@ def test_card_item_of_another_mission_type_mid_upload_is_an_error(gcs):
 
 
 def test_card_stalled_upload_is_rerequested_then_cancelled(gcs):
+    """PX4 (mavlink_mission.cpp): the item asked for again every 250 ms until nothing has come from the ground
+    station for 5 s, then the transfer ends."""
     gcs.drain()
+    t0 = time.monotonic()
     gcs.mav.mission_count_send(gcs.target, 1, 2, m.MAV_MISSION_TYPE_MISSION)
     requests = 0
-    deadline = time.monotonic() + 4.0
+    deadline = time.monotonic() + 8.0
     ack = None
     while time.monotonic() < deadline and ack is None:
         msg = gcs.recv(["MISSION_REQUEST_INT", "MISSION_ACK"], timeout_s=1.0)
@@ -197,8 +200,10 @@ def test_card_stalled_upload_is_rerequested_then_cancelled(gcs):
             requests += 1
         elif msg is not None:
             ack = msg
-    assert requests == 6  # the first request and five retries, 250 ms apart
+    waited = time.monotonic() - t0
     assert ack is not None and ack.type == m.MAV_MISSION_OPERATION_CANCELLED
+    assert 4.9 < waited < 6.5
+    assert 15 <= requests <= 21  # the first request and one every 250 ms
 
 
 def test_card_clear_all_empties_every_plan(gcs):

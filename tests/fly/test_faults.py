@@ -1,0 +1,138 @@
+"""Failsafe cards: faults injected into short flights (a small field beside home, embedded autopilot, real
+JSBSim and MAVSDK), each reaction asserted as PX4's commander documents it; and bad `--fault` input."""
+
+import json
+
+import pytest
+
+from harness.autopilot.params import ParamStore, param_values
+from harness.cli import main
+from harness.faults import parse_fault
+from harness.fly import Flight, flight_faults
+from harness.log import read_log
+from harness.mission import mission_for_scenario
+from harness.sim.wind import WindSettings
+from harness.sitl import MAJA_PARAMS
+from planner.errors import InputError
+from planner.plan import plan_scenario
+from planner.scenario import load_scenario
+from tests.autopilot.sitl import free_instance
+
+MAJA = param_values(MAJA_PARAMS)
+FLOWN = ParamStore(MAJA_PARAMS)
+"""What the embedded autopilot flies with: its defaults under maja.params."""
+SMALL_FIELD = [[60, 130], [260, 200], [250, 330], [40, 270]]
+"""About 200 m × 150 m beside scenario 1's home: a 1.9 km mission, some 130 s of flight."""
+ONE_STRIP_FIELD = [[60, 130], [260, 200], [240, 260], [40, 190]]
+"""About 200 m × 60 m: one strip, a 1.2 km mission."""
+
+
+def small_scenario(tmp_path, field=SMALL_FIELD):
+    data = json.loads(json.dumps(load_scenario("scenario1").raw))
+    data["name"] = "small-field"
+    data.pop("thesis", None)
+    data["regions"][0]["enu_m"] = field
+    path = tmp_path / "small-field.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def fly_with_faults(tmp_path, *specs: str, field=SMALL_FIELD):
+    scenario = load_scenario(small_scenario(tmp_path, field))
+    plan = plan_scenario(scenario)
+    mission, fence = mission_for_scenario(scenario, plan)
+    faults = flight_faults([parse_fault(s) for s in specs], mission, plan, MAJA)
+    flight = Flight(scenario, plan, mission, fence, WindSettings(), 1, tmp_path, free_instance(), faults=faults)
+    return flight, flight.run()
+
+
+def stamp_s(event: dict) -> float:
+    return event["timestamp"]["sec"] + 1e-9 * event["timestamp"]["nsec"]
+
+
+@pytest.fixture(scope="module")
+def datalink_lost_at_farthest(tmp_path_factory):
+    return fly_with_faults(tmp_path_factory.mktemp("dll"), "datalink-loss@farthest")
+
+
+@pytest.fixture(scope="module")
+def lossy_link(tmp_path_factory):
+    """20 % of the packets lost both ways from the first one, and a 4 s silence (shorter than COM_DL_LOSS_T)."""
+    return fly_with_faults(tmp_path_factory.mktemp("loss"), "packet-loss=0.2@0", "datalink-loss@item=4+4",
+                           field=ONE_STRIP_FIELD)
+
+
+def test_card_datalink_loss_at_the_farthest_point_holds_then_returns_home(datalink_lost_at_farthest):
+    """PX4: COM_DL_LOSS_T after the last GCS message "Connection to ground station lost"; NAV_DLL_ACT = 2
+    (Return, maja.params) is delayed by COM_FAIL_ACT_T in Hold ("Failsafe activated, entering Hold for 5
+    seconds"), then Return; Return holds over home (RTL_LAND_DELAY -1)."""
+    flight, result = datalink_lost_at_farthest
+    fs = result.score.failsafe[0]
+    assert fs["mode_at_fault"] == "MISSION"
+    loss_t, hold_t = FLOWN["COM_DL_LOSS_T"], FLOWN["COM_FAIL_ACT_T"]
+    assert FLOWN["NAV_DLL_ACT"] == 2
+    modes = [(m["mode"], m["after_s"]) for m in fs["reaction_modes"]]
+    assert [m for m, _ in modes] == ["HOLD", "RETURN_TO_LAUNCH"]
+    assert modes[0][1] == pytest.approx(loss_t, abs=0.2)
+    assert modes[1][1] == pytest.approx(loss_t + hold_t, abs=0.2)
+    texts = [t["text"] for t in fs["status_texts"]]
+    assert "Connection to ground station lost" in texts
+    assert f"Failsafe activated, entering Hold for {hold_t:.0f} seconds" in texts
+    assert result.failsafe_outcome == "home" and fs["reached_home"] and not fs["landed"]
+    assert fs["fence_breaches_after_fault"] == 0
+    assert 0 < fs["battery_left_pct"] <= 100
+    assert fs["log_complete"] and fs["log_truth_records"] == len(flight.samples)
+    assert not result.completed and not result.score.mission_finished  # the return cut the mission short
+
+
+def test_card_the_fault_starts_on_the_sim_clock_when_the_farthest_item_is_reached(datalink_lost_at_farthest):
+    flight, result = datalink_lost_at_farthest
+    log = read_log(result.log_path)
+    fault = next(e for e in log.events if e["name"] == "fault")
+    farthest = flight.faults[0].at_item
+    reached = next(e for e in log.events if e["name"] == "item_reached" and e["data"]["seq"] == farthest)
+    assert stamp_s(fault) == pytest.approx(stamp_s(reached), abs=1e-6)
+    assert any(e["name"] == "vehicle_mode" and e["data"]["mode"] == "RETURN_TO_LAUNCH" for e in log.events)
+
+
+def test_card_20_percent_packet_loss_still_flies_the_whole_mission_and_the_upload_retries(lossy_link):
+    flight, result = lossy_link
+    assert result.completed and result.score.mission_finished
+    proxy = flight.proxy
+    items = len(flight.mission.items)
+    assert proxy.dropped["up"] > 0 and proxy.dropped["down"] > 0
+    loss = proxy.dropped["up"] / (proxy.dropped["up"] + proxy.forwarded["up"])
+    assert 0.1 < loss < 0.3
+    assert proxy.offered["up", "MISSION_ITEM_INT"] > items  # items lost on the way were sent again
+    assert proxy.offered["down", "MISSION_REQUEST_INT"] > items  # and asked for again
+
+
+def test_card_a_silence_shorter_than_com_dl_loss_t_triggers_no_failsafe(lossy_link):
+    _, result = lossy_link
+    silence = result.score.failsafe[1]
+    assert silence["kind"] == "datalink-loss" and silence["fault_end_t_s"] - silence["fault_t_s"] == pytest.approx(4)
+    texts = [t["text"] for t in silence["status_texts"]]
+    assert "Connection to ground station lost" not in texts
+    assert {m["mode"] for m in silence["reaction_modes"]} <= {"MISSION"}
+
+
+@pytest.mark.parametrize(("spec", "fragment"), [
+    ("engine-fire@10", "unknown fault kind 'engine-fire'"),
+    ("packet-loss=1@0", "P must be in [0, 1)"),
+    ("packet-loss=-0.1@0", "P must be in [0, 1)"),
+    ("packet-loss@0", "needs a value"),
+    ("datalink-loss@99999", "beyond the flight"),
+    ("datalink-loss@item=999", "beyond the flight"),
+    ("datalink-loss@soon", "T (sim seconds, farthest or item=N) must be a number"),
+    ("datalink-loss", "--fault takes KIND@T[+S]"),
+])
+def test_bad_fault_input_is_one_line_and_exit_2(capsys, monkeypatch, spec, fragment):
+    monkeypatch.setenv("HARNESS_PLAN_CACHE", "off")
+    assert main(["fly", "scenario1", "--instance", "5", "--fault", spec]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and fragment in err[0]
+
+
+def test_a_fault_kind_not_built_yet_is_refused_not_ignored():
+    with pytest.raises(InputError, match="not injected by this harness yet"):
+        parse_fault("gps-off@farthest")
