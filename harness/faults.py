@@ -22,8 +22,10 @@ BATTERY_KINDS = ("battery-low", "battery-critical")
 KINDS = (*SENSOR_KINDS, *LINK_KINDS, *BATTERY_KINDS, "sim-stall")
 VALUED = {"packet-loss": "P", "sim-stall": "S"}
 """Kinds that take `=VALUE`, and the value's name."""
-BUILT = ("datalink-loss", "packet-loss")
+BUILT = ("datalink-loss", "packet-loss", "sim-stall")
 """Kinds this harness can inject today; the others are refused with a one-line error."""
+SIM_STALL_MAX_S = 50.0
+"""Longest stall: the orchestrator gives a simulator whose clock stands still 60 s of wall time up."""
 _SPEC = re.compile(r"^(?P<kind>[a-z-]+)(?:=(?P<value>[^@]*))?@(?P<at>[^+]+)(?:\+(?P<dur>.+))?$")
 
 
@@ -71,8 +73,11 @@ def parse_fault(spec: str) -> Fault:
     value = _number(value_text, VALUED[kind], spec) if value_text is not None else None
     if kind == "packet-loss" and not 0.0 <= value < 1.0:
         raise InputError(f"--fault {spec}: packet-loss P must be in [0, 1), got {value:g}")
-    if kind == "sim-stall" and not value > 0.0:
-        raise InputError(f"--fault {spec}: sim-stall S must be > 0 s, got {value:g}")
+    if kind == "sim-stall" and not 0.0 < value <= SIM_STALL_MAX_S:
+        raise InputError(f"--fault {spec}: sim-stall S must be in (0, {SIM_STALL_MAX_S:g}] wall seconds, "
+                         f"got {value:g}")
+    if kind == "sim-stall" and dur is not None:
+        raise InputError(f"--fault {spec}: sim-stall lasts its own S wall seconds; it takes no +S")
     duration = _number(dur, "the duration S", spec) if dur is not None else None
     if duration is not None and not duration > 0.0:
         raise InputError(f"--fault {spec}: the duration must be > 0 s, got {duration:g}")

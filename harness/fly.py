@@ -219,6 +219,8 @@ class Flight:
         self._lock = threading.Lock()
         self.autopilot_pid: int | None = None
         self._sim_events_seen = 0
+        self._stalls_seen = 0
+        self._sitl: Sitl | None = None
         self.faults = list(faults)
         """Resolved faults (`flight_faults`): injected on the sim clock as the flight reaches them."""
         self.proxy: GcsLinkProxy | None = None
@@ -308,6 +310,14 @@ class Flight:
             if ev.kind in ("fence_breach", "timeout", "error"):
                 self._event(writer, ev.kind, ev.message, "warning" if ev.kind == "fence_breach" else "error")
         self._sim_events_seen = len(sitl.simulator.events)
+        for t, wall in sitl.simulator.stalls[self._stalls_seen:]:
+            writer.write_event(t, "sim_stall", f"the simulator stood still for {wall:.1f} s of wall time at "
+                                               f"t = {t:.1f} s of sim time", "warning", wall_s=wall)
+            self.events.append({"name": "sim_stall", "message": "", "data": {"wall_s": wall}, "t": t})
+            stalled = [e for e in self.faults_begun if e["kind"] == "sim-stall" and "stall_wall_s" not in e]
+            if stalled:
+                stalled[0]["stall_wall_s"] = wall
+        self._stalls_seen = len(sitl.simulator.stalls)
 
     def _sim_time(self) -> float:
         return self._latest.state.time_s if self._latest else 0.0
@@ -319,6 +329,7 @@ class Flight:
 
         route_mavsdk_logs(lambda level, message: self._event(writer, "gcs", message, _level(level)))
         self._outcome = None
+        self._sitl = sitl
         try:
             if self.synchronous:
                 await self._advance(sitl, ARM_AT_S)
@@ -401,6 +412,8 @@ class Flight:
         """Start the faults whose time or mission item has come, end those whose duration is over."""
         t = self._sim_time()
         for f in list(self._pending):
+            if f.kind == "sim-stall" and self._sitl is None:
+                continue  # before the simulator runs there is nothing to stall: at its first tick
             if (f.at_s is not None and t >= f.at_s - 1e-6) or (f.at_item is not None and f.at_item in reached):
                 self._pending.remove(f)
                 entry = {"kind": f.kind, "text": f.text, "t_s": t,
@@ -416,7 +429,9 @@ class Flight:
                 self._event(writer, "fault_end", f"fault ended: {f.text}", fault=f.kind)
 
     def _set_fault(self, f: Fault, on: bool) -> None:
-        if f.kind == "datalink-loss":
+        if f.kind == "sim-stall" and on:
+            self._sitl.simulator.stall(f.value)
+        elif f.kind == "datalink-loss":
             self.proxy.silent = on
         elif f.kind == "packet-loss":
             self.proxy.loss = f.value if on else 0.0

@@ -155,6 +155,8 @@ def print_failsafe(console: Console, entries: list[dict]) -> None:
         table.add_row("reaction", modes)
         table.add_row("reached home / landed", f"{'yes' if e['reached_home'] else 'no'} / "
                                                f"{'yes' if e['landed'] else 'no'}")
+        if e["stall_wall_s"] is not None:
+            table.add_row("simulator stood still", f"{e['stall_wall_s']:.1f} s of wall time")
         table.add_row("fence breaches after the fault", str(e["fence_breaches_after_fault"]))
         table.add_row("battery left", "—" if e["battery_left_pct"] is None else f"{e['battery_left_pct']:.0f} %")
         table.add_row("log complete", f"{'yes' if e.get('log_complete') else 'no'} "

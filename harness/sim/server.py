@@ -170,6 +170,9 @@ class Simulator:
         self._last_gps_s: float | None = None
         self._hold_s = math.inf
         self._held_at: float | None = None
+        self._stall_wall_s = 0.0
+        self.stalls: list[tuple[float, float]] = []
+        """(sim time, wall seconds) of each stall (`stall`), as it happened."""
         self._reset_fdm()
 
     # ---------------------------------------------------------------- public API
@@ -246,6 +249,11 @@ class Simulator:
         with self._tick:
             self._hold_s = t_s
             self._tick.notify_all()
+
+    def stall(self, wall_s: float) -> None:
+        """Stop answering for `wall_s` seconds of wall time before the next exchange (a simulator that hangs:
+        the autopilot hears no HIL_SENSOR meanwhile); the sim clock stands still, then steps on as before."""
+        self._stall_wall_s = wall_s
 
     def release(self) -> None:
         """Run freely again (at the speed factor)."""
@@ -360,6 +368,12 @@ class Simulator:
             if self.state.time_s >= self._hold_s - half_step:
                 if not self._hold():
                     break
+                pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
+            if self._stall_wall_s > 0:
+                wall0 = time.monotonic()
+                self._stop.wait(self._stall_wall_s)
+                self._stall_wall_s = 0.0
+                self.stalls.append((self.state.time_s, time.monotonic() - wall0))
                 pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
             self._send_sensors(self.state)
             if self.lockstep or c.lockstep_from_start:

@@ -1,6 +1,7 @@
 """Failsafe cards: faults injected into short flights (a small field beside home, embedded autopilot, real
 JSBSim and MAVSDK), each reaction asserted as PX4's commander documents it; and bad `--fault` input."""
 
+import itertools
 import json
 
 import pytest
@@ -52,7 +53,8 @@ def stamp_s(event: dict) -> float:
 
 @pytest.fixture(scope="module")
 def datalink_lost_at_farthest(tmp_path_factory):
-    return fly_with_faults(tmp_path_factory.mktemp("dll"), "datalink-loss@farthest")
+    """The simulator hangs for 5 s at item 2, then the ground station falls silent at the farthest item."""
+    return fly_with_faults(tmp_path_factory.mktemp("dll"), "sim-stall=5@item=2", "datalink-loss@farthest")
 
 
 @pytest.fixture(scope="module")
@@ -67,8 +69,8 @@ def test_card_datalink_loss_at_the_farthest_point_holds_then_returns_home(datali
     (Return, maja.params) is delayed by COM_FAIL_ACT_T in Hold ("Failsafe activated, entering Hold for 5
     seconds"), then Return; Return holds over home (RTL_LAND_DELAY -1)."""
     flight, result = datalink_lost_at_farthest
-    fs = result.score.failsafe[0]
-    assert fs["mode_at_fault"] == "MISSION"
+    fs = result.score.failsafe[1]
+    assert fs["kind"] == "datalink-loss" and fs["mode_at_fault"] == "MISSION"
     loss_t, hold_t = FLOWN["COM_DL_LOSS_T"], FLOWN["COM_FAIL_ACT_T"]
     assert FLOWN["NAV_DLL_ACT"] == 2
     modes = [(m["mode"], m["after_s"]) for m in fs["reaction_modes"]]
@@ -93,6 +95,22 @@ def test_card_the_fault_starts_on_the_sim_clock_when_the_farthest_item_is_reache
     reached = next(e for e in log.events if e["name"] == "item_reached" and e["data"]["seq"] == farthest)
     assert stamp_s(fault) == pytest.approx(stamp_s(reached), abs=1e-6)
     assert any(e["name"] == "vehicle_mode" and e["data"]["mode"] == "RETURN_TO_LAUNCH" for e in log.events)
+
+
+def test_card_a_5_s_simulator_stall_is_reported_and_the_flight_goes_on_with_every_record_kept(
+        datalink_lost_at_farthest):
+    """A lockstep autopilot waits for the next HIL_SENSOR: no reaction, no lost sim time, nothing lost in the log."""
+    flight, result = datalink_lost_at_farthest
+    stall = result.score.failsafe[0]
+    assert stall["kind"] == "sim-stall" and 4.9 < stall["stall_wall_s"] < 6.0
+    assert {m["mode"] for m in stall["reaction_modes"] if m["t_s"] < result.score.failsafe[1]["fault_t_s"]} == set()
+    log = read_log(result.log_path)
+    reported = [e for e in log.events if e["name"] == "sim_stall"]
+    assert len(reported) == 1 and "stood still for 5." in reported[0]["message"]
+    assert stamp_s(reported[0]) == pytest.approx(stall["fault_t_s"], abs=0.1)
+    t = [m["time_s"] for m in log.messages["/sim/truth"]]
+    assert stall["log_complete"] and len(t) == len(flight.samples)
+    assert max(b - a for a, b in itertools.pairwise(t)) < 0.1  # the sim clock did not jump
 
 
 def test_card_20_percent_packet_loss_still_flies_the_whole_mission_and_the_upload_retries(lossy_link):
