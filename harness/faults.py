@@ -22,7 +22,7 @@ BATTERY_KINDS = ("battery-low", "battery-critical")
 KINDS = (*SENSOR_KINDS, *LINK_KINDS, *BATTERY_KINDS, "sim-stall")
 VALUED = {"packet-loss": "P", "sim-stall": "S"}
 """Kinds that take `=VALUE`, and the value's name."""
-BUILT = ("datalink-loss", "packet-loss", "sim-stall")
+BUILT = ("datalink-loss", "packet-loss", "sim-stall", "battery-low", "battery-critical")
 """Kinds this harness can inject today; the others are refused with a one-line error."""
 SIM_STALL_MAX_S = 50.0
 """Longest stall: the orchestrator gives a simulator whose clock stands still 60 s of wall time up."""

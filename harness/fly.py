@@ -31,8 +31,8 @@ from typing import Protocol
 
 import numpy as np
 
-from harness.autopilot.params import param_values, write_with_overrides
-from harness.faults import Fault, resolve_faults
+from harness.autopilot.params import ParamStore, write_with_overrides
+from harness.faults import BATTERY_KINDS, Fault, resolve_faults
 from harness.gcs import ground_station, route_mavsdk_logs, start_mission, sync_with_autopilot, wait_armable
 from harness.linkproxy import GcsLinkProxy
 from harness.log import FlightLogWriter, Track, read_log
@@ -68,6 +68,8 @@ HOME_MARGIN_M = 30.0
 AIRBORNE_AGL_M = 10.0
 SYNC_ATTEMPTS = 5
 """Round trips tried per tick on a lossy link before the ground station gives up on it."""
+BATTERY_DRAIN_S = 5.0
+"""SIM_BAT_DRAIN of a battery fault: 100 % of charge in 5 s, so the pack reaches its new floor within seconds."""
 LOSSY_TICK_S = 3.0
 """Sim time between the ground station's looks while packets are being lost: each look is a round trip that
 MAVSDK retries on its wall-clock timeout; well inside COM_DL_LOSS_T, so the vehicle still hears it."""
@@ -221,6 +223,8 @@ class Flight:
         self._sim_events_seen = 0
         self._stalls_seen = 0
         self._sitl: Sitl | None = None
+        self._battery_requests: list[str] = []
+        self._battery_thresholds = (0.15, 0.07, 0.05)
         self.faults = list(faults)
         """Resolved faults (`flight_faults`): injected on the sim clock as the flight reaches them."""
         self.proxy: GcsLinkProxy | None = None
@@ -254,12 +258,14 @@ class Flight:
             ulog_path=stem.with_suffix(".ulg") if self.autopilot == "px4" else None,
             speed_factor=self.speed_factor, hold_at_s=ARM_AT_S if self.synchronous else None,
         )
-        self._loiter_radius_m = param_values(params).get("NAV_LOITER_RAD", 80.0)
+        flown = ParamStore(params)  # what the embedded autopilot flies with; PX4 has the same names
+        self._loiter_radius_m = flown["NAV_LOITER_RAD"]
+        self._battery_thresholds = (flown["BAT_LOW_THR"], flown["BAT_CRIT_THR"], flown["BAT_EMERGEN_THR"])
         wall0 = time.monotonic()
         reason, completed = "not started", False
         outcome = None
         with contextlib.ExitStack() as stack, FlightLogWriter(log_path) as writer:
-            if any(f.is_link for f in self.faults):
+            if self.faults:  # the link's proxy also hears the vehicle's reaction, whatever the fault
                 self.proxy = stack.enter_context(GcsLinkProxy(MAVSDK_BASE_PORT + self.instance, self._sim_time,
                                                               self.seed))
                 self._update_faults(writer, set())  # those due at 0 s: a lossy link from the first packet
@@ -431,10 +437,28 @@ class Flight:
     def _set_fault(self, f: Fault, on: bool) -> None:
         if f.kind == "sim-stall" and on:
             self._sitl.simulator.stall(f.value)
+        elif f.kind in BATTERY_KINDS and on:
+            self._battery_requests.append(f.kind)
         elif f.kind == "datalink-loss":
             self.proxy.silent = on
         elif f.kind == "packet-loss":
             self.proxy.loss = f.value if on else 0.0
+
+    async def _drain_battery(self, system, writer: FlightLogWriter) -> None:
+        """Battery faults through the simulated battery, as a user does in PX4 SITL: SIM_BAT_MIN_PCT set between
+        the thresholds of the asked-for warning (low: between BAT_LOW_THR and BAT_CRIT_THR) and SIM_BAT_DRAIN to
+        BATTERY_DRAIN_S, so that the pack drains there within seconds."""
+        from mavsdk.asyncio.plugins.param.param import ParamAsync
+
+        low, critical, emergency = self._battery_thresholds
+        while self._battery_requests:
+            kind = self._battery_requests.pop(0)
+            floor = (low + critical) / 2 if kind == "battery-low" else (critical + emergency) / 2
+            params = ParamAsync(system)
+            await params.set_param_float("SIM_BAT_DRAIN", BATTERY_DRAIN_S)
+            await params.set_param_float("SIM_BAT_MIN_PCT", 100.0 * floor)
+            self._event(writer, "gcs", f"{kind}: SIM_BAT_MIN_PCT {100 * floor:.1f} %, SIM_BAT_DRAIN "
+                                       f"{BATTERY_DRAIN_S:g} s (the simulated battery)")
 
     def _drain_heard(self, writer: FlightLogWriter) -> None:
         """What the vehicle transmitted (heard on its side of the link) into the log's events."""
@@ -504,6 +528,7 @@ class Flight:
                         self._event(writer, "item_reached", f"mission item {seq} reached", seq=seq)
                 state["current"] = max(state["current"], p.current)
                 self._update_faults(writer, state["reached"])
+                await self._drain_battery(system, writer)
                 xte = None
                 if self._latest is not None:
                     s = self._latest.state

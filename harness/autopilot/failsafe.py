@@ -6,6 +6,10 @@ Datalink: the ground station is lost once nothing was heard from it for COM_DL_L
 COM_FAIL_ACT_T seconds in Hold ("Failsafe activated, entering Hold for N seconds"); Return and Land then
 stay until the user changes mode (ClearCondition OnModeChangeOrDisarm), a Hold action ends when the link
 comes back ("GCS connection regained") and the vehicle resumes the mode it flew.
+
+Battery: below BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR of charge PX4's warnings rise (never fall while
+armed); COM_LOW_BAT_ACT turns critical into Return (1, 3) or Land (2) and emergency into Land (2, 3) or
+Return (1), delayed in Hold the same way; low only warns.
 """
 
 from __future__ import annotations
@@ -21,6 +25,20 @@ DLL_ACTIONS = {1: NavMode.HOLD, 2: NavMode.RTL, 3: NavMode.LAND}
 """NAV_DLL_ACT values that are a mode (5 Terminate and 6 Lockdown are handled apart)."""
 NAV_DLL_TERMINATE = 5
 NAV_DLL_LOCKDOWN = 6
+BATTERY_NONE, BATTERY_LOW, BATTERY_CRITICAL, BATTERY_EMERGENCY = 0, 1, 2, 3
+"""battery_status warning levels (MAV_BATTERY_CHARGE_STATE order)."""
+BATTERY_TEXTS = {
+    BATTERY_LOW: (mav.MAV_SEVERITY_WARNING, "Low battery level, return advised"),
+    BATTERY_CRITICAL: (mav.MAV_SEVERITY_CRITICAL, "Critical battery level, land now"),
+    BATTERY_EMERGENCY: (mav.MAV_SEVERITY_EMERGENCY, "Emergency battery level, land immediately"),
+}
+"""PX4's notices (failsafe/framework.cpp, notifyUser)."""
+BATTERY_ACTIONS = {
+    (BATTERY_CRITICAL, 1): NavMode.RTL, (BATTERY_CRITICAL, 3): NavMode.RTL, (BATTERY_CRITICAL, 2): NavMode.LAND,
+    (BATTERY_EMERGENCY, 1): NavMode.RTL, (BATTERY_EMERGENCY, 2): NavMode.LAND, (BATTERY_EMERGENCY, 3): NavMode.LAND,
+}
+"""(warning, COM_LOW_BAT_ACT) → mode, as Failsafe::fromBatteryWarningActParam (1 Return, 2 Land, 3 Return or
+Land); low only warns."""
 
 
 class Failsafe:
@@ -35,10 +53,14 @@ class Failsafe:
         self._pending: tuple[float, NavMode] | None = None
         """(sim time, mode) the delayed action starts at, while the vehicle holds."""
         self._resume: NavMode | None = None
+        self.battery_warning = BATTERY_NONE
+        """PX4's battery_status warning: it only rises while armed."""
 
-    def update(self, t: float, gcs_quiet_s: float | None, nav) -> None:
+    def update(self, t: float, gcs_quiet_s: float | None, nav, battery_fraction: float = 1.0) -> None:
         """`gcs_quiet_s`: sim seconds since the ground station was last heard (None: never heard, not
-        monitored, as PX4 before the first GCS heartbeat); `nav` the Navigator it acts on."""
+        monitored, as PX4 before the first GCS heartbeat); `nav` the Navigator it acts on; `battery_fraction`
+        the pack's remaining charge."""
+        self._battery(t, battery_fraction, nav)
         lost = gcs_quiet_s is not None and gcs_quiet_s > self.p["COM_DL_LOSS_T"]
         if lost and not self.gcs_lost:
             self.gcs_lost = True
@@ -62,6 +84,27 @@ class Failsafe:
         if self.action is not None and self._pending is None and nav.mode != self.action:
             self.action = None  # the user chose another mode: taken over
 
+    def _battery(self, t: float, fraction: float, nav) -> None:
+        """PX4's battery warnings (BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR) and COM_LOW_BAT_ACT: low only warns;
+        critical returns (2 Land: lands); emergency lands (3) or returns (1)."""
+        if not nav.armed:
+            self.battery_warning = BATTERY_NONE
+            return
+        level = BATTERY_NONE
+        for warning, name in ((BATTERY_LOW, "BAT_LOW_THR"), (BATTERY_CRITICAL, "BAT_CRIT_THR"),
+                              (BATTERY_EMERGENCY, "BAT_EMERGEN_THR")):
+            if fraction < self.p[name]:
+                level = warning
+        if level <= self.battery_warning:
+            return
+        self.battery_warning = level
+        severity, text = BATTERY_TEXTS[level]
+        self._notify(severity, text)
+        act = round(self.p["COM_LOW_BAT_ACT"])
+        mode = BATTERY_ACTIONS.get((level, act))
+        if mode is not None and not nav.landed and nav.mode != mode and nav.mode != NavMode.LAND:
+            self._trigger_mode(t, mode, nav)
+
     def _trigger(self, t: float, act: int, nav) -> None:
         if act == NAV_DLL_TERMINATE:
             nav.terminated = True
@@ -72,8 +115,11 @@ class Failsafe:
             self._notify(mav.MAV_SEVERITY_CRITICAL, "Failsafe activated, triggering Disarm")
             return
         mode = DLL_ACTIONS.get(act)
-        if mode is None:
-            return
+        if mode is not None:
+            self._trigger_mode(t, mode, nav)
+
+    def _trigger_mode(self, t: float, mode: NavMode, nav) -> None:
+        """Into `mode`, first COM_FAIL_ACT_T in Hold (PX4's delayed action) unless the action is Hold itself."""
         self._resume = nav.mode
         delay = self.p["COM_FAIL_ACT_T"]
         if delay > 0.1 and mode != NavMode.HOLD:

@@ -135,6 +135,9 @@ class Vehicle:
         self._q = (1.0, 0.0, 0.0, 0.0)
         self._bat_mah = 0.0
         self._bat_amps = BAT_IDLE_A
+        self._bat_sim_drain = 0.0
+        """Fraction of the pack drained by PX4's simulated-battery rule (SIM_BAT_DRAIN, SIM_BAT_MIN_PCT) on top
+        of the current model: how a battery fault is injected, as into PX4 SITL."""
         self._last_bat_t: float | None = None
         self._expect_state = False
         self.steps = 0
@@ -241,7 +244,8 @@ class Vehicle:
             nav.state.t = t
             self._sim_t = t
             self._sim_wall = self._wall()
-            self.failsafe.update(t, None if self._gcs_heard_t is None else t - self._gcs_heard_t, nav)
+            self.failsafe.update(t, None if self._gcs_heard_t is None else t - self._gcs_heard_t, nav,
+                                 self._battery_fraction())
             out = nav.step(nav.state) if nav.state.valid else nav.out
             self.sim.send_controls(time_usec, out, nav.armed and not nav.terminated)
             self.steps += 1
@@ -252,6 +256,10 @@ class Vehicle:
         if self._last_bat_t is not None and t > self._last_bat_t:
             amps = BAT_IDLE_A + BAT_FULL_A * max(throttle, 0.0) ** 1.5
             self._bat_mah += amps * (t - self._last_bat_t) / 3.6
+            drain_s = self.params["SIM_BAT_DRAIN"]
+            if drain_s > 0 and self.nav.armed:  # PX4's battery simulator: 100 % per SIM_BAT_DRAIN s, to the floor
+                above = self._battery_fraction() - self.params["SIM_BAT_MIN_PCT"] / 100.0
+                self._bat_sim_drain += min(max(above, 0.0), (t - self._last_bat_t) / drain_s)
         self._last_bat_t = t
         self._bat_amps = BAT_IDLE_A + BAT_FULL_A * max(throttle, 0.0) ** 1.5
 
@@ -426,9 +434,12 @@ class Vehicle:
             )
         return None
 
-    def _battery_values(self) -> tuple[int, int, int]:
+    def _battery_fraction(self) -> float:
         cap = max(self.params["BAT1_CAPACITY"], 1.0)
-        frac = max(0.0, 1.0 - self._bat_mah / cap)
+        return max(0.0, 1.0 - self._bat_mah / cap - self._bat_sim_drain)
+
+    def _battery_values(self) -> tuple[int, int, int]:
+        frac = self._battery_fraction()
         v_cell = (
             self.params["BAT1_V_EMPTY"] + (self.params["BAT1_V_CHARGED"] - self.params["BAT1_V_EMPTY"]) * frac
         )

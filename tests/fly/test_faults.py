@@ -134,6 +134,29 @@ def test_card_a_silence_shorter_than_com_dl_loss_t_triggers_no_failsafe(lossy_li
     assert {m["mode"] for m in silence["reaction_modes"]} <= {"MISSION"}
 
 
+@pytest.fixture(scope="module")
+def battery_critical_at_farthest(tmp_path_factory):
+    return fly_with_faults(tmp_path_factory.mktemp("bat"), "battery-low@item=3", "battery-critical@farthest")
+
+
+def test_card_battery_low_warns_and_battery_critical_returns_home(battery_critical_at_farthest):
+    """PX4 (COM_LOW_BAT_ACT 3 in maja.params): below BAT_LOW_THR only "Low battery level, return advised";
+    below BAT_CRIT_THR "Critical battery level, land now" and Return, first COM_FAIL_ACT_T in Hold."""
+    _, result = battery_critical_at_farthest
+    low, critical = result.score.failsafe
+    assert FLOWN["COM_LOW_BAT_ACT"] == 3
+    low_texts = [t["text"] for t in low["status_texts"] if t["t_s"] < critical["fault_t_s"]]
+    assert "Low battery level, return advised" in low_texts
+    assert [m["mode"] for m in low["reaction_modes"] if m["t_s"] < critical["fault_t_s"]] == []
+    assert [m["mode"] for m in critical["reaction_modes"]] == ["HOLD", "RETURN_TO_LAUNCH"]
+    hold, back = (m["after_s"] for m in critical["reaction_modes"])
+    assert back - hold == pytest.approx(FLOWN["COM_FAIL_ACT_T"], abs=0.2)
+    assert hold < 5.0  # the simulated pack drains to its new floor within seconds
+    assert "Critical battery level, land now" in [t["text"] for t in critical["status_texts"]]
+    assert critical["battery_left_pct"] < 100 * FLOWN["BAT_CRIT_THR"]
+    assert result.failsafe_outcome == "home" and critical["fence_breaches_after_fault"] == 0
+
+
 @pytest.mark.parametrize(("spec", "fragment"), [
     ("engine-fire@10", "unknown fault kind 'engine-fire'"),
     ("packet-loss=1@0", "P must be in [0, 1)"),
@@ -154,3 +177,5 @@ def test_bad_fault_input_is_one_line_and_exit_2(capsys, monkeypatch, spec, fragm
 def test_a_fault_kind_not_built_yet_is_refused_not_ignored():
     with pytest.raises(InputError, match="not injected by this harness yet"):
         parse_fault("gps-off@farthest")
+    with pytest.raises(InputError, match="sim-stall S must be in"):
+        parse_fault("sim-stall=0@10")
