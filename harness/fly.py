@@ -70,6 +70,11 @@ SYNC_ATTEMPTS = 5
 """Round trips tried per tick on a lossy link before the ground station gives up on it."""
 BATTERY_DRAIN_S = 5.0
 """SIM_BAT_DRAIN of a battery fault: 100 % of charge in 5 s, so the pack reaches its new floor within seconds."""
+SILENT_PACE = 1.0
+"""While the link is silent and the vehicle has not yet said it lost the ground station, the sim clock runs at
+most at real time: the embedded autopilot's datalink failsafe wants wall-clock silence as well (MAVSDK's
+heartbeat is wall-paced), and at real time its sim-clock COM_DL_LOSS_T is the one that decides, the same at
+any machine speed."""
 LOSSY_TICK_S = 3.0
 """Sim time between the ground station's looks while packets are being lost: each look is a round trip that
 MAVSDK retries on its wall-clock timeout; well inside COM_DL_LOSS_T, so the vehicle still hears it."""
@@ -394,8 +399,12 @@ class Flight:
         held = sitl.simulator.held_at
         now = held if held is not None else self._sim_time()
         tick = LOSSY_TICK_S if self.proxy is not None and self.proxy.loss > 0 else GCS_TICK_S
-        await self._advance(sitl, min(now + tick, self._next_fault_time(now)))
+        target = min(now + tick, self._next_fault_time(now))
+        wall0 = time.monotonic()
+        await self._advance(sitl, target)
         if self.proxy is not None and self.proxy.silent:
+            if not self._loss_heard():  # real time until the vehicle says it lost us (see SILENT_PACE)
+                await asyncio.sleep(max(0.0, (target - now) / SILENT_PACE - (time.monotonic() - wall0)))
             return  # the ground station hears nothing: no round trip to wait for
         from mavsdk.exceptions import MavsdkError
 
@@ -407,6 +416,12 @@ class Flight:
                 if attempt == SYNC_ATTEMPTS - 1:
                     raise RuntimeError(f"the ground station lost the autopilot: {SYNC_ATTEMPTS} round trips "
                                        f"unanswered at t = {self._sim_time():.1f} s") from None
+
+    def _loss_heard(self) -> bool:
+        """Whether the vehicle has said, since the link fell silent, that it lost the ground station."""
+        since = max((e["t_s"] for e in self.faults_begun if e["kind"] == "datalink-loss"), default=math.inf)
+        return any(t >= since and text.startswith("Connection to ground station lost")
+                   for t, text in self.vehicle_texts)
 
     def _next_fault_time(self, after: float) -> float:
         """The next sim time after `after` at which a fault starts or ends (inf: none)."""

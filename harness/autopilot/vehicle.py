@@ -77,6 +77,9 @@ HOUSEKEEPING_S = 0.01
 SIM_IDLE_S = 0.5  # wall seconds without HIL_SENSOR before the wall-clock fallback takes over
 MAX_PEERS = 8  # the two fixed destinations plus ground stations that wrote to us from other ports
 GCS_LOST_S = 5.0  # wall seconds since the last GCS heartbeat before arming is refused
+DL_LOSS_WALL_S = 3.0
+"""The datalink failsafe also needs this much wall-clock silence: MAVSDK's heartbeat runs at 1 Hz of wall time,
+so a simulation at 10× real time would otherwise lose a ground station that is there."""
 FORCE_MAGIC = 21196
 # Battery assumption (not measured): current = 0.5 A avionics + 25 A * throttle^1.5 for a 3S pack.
 BAT_IDLE_A = 0.5
@@ -110,6 +113,7 @@ class Vehicle:
         self.nav = Navigator(params, self._statustext, self._item_reached, self._mission_current)
         self.failsafe = Failsafe(params, self._statustext)
         self._gcs_heard_t: float | None = None
+        self._gcs_heard_wall = -1e9
         """Sim time anything last came from a ground station: the datalink failsafe's clock. PX4 counts GCS
         heartbeats, but MAVSDK sends those on the wall clock, which may be many sim seconds apart; the harness's
         ground station talks to the vehicle every tick of sim time."""
@@ -244,13 +248,19 @@ class Vehicle:
             nav.state.t = t
             self._sim_t = t
             self._sim_wall = self._wall()
-            self.failsafe.update(t, None if self._gcs_heard_t is None else t - self._gcs_heard_t, nav,
-                                 self._battery_fraction())
+            self.failsafe.update(t, self._gcs_quiet_s(t), nav, self._battery_fraction())
             out = nav.step(nav.state) if nav.state.valid else nav.out
             self.sim.send_controls(time_usec, out, nav.armed and not nav.terminated)
             self.steps += 1
             self._battery(t, out.throttle if nav.armed else 0.0)
             self._streams(t)
+
+    def _gcs_quiet_s(self, t: float) -> float | None:
+        """Sim seconds the ground station has been silent, counted only once it is also DL_LOSS_WALL_S silent in
+        wall time (0 before); None if it was never heard."""
+        if self._gcs_heard_t is None:
+            return None
+        return t - self._gcs_heard_t if self._wall() - self._gcs_heard_wall >= DL_LOSS_WALL_S else 0.0
 
     def _battery(self, t: float, throttle: float) -> None:
         if self._last_bat_t is not None and t > self._last_bat_t:
@@ -457,6 +467,7 @@ class Vehicle:
             except OSError:
                 return
             self._gcs_heard_t = self._sim_t
+            self._gcs_heard_wall = self._wall()
             if addr not in self.peers and len(self.peers) < MAX_PEERS:
                 self.peers.append(addr)
             self._reset_parser()
