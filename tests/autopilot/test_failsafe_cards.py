@@ -1,0 +1,91 @@
+"""Failsafe cards with a hand-set state (no simulator): each NAV_DLL_ACT and COM_LOW_BAT_ACT against PX4's
+commander (failsafe.cpp, framework.cpp), the COM_FAIL_ACT_T hold first, and what a returning link does."""
+
+from __future__ import annotations
+
+import pytest
+
+from harness.autopilot.failsafe import Failsafe
+from harness.autopilot.modes import NavMode
+from harness.autopilot.navigator import Navigator
+from harness.autopilot.params import ParamStore
+
+LAT, LON, ALT = 50.432, 13.807, 300.0
+
+
+def flying(tmp_path, **params: float) -> tuple[Navigator, Failsafe, list[str]]:
+    """Armed and in the air over home in Hold, with these parameters over the autopilot's defaults."""
+    f = tmp_path / "p.params"
+    f.write_text("".join(f"1\t1\t{k}\t{v}\t{6 if isinstance(v, int) else 9}\n" for k, v in params.items()))
+    texts: list[str] = []
+    store = ParamStore(f)
+    nav = Navigator(store, lambda sev, t: texts.append(t), lambda seq: None, lambda seq: None)
+    nav.set_origin(LAT, LON, ALT)
+    s = nav.state
+    s.valid, s.airspeed, s.ve, s.z = True, 15.0, 15.0, 100.0
+    s.lat_deg, s.lon_deg, s.alt_m = LAT, LON, ALT + 100.0
+    nav.step(s)  # a flying start
+    nav.home, nav.ground_z, nav.landed = (0.0, 0.0, 0.0), 0.0, False
+    nav.armed = True
+    return nav, Failsafe(store, lambda sev, t: texts.append(t)), texts
+
+
+def run(nav: Navigator, fs: Failsafe, t0: float, t1: float, quiet_from: float | None, battery: float = 1.0,
+        dt: float = 0.04) -> list[tuple[float, NavMode]]:
+    """Step from t0 to t1; the ground station silent since `quiet_from` (None: heard every step). The modes
+    entered, with their times."""
+    modes, t = [], t0
+    while t < t1:
+        fs.update(t, 0.0 if quiet_from is None or t < quiet_from else t - quiet_from, nav, battery)
+        if not modes or modes[-1][1] != nav.mode:
+            modes.append((t, nav.mode))
+        t += dt
+    return modes
+
+
+@pytest.mark.parametrize(("act", "final"), [(2, NavMode.RTL), (3, NavMode.LAND)])
+def test_card_datalink_lost_holds_com_fail_act_t_then_acts(tmp_path, act, final):
+    nav, fs, texts = flying(tmp_path, NAV_DLL_ACT=act)
+    nav.set_mode(NavMode.HOLD)
+    modes = run(nav, fs, 0.0, 30.0, quiet_from=5.0)
+    assert [m for _, m in modes] == [NavMode.HOLD, final]
+    assert modes[1][0] == pytest.approx(5.0 + 10.0 + 5.0, abs=0.1)  # COM_DL_LOSS_T, then COM_FAIL_ACT_T
+    lost = texts.index("Connection to ground station lost")
+    assert texts[lost + 1] == "Failsafe activated, entering Hold for 5 seconds"
+
+
+def test_card_nav_dll_act_0_only_reports_the_loss(tmp_path):
+    nav, fs, texts = flying(tmp_path, NAV_DLL_ACT=0)
+    nav.set_mode(NavMode.RTL)
+    assert [m for _, m in run(nav, fs, 0.0, 30.0, quiet_from=1.0)] == [NavMode.RTL]
+    assert "Connection to ground station lost" in texts
+
+
+def test_card_a_link_back_during_the_hold_resumes_the_mode_flown_but_a_return_stays(tmp_path):
+    nav, fs, texts = flying(tmp_path, NAV_DLL_ACT=2)
+    nav.set_mode(NavMode.RTL)
+    nav.set_mode(NavMode.HOLD)
+    run(nav, fs, 0.0, 12.0, quiet_from=0.0)  # lost at 10 s, holding
+    assert nav.mode == NavMode.HOLD and fs.gcs_lost
+    run(nav, fs, 12.0, 13.0, quiet_from=None)
+    assert "GCS connection regained" in texts and nav.mode == NavMode.HOLD and fs.action is None
+    nav2, fs2, _ = flying(tmp_path, NAV_DLL_ACT=2)
+    run(nav2, fs2, 0.0, 20.0, quiet_from=0.0)
+    assert nav2.mode == NavMode.RTL
+    run(nav2, fs2, 20.0, 25.0, quiet_from=None)
+    assert nav2.mode == NavMode.RTL  # ClearCondition OnModeChangeOrDisarm: the return goes on
+
+
+@pytest.mark.parametrize(("act", "critical", "emergency"), [
+    (0, NavMode.MISSION, NavMode.MISSION), (2, NavMode.LAND, NavMode.LAND), (3, NavMode.RTL, NavMode.LAND)])
+def test_card_battery_warnings_and_com_low_bat_act(tmp_path, act, critical, emergency):
+    nav, fs, texts = flying(tmp_path, COM_LOW_BAT_ACT=act, COM_FAIL_ACT_T=0.0)
+    nav.mode = NavMode.MISSION  # as flown; the mode itself is not stepped here
+    run(nav, fs, 0.0, 1.0, None, battery=0.10)  # below BAT_LOW_THR 0.15: warns only
+    assert nav.mode == NavMode.MISSION and texts[-1] == "Low battery level, return advised"
+    run(nav, fs, 1.0, 2.0, None, battery=0.06)  # below BAT_CRIT_THR 0.07
+    assert nav.mode == critical and "Critical battery level, land now" in texts
+    run(nav, fs, 2.0, 3.0, None, battery=0.04)  # below BAT_EMERGEN_THR 0.05
+    assert nav.mode == emergency and "Emergency battery level, land immediately" in texts
+    run(nav, fs, 3.0, 4.0, None, battery=0.5)
+    assert fs.battery_warning == 3  # warnings never fall while armed
