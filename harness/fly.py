@@ -20,6 +20,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import datetime as dt
+import functools
 import math
 import os
 import threading
@@ -33,7 +34,14 @@ import numpy as np
 
 from harness.autopilot.params import ParamStore, write_with_overrides
 from harness.faults import BATTERY_KINDS, Fault, resolve_faults
-from harness.gcs import ground_station, route_mavsdk_logs, start_mission, sync_with_autopilot, wait_armable
+from harness.gcs import (
+    again_on_timeout,
+    ground_station,
+    route_mavsdk_logs,
+    start_mission,
+    sync_with_autopilot,
+    wait_armable,
+)
 from harness.linkproxy import GcsLinkProxy
 from harness.log import FlightLogWriter, Track, read_log
 from harness.log.writer import Telemetry
@@ -349,11 +357,12 @@ class Flight:
                 await wait_armable(system, self._sim_time, sitl.autopilot_alive)
                 await self._configure_fence(system, writer)
                 mission_raw = MissionRawAsync(system)
-                await mission_raw.upload_geofence([i.to_mavsdk() for i in fence_items(self.fence, self.plan.origin)])
-                await mission_raw.upload_mission([i.to_mavsdk() for i in self.mission.items])
-                await ActionAsync(system).arm()
+                fence = [i.to_mavsdk() for i in fence_items(self.fence, self.plan.origin)]
+                await again_on_timeout(lambda: mission_raw.upload_geofence(fence))
+                await again_on_timeout(lambda: mission_raw.upload_mission([i.to_mavsdk() for i in self.mission.items]))
+                await again_on_timeout(ActionAsync(system).arm)
                 self._event(writer, "armed", "armed through MAVSDK")
-                await start_mission(mission_raw, self._sim_time)
+                await again_on_timeout(lambda: start_mission(mission_raw, self._sim_time))
                 return await self._watch(sitl, writer, system, mission_raw)
         except RuntimeError as exc:
             self._event(writer, "error", str(exc), "error")
@@ -384,8 +393,8 @@ class Flight:
         home = home_from_scenario(self.scenario)
         reach = float(np.hypot(*(self.fence.polygon_enu - (home.x, home.y)).T).max()) + FENCE_CYLINDER_MARGIN_M
         params = ParamAsync(system)
-        await params.set_param_float("GF_MAX_HOR_DIST", reach)
-        await params.set_param_float("GF_MAX_VER_DIST", float(self.fence.max_altitude_m))
+        await again_on_timeout(lambda: params.set_param_float("GF_MAX_HOR_DIST", reach))
+        await again_on_timeout(lambda: params.set_param_float("GF_MAX_VER_DIST", float(self.fence.max_altitude_m)))
         self._event(writer, "gcs", f"GF_MAX_HOR_DIST {reach:.0f} m, GF_MAX_VER_DIST "
                                    f"{self.fence.max_altitude_m:.0f} m: around the uploaded fence polygon")
 
@@ -470,8 +479,8 @@ class Flight:
             kind = self._battery_requests.pop(0)
             floor = (low + critical) / 2 if kind == "battery-low" else (critical + emergency) / 2
             params = ParamAsync(system)
-            await params.set_param_float("SIM_BAT_DRAIN", BATTERY_DRAIN_S)
-            await params.set_param_float("SIM_BAT_MIN_PCT", 100.0 * floor)
+            await again_on_timeout(functools.partial(params.set_param_float, "SIM_BAT_DRAIN", BATTERY_DRAIN_S))
+            await again_on_timeout(functools.partial(params.set_param_float, "SIM_BAT_MIN_PCT", 100.0 * floor))
             self._event(writer, "gcs", f"{kind}: SIM_BAT_MIN_PCT {100 * floor:.1f} %, SIM_BAT_DRAIN "
                                        f"{BATTERY_DRAIN_S:g} s (the simulated battery)")
 

@@ -83,6 +83,24 @@ async def start_mission(mission_raw: Any, sim_time: Callable[[], float], sim_tim
         await asyncio.sleep(0.1)
 
 
+GCS_ATTEMPTS = 5
+"""How often the ground station repeats a command or transfer that MAVSDK gave up on with a timeout."""
+
+
+async def again_on_timeout(call: Callable[[], Any], attempts: int = GCS_ATTEMPTS) -> Any:
+    """`await call()`, repeated while MAVSDK reports a TIMEOUT (its own retries spent, as on a lossy link): what
+    an operator does with QGroundControl's upload button. Any other result is raised at once."""
+    from mavsdk.exceptions import MavsdkError
+
+    for attempt in range(attempts):
+        try:
+            return await call()
+        except MavsdkError as exc:
+            if getattr(getattr(exc, "result", None), "name", "") != "TIMEOUT" or attempt == attempts - 1:
+                raise
+    return None
+
+
 SYNC_PARAM = "NAV_LOITER_RAD"
 """Any parameter both autopilots have: reading it is the round trip of `sync_with_autopilot`."""
 
