@@ -47,6 +47,8 @@ def failsafe_section(faults: list[dict[str, Any]], modes: list[tuple[float, str]
         before = [m for t, m in modes if t <= t0]
         flown = before[-1] if before else None
         after = [(t, m) for t, m in modes if t > t0]
+        if flown is None and after:  # nothing heard before the fault: the first mode heard is the state, not a change
+            flown, after = after[0][1], after[1:]
         rest = _slice(track, t0)
         dist = np.hypot(rest.enu_m[:, 0] - home_xy[0], rest.enu_m[:, 1] - home_xy[1]) if len(rest) else np.array([])
         landed = bool(len(rest) and rest.alt_agl_m[-1] < LANDED_AGL_M and rest.ground_speed_m_s[-1] < LANDED_SPEED_M_S)
