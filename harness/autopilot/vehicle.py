@@ -20,6 +20,7 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from harness.autopilot import mission as mp
+from harness.autopilot.failsafe import Failsafe
 from harness.autopilot.modes import MainMode, NavMode, custom_mode, from_px4
 from harness.autopilot.navigator import Navigator
 from harness.autopilot.params import (
@@ -76,6 +77,9 @@ HOUSEKEEPING_S = 0.01
 SIM_IDLE_S = 0.5  # wall seconds without HIL_SENSOR before the wall-clock fallback takes over
 MAX_PEERS = 8  # the two fixed destinations plus ground stations that wrote to us from other ports
 GCS_LOST_S = 5.0  # wall seconds since the last GCS heartbeat before arming is refused
+DL_LOSS_WALL_S = 3.0
+"""The datalink failsafe also needs this much wall-clock silence: MAVSDK's heartbeat runs at 1 Hz of wall time,
+so a simulation at 10× real time would otherwise lose a ground station that is there."""
 FORCE_MAGIC = 21196
 # Battery assumption (not measured): current = 0.5 A avionics + 25 A * throttle^1.5 for a 3S pack.
 BAT_IDLE_A = 0.5
@@ -107,6 +111,12 @@ class Vehicle:
         self.peers: list[tuple[str, int]] = [("127.0.0.1", GCS_BASE_PORT + instance), ("127.0.0.1", QGC_PORT)]
         self.sim = SimLink(instance, self.sysid)
         self.nav = Navigator(params, self._statustext, self._item_reached, self._mission_current)
+        self.failsafe = Failsafe(params, self._statustext)
+        self._gcs_heard_t: float | None = None
+        self._gcs_heard_wall = -1e9
+        """Sim time anything last came from a ground station: the datalink failsafe's clock. PX4 counts GCS
+        heartbeats, but MAVSDK sends those on the wall clock, which may be many sim seconds apart; the harness's
+        ground station talks to the vehicle every tick of sim time."""
         self.missions = mp.MissionServer(self._send, self.nav.set_plan, wall_clock)
         if home is not None:
             self.nav.set_home_geodetic(*home)
@@ -129,6 +139,9 @@ class Vehicle:
         self._q = (1.0, 0.0, 0.0, 0.0)
         self._bat_mah = 0.0
         self._bat_amps = BAT_IDLE_A
+        self._bat_sim_drain = 0.0
+        """Fraction of the pack drained by PX4's simulated-battery rule (SIM_BAT_DRAIN, SIM_BAT_MIN_PCT) on top
+        of the current model: how a battery fault is injected, as into PX4 SITL."""
         self._last_bat_t: float | None = None
         self._expect_state = False
         self.steps = 0
@@ -235,16 +248,28 @@ class Vehicle:
             nav.state.t = t
             self._sim_t = t
             self._sim_wall = self._wall()
+            self.failsafe.update(t, self._gcs_quiet_s(t), nav, self._battery_fraction())
             out = nav.step(nav.state) if nav.state.valid else nav.out
             self.sim.send_controls(time_usec, out, nav.armed and not nav.terminated)
             self.steps += 1
             self._battery(t, out.throttle if nav.armed else 0.0)
             self._streams(t)
 
+    def _gcs_quiet_s(self, t: float) -> float | None:
+        """Sim seconds the ground station has been silent, counted only once it is also DL_LOSS_WALL_S silent in
+        wall time (0 before); None if it was never heard."""
+        if self._gcs_heard_t is None:
+            return None
+        return t - self._gcs_heard_t if self._wall() - self._gcs_heard_wall >= DL_LOSS_WALL_S else 0.0
+
     def _battery(self, t: float, throttle: float) -> None:
         if self._last_bat_t is not None and t > self._last_bat_t:
             amps = BAT_IDLE_A + BAT_FULL_A * max(throttle, 0.0) ** 1.5
             self._bat_mah += amps * (t - self._last_bat_t) / 3.6
+            drain_s = self.params["SIM_BAT_DRAIN"]
+            if drain_s > 0 and self.nav.armed:  # PX4's battery simulator: 100 % per SIM_BAT_DRAIN s, to the floor
+                above = self._battery_fraction() - self.params["SIM_BAT_MIN_PCT"] / 100.0
+                self._bat_sim_drain += min(max(above, 0.0), (t - self._last_bat_t) / drain_s)
         self._last_bat_t = t
         self._bat_amps = BAT_IDLE_A + BAT_FULL_A * max(throttle, 0.0) ** 1.5
 
@@ -419,9 +444,12 @@ class Vehicle:
             )
         return None
 
-    def _battery_values(self) -> tuple[int, int, int]:
+    def _battery_fraction(self) -> float:
         cap = max(self.params["BAT1_CAPACITY"], 1.0)
-        frac = max(0.0, 1.0 - self._bat_mah / cap)
+        return max(0.0, 1.0 - self._bat_mah / cap - self._bat_sim_drain)
+
+    def _battery_values(self) -> tuple[int, int, int]:
+        frac = self._battery_fraction()
         v_cell = (
             self.params["BAT1_V_EMPTY"] + (self.params["BAT1_V_CHARGED"] - self.params["BAT1_V_EMPTY"]) * frac
         )
@@ -438,6 +466,8 @@ class Vehicle:
                 return
             except OSError:
                 return
+            self._gcs_heard_t = self._sim_t
+            self._gcs_heard_wall = self._wall()
             if addr not in self.peers and len(self.peers) < MAX_PEERS:
                 self.peers.append(addr)
             self._reset_parser()

@@ -64,6 +64,8 @@ class Score:
     no_fly: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Per no-fly zone of the fence (`harness.score.nofly.no_fly`): truth samples inside, closest approach of the
     track, the margin and whether it was kept."""
+    failsafe: list[dict[str, Any]] | None = None
+    """One entry per injected fault (harness.score.failsafe); None for a flight without faults."""
 
     def to_dict(self) -> dict[str, Any]:
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
