@@ -32,6 +32,18 @@ def draw_plan(ax, plan: CoveragePlan) -> None:
                                   label="regions" if i == 0 else None))
         centre = vertices.mean(axis=0)
         ax.annotate(name, centre, ha="center", fontsize=8, color="#08519c")
+    holes = [h for region_holes in plan.holes for h in region_holes]
+    for i, h in enumerate(holes):
+        ax.add_patch(PolygonPatch(h, closed=True, facecolor="white", edgecolor="#3182bd", ls="--",
+                                  label="holes" if i == 0 else None))
+    keep_outs = plan.keep_outs()
+    for i, part in enumerate(getattr(keep_outs, "geoms", [keep_outs]) if keep_outs is not None else []):
+        ax.add_patch(PolygonPatch(np.asarray(part.exterior.coords), closed=True, facecolor="none",
+                                  edgecolor="#a50f15", ls=":", label="keep-outs" if i == 0 else None))
+    for i, (name, vertices, _) in enumerate(plan.no_fly):
+        ax.add_patch(PolygonPatch(vertices, closed=True, facecolor="#fb6a4a", edgecolor="#a50f15", alpha=0.7,
+                                  label="no-fly zones" if i == 0 else None))
+        ax.annotate(name, vertices.mean(axis=0), ha="center", fontsize=8, color="#67000d")
     half = plan.footprint_m / 2.0
     reach = plan.strips.get("reach_m", 0.0)  # trimmed segments' images reach beyond their ends
     for i, s in enumerate(plan.segments):

@@ -22,11 +22,13 @@ _TURN = {"L": 1.0, "R": -1.0}
 
 @dataclass(frozen=True)
 class DubinsPath:
-    """One Dubins path: start pose, word (e.g. "LSR") and the length in metres of each of its three parts."""
+    """One Dubins path: start pose, word (e.g. "LSR") and the length in metres of each of its three parts;
+    or a chain of Dubins paths (a detour around a no-fly zone through intermediate poses, planner/avoid.py):
+    a word of 3·n letters and 3·n part lengths."""
 
     start: Pose
     word: str
-    lengths: tuple[float, float, float]
+    lengths: tuple[float, ...]
     radius: float
 
     @property
@@ -45,7 +47,7 @@ class DubinsPath:
         x, y, th = self.start.x, self.start.y, self.start.heading
         offset = 0.0
         for i, (kind, length) in enumerate(zip(self.word, self.lengths, strict=True)):
-            last = i == 2
+            last = i == len(self.word) - 1
             mask = (s >= offset) & ((s <= offset + length) if last else (s < offset + length))
             out[mask] = _advance(x, y, th, kind, s[mask] - offset, self.radius)
             x, y, th = _advance(x, y, th, kind, np.array([length]), self.radius)[0]
@@ -126,6 +128,19 @@ def _candidates(q0: Pose, q1: Pose, radius: float) -> list[tuple[str, tuple[floa
                 )
             )
     return out
+
+
+def candidate_paths(q0: Pose, q1: Pose, radius: float) -> list[DubinsPath]:
+    """Every valid Dubins path from q0 to q1 (the six words, two CCC variants each), shortest first: what a
+    connection that must avoid a no-fly zone tries in turn."""
+    paths = [DubinsPath(q0, word, lengths, radius) for word, lengths in _candidates(q0, q1, radius)]
+    return sorted(paths, key=lambda p: p.length)
+
+
+def chain(paths: list[DubinsPath]) -> DubinsPath:
+    """Consecutive Dubins paths (each starting where the previous ends) as one maneuver."""
+    return DubinsPath(paths[0].start, "".join(p.word for p in paths), tuple(x for p in paths for x in p.lengths),
+                      paths[0].radius)
 
 
 def shortest_path(q0: Pose, q1: Pose, radius: float) -> DubinsPath:

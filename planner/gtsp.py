@@ -66,7 +66,7 @@ class Tour:
 def cells_of(segments: RegionSegments) -> tuple[np.ndarray, np.ndarray]:
     """Entry and exit poses (2k, 3) of the cells of one region's segments, interleaved per segment."""
     k = segments.count
-    rho = segments.heading
+    rho = segments.heading if segments.segment_headings is None else segments.segment_headings
     entries = np.empty((2 * k, 3))
     exits = np.empty((2 * k, 3))
     entries[0::2, :2], exits[0::2, :2] = segments.p1, segments.p2

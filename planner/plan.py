@@ -1,9 +1,10 @@
 """The planner's output: a `CoveragePlan` (JSON-serialisable) and how it is assembled from a tour.
 
 The path alternates maneuvers and segments: start → maneuver 0 → segment 0 → maneuver 1 → … →
-segment K−1 → maneuver K → end. Everything needed to check the plan independently is in its JSON:
-regions, segments with their flown direction and order, each maneuver's Dubins word and part lengths,
-and the whole path sampled at ≤ 1 m.
+segment K−1 → maneuver K → end. A maneuver is one Dubins path, or a chain of them where it detours
+around a no-fly zone (planner/avoid.py): a word of 3·n letters. Everything needed to check the plan
+independently is in its JSON: regions (with holes), no-fly zones, segments with their flown direction
+and order, each maneuver's Dubins word and part lengths, and the whole path sampled at ≤ 1 m.
 """
 
 from __future__ import annotations
@@ -16,7 +17,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
+from shapely.geometry import Polygon
 
+from planner.avoid import KeepOuts
 from planner.dubins import DubinsPath, shortest_path
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
@@ -78,6 +82,25 @@ class CoveragePlan:
     strips: dict[str, Any] = field(default_factory=dict)
     """How the strips were laid (planner/strips.py): optimised or the thesis's, the images' reach beyond a
     segment's ends, the offsets, and the footprint coverage of every region."""
+    holes: tuple[tuple[np.ndarray, ...], ...] = ()
+    """Each region's holes (empty: none has any)."""
+    no_fly: tuple[tuple[str, np.ndarray, float], ...] = ()
+    """No-fly zones: name, vertices, margin (m); the path stays out of each grown by its margin."""
+
+    def image_areas(self) -> list[tuple[str, shapely.Geometry]]:
+        """What each region asks to image: the region less its holes and the no-fly zones."""
+        zones = shapely.union_all([Polygon(v) for _, v, _ in self.no_fly]) if self.no_fly else None
+        out = []
+        for i, (name, vertices) in enumerate(self.regions):
+            area = Polygon(vertices, list(self.holes[i]) if self.holes else None)
+            out.append((name, area.difference(zones) if zones is not None else area))
+        return out
+
+    def keep_outs(self) -> shapely.Geometry | None:
+        """The union of the no-fly zones grown by their margins (None without zones)."""
+        if not self.no_fly:
+            return None
+        return shapely.union_all([Polygon(v).buffer(m) if m > 0 else Polygon(v) for _, v, m in self.no_fly])
 
     @property
     def coverage_length_m(self) -> float:
@@ -123,6 +146,12 @@ class CoveragePlan:
 
     def to_dict(self, ds: float = SAMPLE_SPACING_M) -> dict[str, Any]:
         samples = self.points(ds)
+        regions = [{"name": n, "vertices_enu": v.tolist()} for n, v in self.regions]
+        for r, holes in zip(regions, self.holes, strict=False):
+            if holes:
+                r["holes_enu"] = [h.tolist() for h in holes]
+        extra = {"no_fly": [{"name": n, "vertices_enu": v.tolist(), "margin_m": m} for n, v, m in self.no_fly]
+                 } if self.no_fly else {}
         return {
             "schema": "coverage-harness/plan/1",
             "scenario": self.scenario,
@@ -144,7 +173,8 @@ class CoveragePlan:
             "headings_enu_rad": list(self.headings),
             "start": _pose_dict(self.start),
             "end": _pose_dict(self.end),
-            "regions": [{"name": n, "vertices_enu": v.tolist()} for n, v in self.regions],
+            "regions": regions,
+            **extra,
             "segments": [
                 {"region": s.region, "strip": s.strip, "p1_enu": list(s.p1), "p2_enu": list(s.p2),
                  "direction": s.direction, "order": s.order, "length_m": s.length}
@@ -189,6 +219,10 @@ class CoveragePlan:
             no_reentry=bool(d["no_reentry"]),
             search=dict(d.get("search", {})),
             strips=dict(d.get("strips", {})),
+            holes=(tuple(tuple(np.asarray(h, dtype=float) for h in r.get("holes_enu", [])) for r in d["regions"])
+                   if any(r.get("holes_enu") for r in d["regions"]) else ()),
+            no_fly=tuple((z["name"], np.asarray(z["vertices_enu"], dtype=float), float(z["margin_m"]))
+                         for z in d.get("no_fly", [])),
         )
 
     @classmethod
@@ -210,8 +244,10 @@ def assemble(
     tour: Tour,
     no_reentry: bool,
     search: dict[str, Any] | None = None,
+    keep_outs: KeepOuts | None = None,
 ) -> CoveragePlan:
-    """Turn a GTSP tour over the given segments into the explicit path."""
+    """Turn a GTSP tour over the given segments into the explicit path (connections avoiding `keep_outs`
+    as the solver's cost matrix did)."""
     flat = [(s.region, strip, s.p1[strip], s.p2[strip]) for s in region_segments for strip in range(s.count)]
     segments = []
     for order, (k, rev) in enumerate(zip(tour.order, tour.reverse, strict=True)):
@@ -224,7 +260,10 @@ def assemble(
         poses.append(Pose(*s.exit, s.heading))
     poses.append(scenario.end)
     radius = scenario.turn_radius_m
-    maneuvers = tuple(shortest_path(a, b, radius) for a, b in zip(poses[0::2], poses[1::2], strict=True))
+    if keep_outs is None:
+        maneuvers = tuple(shortest_path(a, b, radius) for a, b in zip(poses[0::2], poses[1::2], strict=True))
+    else:
+        maneuvers = tuple(_connection(keep_outs, a, b) for a, b in zip(poses[0::2], poses[1::2], strict=True))
     return CoveragePlan(
         scenario=scenario.name,
         origin=scenario.origin,
@@ -240,7 +279,17 @@ def assemble(
         maneuvers=maneuvers,
         no_reentry=no_reentry,
         search=dict(search or {}),
+        holes=tuple(r.holes for r in scenario.regions) if any(r.holes for r in scenario.regions) else (),
+        no_fly=tuple((z.name, z.vertices, z.margin_m) for z in scenario.no_fly),
     )
+
+
+def _connection(keep_outs: KeepOuts, a: Pose, b: Pose) -> DubinsPath:
+    path = keep_outs.connect(a, b, clear=keep_outs.clear(a, b))
+    if path is None:
+        raise RuntimeError(f"no connection from ({a.x:.0f}, {a.y:.0f}) to ({b.x:.0f}, {b.y:.0f}) m avoids the "
+                           "no-fly zones, yet the tour took it")
+    return path
 
 
 SEARCHES = ("bounded", "exhaustive")
@@ -253,7 +302,9 @@ def strip_report(problem: Problem, segments: list[RegionSegments], plan: Coverag
     reach = settings.reach_m if optimized else 0.0
     p1 = np.array([s.p1 for s in plan.segments])
     p2 = np.array([s.p2 for s in plan.segments])
-    fractions = coverage(list(problem.regions), p1, p2, problem.footprint_m, reach)
+    areas = [t if t is not None else v for v, t in zip(problem.regions, problem.targets or [None] * len(segments),
+                                                      strict=True)]
+    fractions = coverage(areas, p1, p2, problem.footprint_m, reach)
     offsets = []
     for v, s in zip(problem.regions, segments, strict=True):
         normal = np.array([-math.sin(s.heading), math.cos(s.heading)])
@@ -292,13 +343,16 @@ def plan_scenario(
         result = exhaustive(problem, step_deg, workers, progress)
     else:
         result = bounded(problem, step_deg, refine_step_deg, workers, progress)
+    if not math.isfinite(result.length_m):
+        raise InputError(f"{scenario.name}: no heading combination can be flown without entering a no-fly "
+                         "keep-out (every tour needs a connection that no Dubins path or detour makes)")
     search_info = result.as_dict()
     if problem.options.optimize_strips:
         problem, length, tour, solved = polish_offsets(problem, result.headings, result.length_m, result.tour)
         result = dataclasses.replace(result, length_m=length, tour=tour)
         search_info["offset_polish_solved"] = solved
     segments = problem.segments(result.headings)
-    plan = assemble(scenario, segments, result.tour, no_reentry, search_info)
+    plan = assemble(scenario, segments, result.tour, no_reentry, search_info, problem.keep_outs)
     plan = dataclasses.replace(plan, strips=strip_report(problem, segments, plan))
     if abs(plan.total_length_m - result.length_m) > 1e-6 * result.length_m:
         raise RuntimeError(f"assembled path {plan.total_length_m} m differs from the solver's {result.length_m} m")

@@ -1,8 +1,11 @@
-"""Scenario files (missions/*.json): regions, start and end pose, altitude, camera, turning radius.
+"""Scenario files (missions/*.json): regions (with holes), no-fly zones, start and end pose, altitude, camera,
+turning radius.
 
 The schema is documented in missions/README.md. Positions are ENU metres about the scenario's origin
-("enu_m") or lat/lon ("lat_deg"/"lon_deg"; regions also as GeoJSON Polygon geometries, [lon, lat]).
-Every region is checked here, once, so the planner can assume finite, simple, convex, disjoint regions.
+("enu_m") or lat/lon ("lat_deg"/"lon_deg"; regions and no-fly zones also as GeoJSON Polygon geometries,
+[lon, lat], whose interior rings are holes; a MultiPolygon region is one region per polygon). Everything is
+checked here, once, so the planner can assume finite, simple, disjoint regions whose holes lie inside them,
+something left to image in each, and start and end outside every keep-out.
 """
 
 from __future__ import annotations
@@ -29,14 +32,41 @@ _MIN_AREA_M2 = 1.0
 
 @dataclass(frozen=True)
 class Region:
-    """A convex field to cover: vertices (n, 2) in ENU metres, counter-clockwise, not closed."""
+    """A field to cover: exterior vertices (n, 2) in ENU metres, counter-clockwise, not closed, and holes
+    (clockwise, not closed) that need not be imaged but may be flown over."""
 
     name: str
     vertices: np.ndarray
+    holes: tuple[np.ndarray, ...] = ()
+
+    @property
+    def polygon(self) -> Polygon:
+        """The region with its holes."""
+        return Polygon(self.vertices, [h for h in self.holes])
+
+    @property
+    def convex(self) -> bool:
+        """Convex and without holes: the thesis's case, planned by planner/segments.py's reference code."""
+        return not self.holes and _is_convex(self.vertices)
+
+
+@dataclass(frozen=True)
+class NoFlyZone:
+    """An area the aircraft must not enter: vertices (n, 2) ENU, counter-clockwise, and the margin kept
+    from it; the planned path stays outside `keep_out`."""
+
+    name: str
+    vertices: np.ndarray
+    margin_m: float
 
     @property
     def polygon(self) -> Polygon:
         return Polygon(self.vertices)
+
+    @property
+    def keep_out(self) -> Polygon:
+        """The zone grown by its margin (round corners: every point within margin_m of the zone)."""
+        return self.polygon.buffer(self.margin_m) if self.margin_m > 0 else self.polygon
 
 
 @dataclass(frozen=True)
@@ -54,6 +84,7 @@ class Scenario:
     notes: tuple[str, ...] = ()
     reference: dict[str, Any] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
+    no_fly: tuple[NoFlyZone, ...] = ()
 
 
 def known_scenarios() -> list[str]:
@@ -98,23 +129,34 @@ def scenario_from_dict(data: dict[str, Any], name: str = "scenario", convex_hull
     if not isinstance(regions_d, list) or not regions_d:
         raise InputError(f"{name}: 'regions' must be a non-empty list or a GeoJSON FeatureCollection")
     regions = tuple(
-        _region(r, i, origin, name, convex_hull) for i, r in enumerate(regions_d)
+        r for i, d in enumerate(regions_d) for r in _regions(d, i, origin, name, convex_hull)
     )
     _check_disjoint(regions, name)
+    footprint = _footprint(data, altitude, name)
+    no_fly = _no_fly(data, origin, name, footprint)
+    _check_imageable(regions, no_fly, name)
+    start = _pose(_object(data, "start", name), origin, f"{name}: start")
+    end = _pose(_object(data, "end", name), origin, f"{name}: end")
+    for label, pose in (("start", start), ("end", end)):
+        for zone in no_fly:
+            if zone.keep_out.intersects(shapely.Point(pose.x, pose.y)):
+                raise InputError(f"{name}: {label} ({pose.x:.0f}, {pose.y:.0f}) m lies inside the keep-out of "
+                                 f"no-fly zone '{zone.name}' (the zone grown by {zone.margin_m:g} m)")
     return Scenario(
         name=name,
         origin=origin,
         regions=regions,
-        start=_pose(_object(data, "start", name), origin, f"{name}: start"),
-        end=_pose(_object(data, "end", name), origin, f"{name}: end"),
+        start=start,
+        end=end,
         altitude_agl_m=altitude,
-        footprint_m=_footprint(data, altitude, name),
+        footprint_m=footprint,
         turn_radius_m=_positive(data, "turn_radius_m", name, DEFAULT_TURN_RADIUS_M),
         cruise_speed_m_s=_positive(data, "cruise_speed_m_s", name, DEFAULT_CRUISE_SPEED_M_S),
         title=str(data.get("title", "")),
         notes=tuple(str(n) for n in data.get("notes", [])),
         reference=dict(data.get("thesis", {})),
         raw=data,
+        no_fly=no_fly,
     )
 
 
@@ -188,44 +230,125 @@ def _pose(d: dict, origin: GeodeticOrigin, where: str) -> Pose:
     return Pose(float(x), float(y), compass_deg_to_enu_rad(_number(d, "heading_deg", where)))
 
 
-def _region(d: Any, index: int, origin: GeodeticOrigin, where: str, convex_hull: bool) -> Region:
+def _regions(d: Any, index: int, origin: GeodeticOrigin, where: str, convex_hull: bool) -> list[Region]:
+    """One region, or one per polygon of a GeoJSON MultiPolygon ("<name> 1", "<name> 2", …)."""
     if not isinstance(d, dict):
         raise InputError(f"{where}: region {index + 1} must be an object")
     rname = str(d.get("name", f"region {index + 1}"))
     label = f"{where}: region '{rname}'"
     if "enu_m" in d:
-        pts = _points(d["enu_m"], origin, label)
+        holes = d.get("holes", [])
+        if not isinstance(holes, list):
+            raise InputError(f"{label}: 'holes' must be a list of rings")
+        rings = [(_points(d["enu_m"], origin, label),
+                  [_points(h, origin, f"{label} hole {j + 1}") for j, h in enumerate(holes)])]
+        names = [rname]
     elif "geometry" in d:
-        geom = d["geometry"]
-        if not isinstance(geom, dict) or geom.get("type") != "Polygon" or not geom.get("coordinates"):
-            raise InputError(f"{label}: 'geometry' must be a GeoJSON Polygon")
-        lonlat = _points(geom["coordinates"][0], origin, label)
-        pts = origin.to_enu(lonlat[:, 1], lonlat[:, 0])[:, :2]
+        polygons = _geojson_polygons(d["geometry"], label, allow_multi=True)
+        rings = [(_lonlat_to_enu(p[0], origin, label),
+                  [_lonlat_to_enu(h, origin, f"{label} hole {j + 1}") for j, h in enumerate(p[1:])])
+                 for p in polygons]
+        names = [rname] if len(polygons) == 1 else [f"{rname} {k + 1}" for k in range(len(polygons))]
     else:
         raise InputError(f"{label}: needs 'enu_m' or a GeoJSON 'geometry'")
+    return [_region(n, ext, holes, f"{where}: region '{n}'", convex_hull)
+            for n, (ext, holes) in zip(names, rings, strict=True)]
+
+
+def _geojson_polygons(geom: Any, label: str, allow_multi: bool) -> list[list[Any]]:
+    """The rings ([exterior, *holes]) of each polygon of a GeoJSON Polygon (or MultiPolygon)."""
+    kinds = ("Polygon", "MultiPolygon") if allow_multi else ("Polygon",)
+    if not isinstance(geom, dict) or geom.get("type") not in kinds or not geom.get("coordinates"):
+        raise InputError(f"{label}: 'geometry' must be a GeoJSON {' or '.join(kinds)}")
+    polygons = geom["coordinates"] if geom["type"] == "MultiPolygon" else [geom["coordinates"]]
+    if not all(isinstance(p, list) and p for p in polygons):
+        raise InputError(f"{label}: 'geometry' has an empty polygon")
+    return polygons
+
+
+def _lonlat_to_enu(ring: Any, origin: GeodeticOrigin, label: str) -> np.ndarray:
+    lonlat = _points(ring, origin, label)
+    return origin.to_enu(lonlat[:, 1], lonlat[:, 0])[:, :2]
+
+
+def _ring(pts: np.ndarray, label: str) -> np.ndarray:
+    """A checked simple ring: closing vertex dropped, at least 3 distinct vertices, not collinear."""
     if len(pts) > 1 and np.allclose(pts[0], pts[-1]):
         pts = pts[:-1]
     if len(np.unique(pts, axis=0)) < 3:
         raise InputError(f"{label}: degenerate polygon (fewer than 3 distinct vertices)")
     if shapely.MultiPoint(pts).convex_hull.area < _MIN_AREA_M2:
         raise InputError(f"{label}: degenerate polygon (its vertices are collinear)")
-    ring = shapely.LinearRing(pts)
-    if not ring.is_simple:
+    if not shapely.LinearRing(pts).is_simple:
         raise InputError(f"{label}: polygon is self-intersecting")
-    poly = Polygon(pts)
-    if poly.area < _MIN_AREA_M2:
-        raise InputError(f"{label}: degenerate polygon (area {poly.area:.3g} m²)")
-    hull = poly.convex_hull
-    if hull.area - poly.area > 1e-6 * hull.area:
-        if not convex_hull:
-            raise InputError(
-                f"{label}: not convex (the thesis's method assumes convex regions); "
-                "pass --convex-hull to cover its convex hull"
-            )
-        poly = hull
-    ccw = shapely.geometry.polygon.orient(poly, sign=1.0)
-    vertices = np.asarray(ccw.exterior.coords)[:-1]
-    return Region(rname, _drop_collinear(vertices))
+    if Polygon(pts).area < _MIN_AREA_M2:
+        raise InputError(f"{label}: degenerate polygon (area {Polygon(pts).area:.3g} m²)")
+    return pts
+
+
+def _region(rname: str, pts: np.ndarray, holes: list[np.ndarray], label: str, convex_hull: bool) -> Region:
+    outer = Polygon(_ring(pts, label))
+    inner = [Polygon(_ring(h, f"{label} hole {j + 1}")) for j, h in enumerate(holes)]
+    for j, h in enumerate(inner):
+        if not outer.contains(h):
+            raise InputError(f"{label}: hole {j + 1} is not inside the region")
+        for k, other in enumerate(inner[:j]):
+            if h.intersects(other):
+                raise InputError(f"{label}: holes {k + 1} and {j + 1} overlap or touch")
+    if convex_hull and (inner or not _is_convex(np.asarray(outer.exterior.coords))):
+        outer, inner = outer.convex_hull, []
+    ccw = shapely.geometry.polygon.orient(outer, sign=1.0)
+    vertices = _drop_collinear(np.asarray(ccw.exterior.coords)[:-1])
+    cw = [_drop_collinear(np.asarray(shapely.geometry.polygon.orient(h, sign=-1.0).exterior.coords)[:-1])
+          for h in inner]
+    region = Region(rname, vertices, tuple(cw))
+    if region.polygon.area < _MIN_AREA_M2:
+        raise InputError(f"{label}: its holes leave nothing to image")
+    return region
+
+
+def _is_convex(v: np.ndarray) -> bool:
+    hull = shapely.MultiPoint(v).convex_hull
+    area = Polygon(v).area
+    return hull.area - area <= 1e-6 * hull.area
+
+
+def _no_fly(data: dict, origin: GeodeticOrigin, where: str, footprint: float) -> tuple[NoFlyZone, ...]:
+    """The no-fly zones; a zone's margin is its own "margin_m", else "no_fly_margin_m", else half the
+    footprint (a segment along the keep-out's edge then images right up to the zone)."""
+    zones = data.get("no_fly", [])
+    if not isinstance(zones, list):
+        raise InputError(f"{where}: 'no_fly' must be a list of zones")
+    default = _number(data, "no_fly_margin_m", where, default=0.5 * footprint)
+    if default < 0:
+        raise InputError(f"{where}: 'no_fly_margin_m' must be ≥ 0, got {default:g}")
+    out = []
+    for i, z in enumerate(zones):
+        if not isinstance(z, dict):
+            raise InputError(f"{where}: no-fly zone {i + 1} must be an object")
+        label = f"{where}: no-fly zone '{z.get('name', f'no-fly {i + 1}')}'"
+        if "enu_m" in z:
+            pts = _points(z["enu_m"], origin, label)
+        elif "geometry" in z:
+            pts = _lonlat_to_enu(_geojson_polygons(z["geometry"], label, allow_multi=False)[0][0], origin, label)
+        else:
+            raise InputError(f"{label}: needs 'enu_m' or a GeoJSON 'geometry'")
+        margin = _number(z, "margin_m", label, default=default)
+        if margin < 0:
+            raise InputError(f"{label}: 'margin_m' must be ≥ 0, got {margin:g}")
+        ccw = shapely.geometry.polygon.orient(Polygon(_ring(pts, label)), sign=1.0)
+        out.append(NoFlyZone(str(z.get("name", f"no-fly {i + 1}")), np.asarray(ccw.exterior.coords)[:-1], margin))
+    return tuple(out)
+
+
+def _check_imageable(regions: tuple[Region, ...], no_fly: tuple[NoFlyZone, ...], where: str) -> None:
+    """Refuse a region that the no-fly zones cover entirely: nothing of it could be imaged."""
+    if not no_fly:
+        return
+    zones = shapely.union_all([z.polygon for z in no_fly])
+    for r in regions:
+        if r.polygon.difference(zones).area < _MIN_AREA_M2:
+            raise InputError(f"{where}: region '{r.name}' lies entirely in no-fly zones; nothing is left to image")
 
 
 def _drop_collinear(v: np.ndarray) -> np.ndarray:

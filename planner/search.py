@@ -10,6 +10,8 @@ its result is never longer than the grid's. Both spread the LKH solves over work
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import itertools
 import math
 import time
@@ -18,7 +20,10 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
 
+from planner.avoid import KeepOuts
 from planner.dubins import length_matrix
 from planner.errors import InputError
 from planner.geometry import Pose
@@ -33,10 +38,11 @@ from planner.gtsp import (
     matching_bound,
     solve_exact,
     solve_lkh,
+    tour_length,
 )
 from planner.ilp import solve_ilp
 from planner.scenario import Scenario
-from planner.segments import RegionSegments, region_segments, strip_count
+from planner.segments import RegionSegments, polygon_segments, region_segments, strip_count
 from planner.strips import optimized_segments
 
 Progress = Callable[[int, int], None]
@@ -86,27 +92,58 @@ class Problem:
     strip_fractions: tuple[float, ...] = ()
     """With `optimize_strips`: each region's strip offset fixed as a fraction of its slack (0.5 = the
     thesis's centring); empty = the coverage-optimal offset (planner/strips.py)."""
+    targets: tuple[BaseGeometry | None, ...] = ()
+    """Per region, the area to image (region − holes − no-fly zones) where the region is not convex, has
+    holes or meets a keep-out (segments by `polygon_segments`); None where the thesis's segments serve."""
+    keep_outs: KeepOuts | None = None
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, no_reentry: bool, options: SolverOptions) -> Problem:
+        keep = (KeepOuts([z.keep_out for z in scenario.no_fly], scenario.turn_radius_m)
+                if scenario.no_fly else None)
+        zones = shapely.union_all([z.polygon for z in scenario.no_fly]) if scenario.no_fly else None
+        targets = tuple(
+            None if r.convex and (keep is None or not r.polygon.intersects(keep.area))
+            else (r.polygon.difference(zones) if zones is not None else r.polygon)
+            for r in scenario.regions
+        )
+        if options.optimize_strips and any(t is not None for t in targets):
+            raise InputError("--optimize-strips takes only convex regions without holes and away from no-fly "
+                             "zones; plan this scenario without it")
         return cls(
             tuple(r.vertices for r in scenario.regions), scenario.start.as_array(), scenario.end.as_array(),
             scenario.footprint_m, scenario.turn_radius_m, no_reentry, options,
+            targets=targets if any(t is not None for t in targets) else (), keep_outs=keep,
         )
 
     def segments(self, headings: Iterable[float]) -> list[RegionSegments]:
         return [self.region_segments(i, h) for i, h in enumerate(headings)]
 
     def region_segments(self, region: int, heading: float) -> RegionSegments:
-        """One region's segments for heading ρ: the thesis's, or planner/strips.py's with `optimize_strips`."""
+        """One region's segments for heading ρ: the thesis's, planner/strips.py's with `optimize_strips`, or
+        `polygon_segments` for a region with a target."""
+        if self.targets and self.targets[region] is not None:
+            keep = self.keep_outs.tested if self.keep_outs is not None else None
+            segs = _polygon_segments(region, self.targets[region], keep, heading, self.footprint_m,
+                                     CLEARANCE_TURN_RADII * self.turn_radius_m)
+            if segs.count == 0:
+                raise InputError(f"region {region + 1} cannot be imaged at coverage heading "
+                                 f"{math.degrees(heading):.0f}°: every strip of it lies in a keep-out")
+            return segs
         if self.options.optimize_strips:
             fraction = self.strip_fractions[region] if self.strip_fractions else None
             return optimized_segments(region, self.regions[region], heading, self.footprint_m, fraction=fraction)
         return region_segments(region, self.regions[region], heading, self.footprint_m)
 
     def instance(self, headings: Iterable[float]) -> tuple[Instance, np.ndarray]:
+        """A combination's GTSP and its cost matrix; with keep-outs each connection avoids them (+inf where
+        none can)."""
         inst = build_instance(self.segments(headings), Pose(*self.start), Pose(*self.end))
-        return inst, cost_matrix(inst, self.turn_radius_m)
+        d = cost_matrix(inst, self.turn_radius_m)
+        if self.keep_outs is not None:
+            d = self.keep_outs.costs(np.vstack([inst.exits, inst.start.as_array()]),
+                                     np.vstack([inst.entries, inst.end.as_array()]), d)
+        return inst, d
 
     def final(self, best: tuple[float, Tour, tuple[float, ...]]) -> tuple[float, Tour, tuple[float, ...]]:
         """The winning combination re-solved with the final LKH effort, if that finds a shorter tour."""
@@ -114,9 +151,12 @@ class Problem:
         if o.solver not in ("lkh", "auto") or best[1].proven_optimal:
             return best
         inst, d = self.instance(best[2])
+        solvable = _penalised_infeasible(d)
         for formulation in FORMULATIONS:
-            tour = solve_lkh(d, inst.cluster_region, self.no_reentry, formulation, o.final_runs, o.final_trials,
-                             o.seed)
+            tour = solve_lkh(solvable, inst.cluster_region, self.no_reentry, formulation, o.final_runs,
+                             o.final_trials, o.seed)
+            if solvable is not d:
+                tour = _true_length(d, tour)
             length = float(inst.segment_lengths.sum() + tour.turn_length)
             if length < best[0] - 1e-9:
                 best = (length, tour, best[2])
@@ -128,7 +168,15 @@ class Problem:
         return self.solve_matrix(d, inst.cluster_region, float(inst.segment_lengths.sum()))
 
     def solve_matrix(self, d: np.ndarray, cluster_region: np.ndarray, coverage_m: float) -> tuple[float, Tour]:
-        """Total length and tour of one combination's GTSP, given its cost matrix, by the chosen solver."""
+        """Total length and tour of one combination's GTSP, given its cost matrix, by the chosen solver; a
+        tour that needs an impossible connection (+inf, see `instance`) has infinite length."""
+        solvable = _penalised_infeasible(d)
+        if solvable is not d:
+            tour = _true_length(d, self._solve(solvable, cluster_region, coverage_m)[1])
+            return coverage_m + tour.turn_length, tour
+        return self._solve(d, cluster_region, coverage_m)
+
+    def _solve(self, d: np.ndarray, cluster_region: np.ndarray, coverage_m: float) -> tuple[float, Tour]:
         o = self.options
         if o.solver == "exact" or (o.solver == "auto" and len(cluster_region) <= AUTO_EXACT_MAX_CLUSTERS):
             tour = solve_exact(d, cluster_region, self.no_reentry)
@@ -139,6 +187,51 @@ class Problem:
         else:
             tour = solve_lkh(d, cluster_region, self.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
         return coverage_m + tour.turn_length, tour
+
+
+CLEARANCE_TURN_RADII = 1.1
+"""How far a segment cut by a keep-out ends before it, in turning radii: a 90° turn away takes one."""
+
+
+@functools.lru_cache(maxsize=4096)
+def _cached_polygon_segments(region: int, target_wkb: bytes, keep_wkb: bytes | None, heading: float,
+                             footprint: float, clearance_m: float) -> RegionSegments:
+    keep = shapely.from_wkb(keep_wkb) if keep_wkb is not None else None
+    return polygon_segments(region, shapely.from_wkb(target_wkb), keep, heading, footprint, clearance_m)
+
+
+def _polygon_segments(region: int, target: BaseGeometry, keep: BaseGeometry | None, heading: float,
+                      footprint: float, clearance_m: float) -> RegionSegments:
+    """`polygon_segments`, cached: a heading search asks for the same region and heading many times."""
+    return _cached_polygon_segments(region, target.wkb, keep.wkb if keep is not None else None, heading,
+                                    footprint, clearance_m)
+
+
+def _structural(d: np.ndarray) -> np.ndarray:
+    """The +inf entries every cost matrix has: the diagonal, inside a cluster, depot to depot."""
+    n = d.shape[0] - 1
+    pair = np.arange(n) // 2
+    mask = np.zeros(d.shape, dtype=bool)
+    mask[:n, :n] = pair[:, None] == pair[None, :]
+    mask[n, n] = True
+    return mask
+
+
+def _penalised_infeasible(d: np.ndarray) -> np.ndarray:
+    """The matrix the solvers take: impossible connections (+inf off the structural entries) cost more than
+    any tour of possible ones, so a solver uses one only when it must. `d` itself when there are none."""
+    bad = ~np.isfinite(d) & ~_structural(d)
+    if not bad.any():
+        return d
+    finite = d[np.isfinite(d)]
+    out = d.copy()
+    out[bad] = (d.shape[0] // 2 + 1) * (finite.max() if finite.size else 1.0) + 1.0
+    return out
+
+
+def _true_length(d: np.ndarray, tour: Tour) -> Tour:
+    """The tour with its turning length on the true costs (+inf if it takes an impossible connection)."""
+    return dataclasses.replace(tour, turn_length=tour_length(d, tour.cells()))
 
 
 @dataclass(frozen=True)
@@ -278,7 +371,7 @@ def bounded(
     bounds = blocks.endpoint_bounds()
     order = np.argsort(bounds, axis=None)
     shape = bounds.shape
-    inline = problem.options.solver in ("auto", "exact")
+    inline = problem.options.solver in ("auto", "exact") and problem.keep_outs is None
     best: tuple[float, Tour, tuple[float, ...]] | None = None
     solved = 0
     batch = 1 if inline else 2 * max(1, workers)

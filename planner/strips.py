@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 from planner.geometry import union_area
 from planner.segments import RegionSegments, extent_in_band, strip_count
@@ -183,10 +184,10 @@ def polish_offsets(problem: Problem, headings: tuple[float, ...], length: float,
     return best_problem, length, tour, solved
 
 
-def coverage(regions: list[np.ndarray], p1: np.ndarray, p2: np.ndarray, footprint: float,
+def coverage(regions: list[np.ndarray | BaseGeometry], p1: np.ndarray, p2: np.ndarray, footprint: float,
              reach_m: float) -> list[float]:
-    """Fraction of each region (vertices (n, 2)) inside the union of all segments' image rectangles:
-    f wide, from `reach_m` before p1 to `reach_m` after p2."""
+    """Fraction of each region (vertices (n, 2), or a polygon: region − holes − no-fly zones) inside the
+    union of all segments' image rectangles: f wide, from `reach_m` before p1 to `reach_m` after p2."""
     rects = []
     for a, b in zip(np.atleast_2d(p1), np.atleast_2d(p2), strict=True):
         u = (b - a) / math.hypot(*(b - a))
@@ -194,7 +195,8 @@ def coverage(regions: list[np.ndarray], p1: np.ndarray, p2: np.ndarray, footprin
         a, b = a - reach_m * u, b + reach_m * u
         rects.append(Polygon([a + n, b + n, b - n, a - n]))
     imaged = union_area(rects)
-    return [float(Polygon(v).intersection(imaged).area / Polygon(v).area) for v in regions]
+    areas = [v if isinstance(v, BaseGeometry) else Polygon(v) for v in regions]
+    return [float(a.intersection(imaged).area / a.area) for a in areas]
 
 
 def _along(heading: float) -> np.ndarray:

@@ -18,6 +18,7 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 from planner.geometry import union_area
 from planner.strips import ALONG_TRACK_RATIO
@@ -68,11 +69,12 @@ def imaged_area(quads: np.ndarray):
     return union_area([p if p.is_valid else p.buffer(0) for p in polys]) if polys else Polygon()
 
 
-def coverage(regions: list[tuple[str, np.ndarray]], imaged) -> tuple[float, dict[str, float]]:
-    """Area-weighted fraction of all regions inside the imaged area, and the fraction of each region."""
+def coverage(regions: list[tuple[str, np.ndarray | BaseGeometry]], imaged) -> tuple[float, dict[str, float]]:
+    """Area-weighted fraction of all regions (vertices, or what to image: `CoveragePlan.image_areas`, the
+    region less holes and no-fly zones) inside the imaged area, and the fraction of each region."""
     out, total, hit = {}, 0.0, 0.0
     for name, vertices in regions:
-        poly = Polygon(vertices)
+        poly = vertices if isinstance(vertices, BaseGeometry) else Polygon(vertices)
         covered = poly.intersection(imaged).area
         out[name] = covered / poly.area
         total += poly.area

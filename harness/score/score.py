@@ -168,7 +168,7 @@ def score_track(plan: CoveragePlan, track: Track, fence: Fence | None = None, wa
         h_rms, distance, path_time, progress = math.nan, 0.0, 0.0, 0.0
         air_mean = air_min = bank_max = math.nan
     completed = matcher.finished
-    overall, per_region = coverage(list(plan.regions), imaged(plan, track, used, matches))
+    overall, per_region = coverage(plan.image_areas(), imaged(plan, track, used, matches))
     flight_time = float(track.t_s[-1] - track.t_s[0]) if len(track) > 1 else 0.0
     energy = float(track.energy_used_j[-1] - track.energy_used_j[0]) / 3600.0 if len(track) else 0.0
     reached, finished = None, None
