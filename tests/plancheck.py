@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 from shapely.geometry import Polygon
 
 from planner.geometry import union_area
@@ -50,7 +51,9 @@ def check_plan(plan: dict, min_coverage: float = 0.999) -> None:
     pose = (start["x_m"], start["y_m"], start["heading_rad"])
     total = 0.0
     for i, m in enumerate(mans):
-        assert m["word"] in ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL"), f"maneuver {i}: word {m['word']}"
+        words = [m["word"][k:k + 3] for k in range(0, len(m["word"]), 3)]  # a detour chains Dubins paths
+        assert len(m["word"]) % 3 == 0 and len(m["lengths_m"]) == len(m["word"]), f"maneuver {i}: {m['word']}"
+        assert all(w in ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL") for w in words), f"maneuver {i}: {m['word']}"
         assert min(m["lengths_m"]) >= -1e-9, f"maneuver {i}: negative part length"
         assert math.isclose(sum(m["lengths_m"]), m["length_m"], rel_tol=1e-9, abs_tol=1e-9)
         ms = m["start"]
@@ -73,7 +76,35 @@ def check_plan(plan: dict, min_coverage: float = 0.999) -> None:
             assert angle_diff(arrival[2], end["heading_rad"]) < 1e-5, "path reaches the end at the wrong heading"
     assert math.isclose(total, plan["total_length_m"], rel_tol=1e-9), "total_length_m is not the sum of parts"
     _check_samples(plan, segs, radius)
+    _check_keep_outs(plan)
     _check_coverage(plan, segs, f, min_coverage)
+
+
+KEEP_OUT_TOLERANCE_M = 0.05
+"""A sample counts as inside a keep-out when it is more than this deep (segments may run along its edge)."""
+
+
+def keep_outs(plan: dict):
+    """The plan's no-fly zones grown by their margins, shrunk by KEEP_OUT_TOLERANCE_M (None without zones)."""
+    zones = [Polygon(z["vertices_enu"]).buffer(z["margin_m"]) for z in plan.get("no_fly", [])]
+    return union_area(zones).buffer(-KEEP_OUT_TOLERANCE_M) if zones else None
+
+
+def _check_keep_outs(plan: dict) -> None:
+    area = keep_outs(plan)
+    if area is None:
+        return
+    pts = np.asarray(plan["samples_enu"])
+    inside = shapely.contains_xy(area, pts[:, 0], pts[:, 1])
+    assert not inside.any(), f"{inside.sum()} path samples inside a no-fly keep-out, first at {pts[inside][0, :2]}"
+
+
+def image_area(plan: dict, region: dict):
+    """What a region asks to image: its polygon less its holes and the no-fly zones."""
+    poly = Polygon(region["vertices_enu"], region.get("holes_enu"))
+    for z in plan.get("no_fly", []):
+        poly = poly.difference(Polygon(z["vertices_enu"]))
+    return poly
 
 
 def _check_samples(plan: dict, segs: list[dict], radius: float) -> None:
@@ -125,6 +156,6 @@ def _check_coverage(plan: dict, segs: list[dict], f: float, min_coverage: float)
         strips.append(Polygon([p1 + n, p2 + n, p2 - n, p1 - n]))
     swept = union_area(strips)
     for region in plan["regions"]:
-        poly = Polygon(region["vertices_enu"])
+        poly = image_area(plan, region)
         ratio = poly.intersection(swept).area / poly.area
         assert ratio >= min_coverage, f"region {region['name']}: footprint covers only {ratio:.4%}"

@@ -62,12 +62,16 @@ def test_unknown_scenario_lists_the_known_ones(capsys):
     expect_error(capsys, "known: scenario1, scenario2, scenario3", "nowhere")
 
 
-def test_non_convex_region_is_refused_and_convex_hull_plans_it(tmp_path, capsys):
+def test_non_convex_region_is_planned_as_it_is_and_convex_hull_plans_its_hull(tmp_path, capsys):
+    """Issue 15 changed this: a non-convex region is no longer refused; --convex-hull is the comparison."""
     dent = [[0, 0], [400, 0], [400, 300], [200, 100], [0, 300]]
     path = scenario_file(tmp_path, [dent])
-    expect_error(capsys, "--convex-hull", path)
-    code, out, _ = run_cli(capsys, path, "--convex-hull", "--heading-step", "30")
+    code, out, _ = run_cli(capsys, path, "--heading-step", "30", "--out", str(tmp_path / "dent.json"))
     assert code == 0 and "total length" in out
+    assert json.loads((tmp_path / "dent.json").read_text())["regions"][0]["vertices_enu"] == dent
+    code, out, _ = run_cli(capsys, path, "--convex-hull", "--heading-step", "30", "--out", str(tmp_path / "hull.json"))
+    assert code == 0 and "total length" in out
+    assert len(json.loads((tmp_path / "hull.json").read_text())["regions"][0]["vertices_enu"]) == 4
 
 
 def test_self_intersecting_region_is_refused(tmp_path, capsys):
