@@ -331,8 +331,10 @@ def _no_fly(data: dict, origin: GeodeticOrigin, where: str, footprint: float) ->
             pts = _points(z["enu_m"], origin, label)
         elif "geometry" in z:
             pts = _lonlat_to_enu(_geojson_polygons(z["geometry"], label, allow_multi=False)[0][0], origin, label)
+        elif "latlon_deg" in z:  # the form `harness preflight` has read since before issue 15
+            pts = _lonlat_to_enu(_points(z["latlon_deg"], origin, label)[:, ::-1], origin, label)
         else:
-            raise InputError(f"{label}: needs 'enu_m' or a GeoJSON 'geometry'")
+            raise InputError(f"{label}: needs 'enu_m', 'latlon_deg' or a GeoJSON 'geometry'")
         margin = _number(z, "margin_m", label, default=default)
         if margin < 0:
             raise InputError(f"{label}: 'margin_m' must be ≥ 0, got {margin:g}")
