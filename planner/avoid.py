@@ -31,6 +31,7 @@ COARSE_SPACING_M = 8.0
 TOLERANCE_M = 0.01
 VIA_DISTANCES = (0.25, 1.0)
 """How far outside a keep-out's hull the detour poses sit, in turning radii."""
+ESCAPE_TURNS_DEG = (30.0, 60.0, 90.0, 135.0, 180.0)
 VIA_SIMPLIFY_RADII = 0.1
 """The hull is simplified to this tolerance (in turning radii) first: a round corner gives a few via poses."""
 
@@ -50,6 +51,7 @@ class KeepOuts:
         self.vias = _via_poses(self.area, radius)
         self._via_array = np.array([v.as_array() for v in self.vias])
         self._cache: dict[bytes, DubinsPath | None] = {}
+        self._trapped: dict[bytes, bool] = {}
 
     def __getstate__(self) -> dict:
         return {"area": self.area, "radius": self.radius}
@@ -95,6 +97,9 @@ class KeepOuts:
         key = np.array([a.x, a.y, a.heading, b.x, b.y, b.heading, 1.0]).tobytes()
         if key in self._cache:
             return self._cache[key]
+        if self.trapped(a) or self.trapped(Pose(b.x, b.y, b.heading + math.pi)):
+            self._cache[key] = None
+            return None
         best = self.direct(a, b)
         if best is None:  # vias by their plain Dubins lengths, a lower bound on each detour
             bound = (length_matrix(a.as_array()[None], self._via_array, self.radius)[0]
@@ -108,6 +113,21 @@ class KeepOuts:
                     best = chain([first, second])
         self._cache[key] = best
         return best
+
+    def trapped(self, a: Pose) -> bool:
+        """Whether no way out of pose a is free: each escape probe (a left or right turn of 30°–180°, then
+        2R straight; or 3R straight on) enters a keep-out; for the reversed pose, no way in. A cheap
+        heuristic that spares a hopeless connection its detour search (a pose facing a keep-out closer than
+        R, the usual case, is truly trapped); a pose that only a wiggle could leave is taken as trapped,
+        which can cost length, never safety."""
+        key = np.array([a.x, a.y, a.heading]).tobytes()
+        if key not in self._trapped:
+            r = self.radius
+            probes = [DubinsPath(a, "LSL", (0.0, 3.0 * r, 0.0), r)]
+            probes += [DubinsPath(a, turn + "S" + turn, (r * math.radians(deg), 2.0 * r, 0.0), r)
+                       for deg in ESCAPE_TURNS_DEG for turn in "LR"]
+            self._trapped[key] = not any(self.free(p) for p in probes)
+        return self._trapped[key]
 
     def costs(self, froms: np.ndarray, tos: np.ndarray, plain: np.ndarray) -> np.ndarray:
         """Connection lengths from poses `froms` (N, 3) to `tos` (M, 3) given their plain Dubins lengths

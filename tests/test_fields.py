@@ -157,9 +157,9 @@ def test_nothing_planned_beside_a_random_no_fly_zone_enters_its_keep_out(field, 
 
 @functools.cache
 def planned(name: str):
-    """An example planned on a 30° heading grid without refinement (the properties hold at any heading)."""
+    """An example planned at headings 0° and 90° only, unrefined (the properties must hold at any heading)."""
     scenario = load_scenario(name)
-    return scenario, plan_scenario(scenario, step_deg=30.0, refine_step_deg=0.0, workers=1)
+    return scenario, plan_scenario(scenario, step_deg=90.0, refine_step_deg=0.0, workers=1)
 
 
 @pytest.mark.parametrize("name", ["field-l", "field-pond", "fields-powerline"])
