@@ -17,11 +17,12 @@ the pieces (a cell decomposition fixes a sweep order per cell and the GTSP would
 cells, not segments), and strips stay aligned across the whole region, so no cell boundary leaves
 slivers imaged twice or not at all. The area to image is region − holes − no-fly zones (a hole need not
 be imaged; a zone cannot be, from outside its keep-out); each piece spans its extent along ρ, as the
-thesis's prolongation does. Then each piece's centreline is cut where it enters a keep-out, and a cut end
-is pulled back by `clearance_m` (about a turning radius: a segment flown towards a keep-out must leave
-room to turn away). What that leaves unimaged beside and before the keep-outs is covered by fill
-segments: for each uncovered piece, strips along ρ or across it, at the offset within their slack that
-images the most of it (two rounds).
+thesis's prolongation does. Then each piece's centreline is cut where it enters a keep-out, and an end
+with a keep-out less than `clearance_m` ahead is pulled back until it has that much (about a turning
+radius: a segment flown towards a keep-out must leave room to turn away). Contour segments along the
+keep-outs' straight edges image the margin around each zone; what is still unimaged is covered by fill
+segments: for each uncovered piece, strips along ρ or across it, at the offset (the ends or middle of
+their slack, or a centreline on a keep-out's edge) that images the most of it (two rounds).
 """
 
 from __future__ import annotations
@@ -177,8 +178,8 @@ def _strip_pieces(target: shapely.Geometry, keep_out: shapely.Geometry | None, h
 
 def _free_pieces(p1: np.ndarray, p2: np.ndarray, keep_out: shapely.Geometry | None, clearance_m: float
                  ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The parts of p1 → p2 outside the keep-out, each end that meets the keep-out pulled back by
-    `clearance_m`; parts shorter than MIN_PIECE_M dropped."""
+    """The parts of p1 → p2 outside the keep-out, each end pulled back until the keep-out lies at least
+    `clearance_m` ahead of it along the line; parts shorter than MIN_PIECE_M dropped."""
     if keep_out is None or not keep_out.intersects(LineString([p1, p2])):
         return [(p1, p2)] if np.hypot(*(p2 - p1)) >= MIN_PIECE_M else []
     rest = LineString([p1, p2]).difference(keep_out)
@@ -190,13 +191,20 @@ def _free_pieces(p1: np.ndarray, p2: np.ndarray, keep_out: shapely.Geometry | No
         a, b = np.asarray(part.coords)[[0, -1]]
         if (b - a) @ u < 0:
             a, b = b, a
-        if keep_out.distance(shapely.Point(a)) < 1e-6:
-            a = a + clearance_m * u
-        if keep_out.distance(shapely.Point(b)) < 1e-6:
-            b = b - clearance_m * u
+        a = a + _short_of(a, -u, keep_out, clearance_m) * u
+        b = b - _short_of(b, u, keep_out, clearance_m) * u
         if (b - a) @ u >= MIN_PIECE_M:
             out.append((a, b))
     return out
+
+
+def _short_of(p: np.ndarray, u: np.ndarray, keep_out: shapely.Geometry, clearance_m: float) -> float:
+    """How far to pull end p back (against u) so that the keep-out lies at least `clearance_m` ahead of it
+    along u: 0 if it does already."""
+    ahead = LineString([p, p + clearance_m * u]).intersection(keep_out)
+    if ahead.is_empty:
+        return 0.0
+    return clearance_m - float(((np.asarray(shapely.get_coordinates(ahead)) - p) @ u).min())
 
 
 def _fill(piece: Polygon, keep_out: shapely.Geometry | None, heading: float, footprint: float,
