@@ -59,7 +59,7 @@ def test_plan_scenario1_prints_the_table_and_writes_json_and_png(tmp_path):
 
 
 def test_unknown_scenario_lists_the_known_ones(capsys):
-    expect_error(capsys, "known: scenario1, scenario2, scenario3", "nowhere")
+    expect_error(capsys, "known: field-l, field-pond, fields-powerline, scenario1, scenario2, scenario3", "nowhere")
 
 
 def test_non_convex_region_is_planned_as_it_is_and_convex_hull_plans_its_hull(tmp_path, capsys):
