@@ -380,7 +380,7 @@ def mission_for_scenario(scenario: Scenario, plan: CoveragePlan, options: Missio
     bare = build_mission(plan, home, None, options)
     waypoints = bare.positions_enu(plan.origin)
     fence = scenario_fence(scenario) or default_fence(plan, np.vstack([waypoints[:, :2], [[home.x, home.y]]]))
-    fence = with_no_fly(fence, getattr(scenario, "no_fly", ()))
+    fence = with_no_fly(fence, scenario.no_fly)
     if not refuse_outside:
         return build_mission(plan, home, fence, options), fence
     path = plan.points(1.0)

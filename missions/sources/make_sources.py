@@ -28,7 +28,7 @@ WGS84_PRJ = ('GEOGCS["GCS_WGS_1984",DATUM["D_WGS_1984",SPHEROID["WGS_1984",63781
 
 L_FIELD = [[0, 0], [600, 0], [600, 250], [250, 250], [250, 500], [0, 500]]
 MEADOW = [[0, 0], [700, 0], [700, 450], [0, 450]]
-POND = [[200 + 60 * math.cos(k * math.pi / 4), 250 + 60 * math.sin(k * math.pi / 4)] for k in range(8)]
+POND = [[200 + 60 * math.cos((k + 0.5) * math.pi / 4), 250 + 60 * math.sin((k + 0.5) * math.pi / 4)] for k in range(8)]
 FARMSTEAD = [[480, 150], [580, 150], [580, 260], [480, 260]]
 WEST = [[0, 0], [400, 0], [400, 500], [0, 500]]
 EAST = [[550, 0], [950, 0], [950, 500], [550, 500]]

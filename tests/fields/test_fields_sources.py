@@ -14,11 +14,13 @@ import pytest
 from harness.cli import main
 from harness.fields import read_fields
 from planner.geodesy import GeodeticOrigin
-from planner.scenario import Region, scenario_from_dict
+from planner.scenario import load_scenario, scenario_from_dict
 
 SOURCES = Path(__file__).resolve().parents[2] / "missions" / "sources"
 ORIGIN = GeodeticOrigin(50.4314, 13.8013, 300.0)
-OCTAGON = [[200 + 60 * math.cos(k * math.pi / 4), 250 + 60 * math.sin(k * math.pi / 4)] for k in range(8)]
+OCTAGON = [[200 + 60 * math.cos((k + 0.5) * math.pi / 4), 250 + 60 * math.sin((k + 0.5) * math.pi / 4)]
+           for k in range(8)]
+"""The pond: a regular octagon of circumradius 60 m about [200, 250], its flat sides along the axes."""
 EXPECTED = {  # file: [(name, exterior, holes)]
     "field-l.kml": [("L field", [[0, 0], [600, 0], [600, 250], [250, 250], [250, 500], [0, 500]], [])],
     "field-pond.geojson": [("meadow", [[0, 0], [700, 0], [700, 450], [0, 450]], [OCTAGON])],
@@ -32,7 +34,6 @@ EXAMPLES = {  # scenario: (fields, no-fly)
     "field-pond": (["field-pond.geojson"], ["farmstead.kmz"]),
     "fields-powerline": (["fields-powerline.shp"], ["power-line.geojson"]),
 }
-LOADER_TAKES_HOLES = "holes" in Region.__dataclass_fields__
 
 
 def enu(lonlat):
@@ -79,8 +80,6 @@ def written_enu_rings(entry):
 @pytest.mark.parametrize("frame", ["enu", "lonlat"])
 @pytest.mark.parametrize("example", list(EXAMPLES))
 def test_scenario_new_assembles_each_example_as_the_readme_says(tmp_path, example, frame):
-    if example == "field-l" and not LOADER_TAKES_HOLES:
-        pytest.skip("a non-convex region loads once fields-planner's planner/scenario.py is merged")
     code, out = scenario_new(tmp_path, example, frame)
     assert code == 0
     data = json.loads(out.read_text())
@@ -102,3 +101,20 @@ def test_scenario_new_assembles_each_example_as_the_readme_says(tmp_path, exampl
                 assert_ring_within_1cm(got, want)
     scenario = scenario_from_dict(data)
     assert [r.name for r in scenario.regions] == [name for f in fields for name, _, _ in EXPECTED[f]]
+
+
+@pytest.mark.parametrize("example", list(EXAMPLES))
+def test_the_shipped_scenario_is_what_scenario_new_makes_from_its_sources(tmp_path, example):
+    code, out = scenario_new(tmp_path, example, "enu")
+    assert code == 0
+    made, shipped = load_scenario(out), load_scenario(example)
+    assert [r.name for r in made.regions] == [r.name for r in shipped.regions]
+    for a, b in zip(made.regions, shipped.regions, strict=True):
+        assert a.polygon.symmetric_difference(b.polygon).area < 0.5, f"{a.name}: outline or holes differ"
+        assert a.polygon.hausdorff_distance(b.polygon) < 0.002, f"{a.name}: a vertex differs by more than 2 mm"
+    assert [z.name for z in made.no_fly] == [z.name for z in shipped.no_fly]
+    for a, b in zip(made.no_fly, shipped.no_fly, strict=True):
+        assert a.polygon.hausdorff_distance(b.polygon) < 0.002 and a.margin_m == b.margin_m
+    assert (made.start, made.end) == (shipped.start, shipped.end)
+    assert (made.footprint_m, made.turn_radius_m, made.cruise_speed_m_s, made.altitude_agl_m) == (
+        shipped.footprint_m, shipped.turn_radius_m, shipped.cruise_speed_m_s, shipped.altitude_agl_m)
