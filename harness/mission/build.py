@@ -53,7 +53,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from harness.autopilot.mission import FENCE, MAX_ITEMS
-from harness.mission.fence import Fence, default_fence, require_inside, scenario_fence, with_no_fly
+from harness.mission.fence import (
+    Fence,
+    default_fence,
+    require_inside,
+    require_legs_clear,
+    scenario_fence,
+    with_no_fly,
+)
 from harness.mission.items import (
     DO_SET_CAM_TRIGG_DIST,
     FRAME_GLOBAL,
@@ -387,5 +394,6 @@ def mission_for_scenario(scenario: Scenario, plan: CoveragePlan, options: Missio
     require_inside(fence, np.column_stack([path[:, :2], np.full(len(path), plan.altitude_agl_m)]), plan.origin,
                    "planned path")
     require_inside(fence, waypoints, plan.origin, "mission waypoints")
+    require_legs_clear(fence, np.vstack([[[home.x, home.y, 0.0]], waypoints]))
     require_inside(fence, np.array([[home.x, home.y, 0.0]]), plan.origin, "home position")
     return build_mission(plan, home, fence, options), fence

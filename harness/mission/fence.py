@@ -181,3 +181,26 @@ def require_inside(fence: Fence, points_enu: np.ndarray, origin: GeodeticOrigin,
     lat, lon, _ = origin.to_geodetic(p[0], p[1])
     raise InputError(f"the fence ({fence.source}) does not contain the {what}: point {i} at "
                      f"E {p[0]:.1f} m N {p[1]:.1f} m (lat {lat:.6f}, lon {lon:.6f}) is {fence.breach(p)}")
+
+
+def zone_crossed(fence: Fence, waypoints_enu: np.ndarray) -> tuple[int, str] | None:
+    """The first leg (index of its first waypoint) of the straight legs between consecutive waypoints that
+    enters a no-fly zone, and the zone's name; None when every leg is clear. The autopilot flies these legs,
+    not the planned Dubins path, so a zone the plan avoids can still be cut by a leg between two waypoints."""
+    pts = np.atleast_2d(waypoints_enu)[:, :2]
+    for i in range(len(pts) - 1):
+        leg = shapely.LineString(pts[i:i + 2])
+        for zone in fence.exclusions:
+            if leg.intersects(zone.polygon):
+                return i, zone.name
+    return None
+
+
+def require_legs_clear(fence: Fence, waypoints_enu: np.ndarray) -> None:
+    """Refuse (InputError naming the leg and the zone) a mission whose legs enter a no-fly zone."""
+    crossed = zone_crossed(fence, waypoints_enu)
+    if crossed is not None:
+        i, name = crossed
+        raise InputError(f"the mission's leg from waypoint {i} to {i + 1} crosses the no-fly zone {name!r}; the "
+                         "autopilot flies straight legs between waypoints, so the mission cannot be flown as planned")
+

@@ -12,10 +12,10 @@ from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import unary_union
 
 from harness.autopilot.mission import FENCE, FLIGHT_CONTROLLER_MISSION_ITEMS, MISSION, RALLY, Item, check_upload
+from harness.mission.fence import zone_crossed
 from harness.mission.items import FRAME_MISSION, NAV_LOITER_UNLIM, NAV_TAKEOFF, MissionItem
 from harness.mission.source import FlyableMission
 from harness.preflight.limits import Limits
-from planner.errors import InputError
 
 GRAVITY_M_S2 = 9.80665
 GO, CAUTION, NO_GO, NA = "go", "caution", "no-go", "n/a"
@@ -287,42 +287,24 @@ def _depth(outside: shapely.Geometry, fence: Polygon) -> float:
 
 
 def no_fly_check(m: FlyableMission) -> Check:
-    zones = no_fly_zones(m)
+    zones = m.fence.exclusions
     if not zones:
         return Check("mission", "no waypoint over a no-fly area", "the mission names no no-fly area", "—", NA,
-                     "scenario 'no_fly'")
+                     "scenario 'no_fly', .plan exclusion polygons")
     origin = m.plan.origin
     wps = m.mission.positions_enu(origin)[:, :2]
     path = LineString(m.plan.points(2.0)[:, :2])
     hits = []
-    for name, poly in zones:
+    for zone in zones:
+        poly = zone.polygon
         inside = [i for i, p in enumerate(wps) if poly.contains(Point(p))]
         if inside or path.intersects(poly):
-            hits.append(f"{name}: " + (f"waypoints {inside[:5]}" if inside else "the path crosses it"))
+            hits.append(f"{zone.name}: " + (f"waypoints {inside[:5]}" if inside else "the path crosses it"))
+    crossed = zone_crossed(m.fence, wps)
+    if crossed is not None and not hits:
+        hits.append(f"{crossed[1]}: the leg from waypoint {crossed[0]} to {crossed[0] + 1} crosses it")
     return Check("mission", "no waypoint over a no-fly area", "; ".join(hits) or f"clear of {len(zones)} area(s)",
-                 "none inside", _verdict(not hits), "scenario 'no_fly' (missions/README.md)")
-
-
-def no_fly_zones(m: FlyableMission) -> list[tuple[str, Polygon]]:
-    """The scenario's optional "no_fly": [{"name", "enu_m" | "latlon_deg"}] polygons."""
-    raw = m.scenario.raw.get("no_fly") or []
-    if not isinstance(raw, list):
-        raise InputError(f"{m.scenario.name}: 'no_fly' must be a list of polygons")
-    zones = []
-    for k, z in enumerate(raw):
-        try:
-            if "enu_m" in z:
-                pts = np.asarray(z["enu_m"], dtype=float)[:, :2]
-            else:
-                ll = np.asarray(z["latlon_deg"], dtype=float)
-                pts = m.plan.origin.to_enu(ll[:, 0], ll[:, 1])[:, :2]
-        except (KeyError, TypeError, ValueError, IndexError):
-            raise InputError(f"{m.scenario.name}: no_fly[{k}] needs 'enu_m' or 'latlon_deg' vertex pairs") from None
-        poly = Polygon(pts)
-        if len(pts) < 3 or not poly.is_valid:
-            raise InputError(f"{m.scenario.name}: no_fly[{k}] is not a simple polygon")
-        zones.append((str(z.get("name", f"no-fly {k + 1}")), poly))
-    return zones
+                 "none inside, no leg across", _verdict(not hits), "scenario 'no_fly', .plan exclusion polygons")
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from matplotlib.patches import Polygon as PolygonPatch
 
 from harness.mission.qgc import write_qgc_plan
 from harness.plot import draw_plan
-from harness.preflight.checks import CAUTION, GO, NA, NO_GO, Check, home_enu, no_fly_zones
+from harness.preflight.checks import CAUTION, GO, NA, NO_GO, Check, home_enu
 from harness.preflight.run import PreflightReport
 
 VERDICT_COLORS = {GO: "#1a9850", CAUTION: "#d9a400", NO_GO: "#d73027", NA: "#888888"}
@@ -159,8 +159,8 @@ def _map_png(report: PreflightReport) -> bytes:
     fig, ax = plt.subplots(figsize=(9, 9), dpi=110)
     ax.add_patch(PolygonPatch(m.fence.polygon_enu, closed=True, fill=False, edgecolor="#d73027", lw=1.5, ls="--",
                               label="fence"))
-    for k, (_name, poly) in enumerate(no_fly_zones(m)):
-        ax.add_patch(PolygonPatch(np.asarray(poly.exterior.coords), closed=True, facecolor="#d73027", alpha=0.3,
+    for k, zone in enumerate(m.fence.exclusions):
+        ax.add_patch(PolygonPatch(zone.polygon_enu, closed=True, facecolor="#d73027", alpha=0.3,
                                   label="no-fly" if k == 0 else None))
     draw_plan(ax, m.plan)
     wps = np.vstack([home_enu(m), m.mission.positions_enu(m.plan.origin)[:, :2]])

@@ -30,7 +30,7 @@ from harness.mission import (
     write_qgc_plan,
 )
 from harness.mission.build import fence_items
-from harness.mission.fence import Exclusion
+from harness.mission.fence import Exclusion, require_legs_clear
 from harness.mission.items import (
     DO_SET_CAM_TRIGG_DIST,
     FRAME_GLOBAL_RELATIVE_ALT,
@@ -471,3 +471,16 @@ def test_a_fence_beyond_px4s_63_items_is_refused_before_any_upload():
     zones = (Exclusion("pond", round_zone, 0.0), Exclusion("wood", round_zone + 400.0, 0.0))
     with pytest.raises(InputError, match=r"the fence has 64 vertices .* PX4 holds 63"):
         fence_items(replace(fits, exclusions=zones), ORIGIN)
+
+
+def test_a_mission_leg_across_a_no_fly_zone_is_refused_naming_the_leg_and_the_zone():
+    """The autopilot flies straight legs between waypoints: a leg that cuts a zone is refused even when both
+    its waypoints are outside it."""
+    square = np.array([[-2000.0, -2000.0], [2000.0, -2000.0], [2000.0, 2000.0], [-2000.0, 2000.0]])
+    farm = np.array([[100.0, -50.0], [200.0, -50.0], [200.0, 50.0], [100.0, 50.0]])
+    fence = Fence(square, 120.0, "test", exclusions=(Exclusion("farm", farm, 37.5),))
+    around = np.array([[0.0, 0.0, 60.0], [0.0, 100.0, 60.0], [300.0, 100.0, 60.0], [300.0, 0.0, 60.0]])
+    require_legs_clear(fence, around)
+    across = np.array([[0.0, 100.0, 60.0], [0.0, 0.0, 60.0], [300.0, 0.0, 60.0]])
+    with pytest.raises(InputError, match=r"leg from waypoint 1 to 2 crosses the no-fly zone 'farm'"):
+        require_legs_clear(fence, across)
