@@ -2,7 +2,8 @@
 does not re-plan it.
 
 A plan is stored under a key that hashes everything it depends on: the scenario's planning inputs
-(origin, regions, start and end, altitude, footprint, turn radius, cruise speed, name), the planner
+(origin, regions and their holes, no-fly zones and their margins, start and end, altitude, footprint, turn
+radius, cruise speed, name), the planner
 settings (`PlanSettings`) and the planner's own source code (every planner/*.py), so that changing
 any of them re-plans. The cache lives in `$HARNESS_PLAN_CACHE`, else `$XDG_CACHE_HOME/coverage-harness/plans`,
 else `~/.cache/coverage-harness/plans`; `--no-plan-cache` (or `HARNESS_PLAN_CACHE=off`) bypasses it.
@@ -63,7 +64,8 @@ def plan_key(scenario: Scenario, settings: PlanSettings) -> str:
         "scenario": {
             "name": scenario.name,
             "origin": dataclasses.astuple(scenario.origin),
-            "regions": [(r.name, r.vertices.tolist()) for r in scenario.regions],
+            "regions": [(r.name, r.vertices.tolist(), [h.tolist() for h in r.holes]) for r in scenario.regions],
+            "no_fly": [(z.name, z.vertices.tolist(), z.margin_m) for z in scenario.no_fly],
             "start": dataclasses.astuple(scenario.start),
             "end": dataclasses.astuple(scenario.end),
             "altitude_agl_m": scenario.altitude_agl_m,

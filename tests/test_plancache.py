@@ -3,10 +3,11 @@ from the cache instead of planning again; any change of input or settings plans 
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from harness.cli import main
-from harness.plancache import PlanSettings, plan_cached
+from harness.plancache import PlanSettings, plan_cached, plan_key
 from planner.scenario import load_scenario
 
 COARSE = PlanSettings(step_deg=30.0)
@@ -49,3 +50,19 @@ def test_harness_plan_says_when_it_read_the_cache_and_no_plan_cache_replans(tmp_
     assert "plan read from the plan cache" in capsys.readouterr().err
     assert main([*argv, "--no-plan-cache"]) == 0
     assert "plan cache" not in capsys.readouterr().err
+
+
+def test_a_new_hole_or_no_fly_zone_plans_again(monkeypatch):
+    """A plan that ignores a no-fly zone added since must never be read back for the scenario with it."""
+    monkeypatch.setenv("HARNESS_PLAN_CACHE", "off")
+    scenario = load_scenario("field-pond")
+    zone = scenario.no_fly[0]
+    moved = dataclasses.replace(zone, vertices=zone.vertices + np.array([10.0, 0.0]))
+    wider = dataclasses.replace(zone, margin_m=zone.margin_m + 5.0)
+    region = scenario.regions[0]
+    keys = {plan_key(scenario, COARSE), plan_key(dataclasses.replace(scenario, no_fly=()), COARSE),
+            plan_key(dataclasses.replace(scenario, no_fly=(moved,)), COARSE),
+            plan_key(dataclasses.replace(scenario, no_fly=(wider,)), COARSE),
+            plan_key(dataclasses.replace(scenario, regions=(dataclasses.replace(region, holes=()),)), COARSE)}
+    assert len(keys) == 5
+
