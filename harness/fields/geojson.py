@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
-from harness.fields.polygon import FieldPolygon, polygons_from_geometry
+from harness.fields.polygon import FieldPolygon, polygons_from_geometry, read_json
 from planner.errors import InputError
 
 
@@ -18,10 +17,7 @@ def _name(feature: dict[str, Any], default: str) -> str:
 
 def read_geojson(path: Path) -> list[FieldPolygon]:
     where = f"{path} (GeoJSON)"
-    try:
-        data = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{where}: not valid JSON ({exc})") from None
+    data = read_json(path, where)
     if not isinstance(data, dict) or "type" not in data:
         raise InputError(f"{where}: not a GeoJSON object (no 'type')")
     if data["type"] == "FeatureCollection":

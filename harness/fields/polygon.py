@@ -7,8 +7,10 @@ so Polygon/MultiPolygon handling, naming and the checks live here once.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -69,3 +71,11 @@ def polygons_from_geometry(geom: Mapping[str, Any] | None, name: str, where: str
         return [p for k, part in enumerate(parts) for p in polygons_from_geometry(part, f"{name} {k + 1}", where)]
     raise InputError(f"{where}: '{name}' is a {kind}; only polygons (Polygon, MultiPolygon) can be fields or "
                      "no-fly zones")
+
+
+def read_json(path: Path, where: str) -> Any:
+    """A JSON file's content (GeoJSON, QGC .plan), or a one-line InputError naming the file."""
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{where}: not valid JSON ({exc})") from None

@@ -8,14 +8,13 @@ are not fields and are ignored; the mission itself is harness/mission/qgc.py's.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import shapely
 
-from harness.fields.polygon import FieldPolygon, polygons_from_geometry
+from harness.fields.polygon import FieldPolygon, polygons_from_geometry, read_json
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
 
@@ -47,10 +46,7 @@ def _corridor_lonlat(item: dict[str, Any], where: str) -> np.ndarray:
 
 def read_qgc_plan(path: Path) -> list[FieldPolygon]:
     where = f"{path} (QGC .plan)"
-    try:
-        data = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{where}: not valid JSON ({exc})") from None
+    data = read_json(path, where)
     if not isinstance(data, dict) or data.get("fileType") != "Plan":
         raise InputError(f"{where}: not a QGroundControl plan (fileType is not 'Plan')")
     items = (data.get("mission") or {}).get("items") or []

@@ -21,11 +21,12 @@ from mcap.stream_reader import StreamReader
 
 from harness.log.writer import truth_message
 from harness.mission.build import Mission
-from harness.mission.fence import Exclusion, Fence
+from harness.mission.fence import Fence
 from harness.mission.items import MissionItem
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
 from planner.plan import CoveragePlan
+from planner.scenario import NoFlyZone
 
 if TYPE_CHECKING:
     from harness.sim.server import TruthSample
@@ -135,7 +136,7 @@ class FlightLog:
             return plan.origin.to_enu(lonlat[:, 1], lonlat[:, 0])[:, :2]
 
         fence = next(f for f in features if f["properties"]["kind"] == "fence")
-        zones = tuple(Exclusion(str(f["properties"]["name"]), enu(f), float(f["properties"]["margin_m"]))
+        zones = tuple(NoFlyZone(str(f["properties"]["name"]), enu(f), float(f["properties"]["margin_m"]))
                       for f in features if f["properties"]["kind"] == "no_fly")
         return Fence(enu(fence), float(fence["properties"]["max_altitude_m"]), str(fence["properties"]["source"]),
                      zones)

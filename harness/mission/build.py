@@ -363,7 +363,7 @@ def fence_items(fence: Fence, origin: GeodeticOrigin) -> tuple[MissionItem, ...]
     MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION items (param1 = the polygon's vertex count), exactly as MAVSDK's
     `.plan` importer produces them."""
     polygons = [(NAV_FENCE_POLYGON_VERTEX_INCLUSION, fence.polygon_enu)]
-    polygons += [(NAV_FENCE_POLYGON_VERTEX_EXCLUSION, zone.polygon_enu) for zone in fence.exclusions]
+    polygons += [(NAV_FENCE_POLYGON_VERTEX_EXCLUSION, zone.vertices) for zone in fence.exclusions]
     items = []
     for command, enu in polygons:
         geo = origin.to_geodetic(enu[:, 0], enu[:, 1])

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import shapely
@@ -26,33 +26,12 @@ from shapely.geometry import MultiPoint, Polygon
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
 from planner.plan import CoveragePlan
-from planner.scenario import Scenario
+from planner.scenario import NoFlyZone, Scenario
 
 CEILING_MARGIN_M = 50.0
 BUFFER_MARGIN_M = 50.0
 _QUAD_SEGS = 4
 _SIMPLIFY_M = 2.0
-
-
-class Zone(Protocol):
-    """What a no-fly zone must offer (the scenario's `NoFlyZone`): ENU vertices (n, 2) and a margin in metres."""
-
-    name: str
-    vertices: np.ndarray
-    margin_m: float
-
-
-@dataclass(frozen=True)
-class Exclusion:
-    """A no-fly zone as the fence carries it: (n, 2) ENU metres, counter-clockwise, and its stated margin."""
-
-    name: str
-    polygon_enu: np.ndarray
-    margin_m: float
-
-    @property
-    def polygon(self) -> Polygon:
-        return Polygon(self.polygon_enu)
 
 
 @dataclass(frozen=True)
@@ -63,7 +42,7 @@ class Fence:
     polygon_enu: np.ndarray
     max_altitude_m: float
     source: str
-    exclusions: tuple[Exclusion, ...] = ()
+    exclusions: tuple[NoFlyZone, ...] = ()
 
     @property
     def polygon(self) -> Polygon:
@@ -75,7 +54,7 @@ class Fence:
 
     def exclusions_deg(self, origin: GeodeticOrigin) -> list[tuple[str, list[tuple[float, float]]]]:
         """(name, (lat, lon) vertices in degrees) of each exclusion polygon, as `FenceSpec` takes them."""
-        return [(zone.name, _deg(origin, zone.polygon_enu)) for zone in self.exclusions]
+        return [(zone.name, _deg(origin, zone.vertices)) for zone in self.exclusions]
 
     def first_outside(self, points_enu: np.ndarray) -> int | None:
         """Index of the first point (x, y[, z]) outside the polygon, above the ceiling or inside an exclusion
@@ -164,9 +143,9 @@ def _fence_points(d: dict[str, Any], origin: GeodeticOrigin, where: str) -> np.n
     return pts
 
 
-def with_no_fly(fence: Fence, zones: Sequence[Zone]) -> Fence:
+def with_no_fly(fence: Fence, zones: Sequence[NoFlyZone]) -> Fence:
     """The fence with each no-fly zone as an exclusion polygon (counter-clockwise, as the inclusion polygon)."""
-    exclusions = tuple(Exclusion(z.name, np.asarray(shapely.geometry.polygon.orient(Polygon(z.vertices), sign=1.0)
+    exclusions = tuple(NoFlyZone(z.name, np.asarray(shapely.geometry.polygon.orient(Polygon(z.vertices), sign=1.0)
                                                     .exterior.coords)[:-1], float(z.margin_m)) for z in zones)
     return replace(fence, exclusions=fence.exclusions + exclusions)
 

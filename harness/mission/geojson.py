@@ -54,6 +54,6 @@ def to_geojson(plan: CoveragePlan, mission: Mission | None = None, fence: Fence 
                       "geometry": {"type": "Polygon", "coordinates": [_ring(o, fence.polygon_enu)]}})
         feats += [{"type": "Feature",
                    "properties": {"kind": "no_fly", "inclusion": False, "name": zone.name, "margin_m": zone.margin_m},
-                   "geometry": {"type": "Polygon", "coordinates": [_ring(o, zone.polygon_enu)]}}
+                   "geometry": {"type": "Polygon", "coordinates": [_ring(o, zone.vertices)]}}
                   for zone in fence.exclusions]
     return {"type": "FeatureCollection", "features": feats}

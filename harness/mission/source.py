@@ -26,7 +26,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from harness.mission.build import Mission, MissionOptions, mission_for_scenario
-from harness.mission.fence import Exclusion, Fence, default_fence
+from harness.mission.fence import Fence, default_fence
 from harness.mission.items import (
     FRAME_MISSION,
     NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
@@ -41,7 +41,7 @@ from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
 from planner.geometry import Pose, enu_rad_to_compass_deg, wrap_pi
 from planner.plan import CoveragePlan, PlannedSegment
-from planner.scenario import Region, Scenario, known_scenarios, load_scenario
+from planner.scenario import NoFlyZone, Region, Scenario, known_scenarios, load_scenario
 
 PLAN_SCHEMA = "coverage-harness/plan/1"
 ANTIPARALLEL_RAD = math.radians(20.0)
@@ -161,7 +161,7 @@ def _spacing(segments: list[PlannedSegment]) -> float | None:
 def _plan_fence(mission: Mission, origin: GeodeticOrigin, plan: CoveragePlan, params: dict[str, float]) -> Fence:
     runs = fence_runs(mission.fence_items)
     inclusion = [r for r in runs if r[0].command == NAV_FENCE_POLYGON_VERTEX_INCLUSION]
-    exclusions = tuple(Exclusion(f"exclusion polygon {k + 1}", _polygon_enu(origin, r), 0.0)
+    exclusions = tuple(NoFlyZone(f"exclusion polygon {k + 1}", _polygon_enu(origin, r), 0.0)
                        for k, r in enumerate(r for r in runs if r[0].command == NAV_FENCE_POLYGON_VERTEX_EXCLUSION))
     ceiling = float(params.get("GF_MAX_VER_DIST", 0.0)) or plan.altitude_agl_m + 50.0
     if not inclusion:

@@ -160,7 +160,7 @@ def _map_png(report: PreflightReport) -> bytes:
     ax.add_patch(PolygonPatch(m.fence.polygon_enu, closed=True, fill=False, edgecolor="#d73027", lw=1.5, ls="--",
                               label="fence"))
     for k, zone in enumerate(m.fence.exclusions):
-        ax.add_patch(PolygonPatch(zone.polygon_enu, closed=True, facecolor="#d73027", alpha=0.3,
+        ax.add_patch(PolygonPatch(zone.vertices, closed=True, facecolor="#d73027", alpha=0.3,
                                   label="no-fly" if k == 0 else None))
     draw_plan(ax, m.plan)
     wps = np.vstack([home_enu(m), m.mission.positions_enu(m.plan.origin)[:, :2]])

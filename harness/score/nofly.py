@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 import shapely
 
-from harness.mission.fence import Exclusion
+from planner.scenario import NoFlyZone
 
 
-def inside_any(zones: Sequence[Exclusion], xy: np.ndarray) -> np.ndarray:
+def inside_any(zones: Sequence[NoFlyZone], xy: np.ndarray) -> np.ndarray:
     """Per point (x, y): inside (or on) any of the zones."""
     inside = np.zeros(len(xy), dtype=bool)
     for zone in zones:
@@ -26,7 +26,7 @@ def inside_any(zones: Sequence[Exclusion], xy: np.ndarray) -> np.ndarray:
     return inside
 
 
-def no_fly(zones: Sequence[Exclusion], track_enu_m: np.ndarray) -> dict[str, dict[str, Any]]:
+def no_fly(zones: Sequence[NoFlyZone], track_enu_m: np.ndarray) -> dict[str, dict[str, Any]]:
     """Per zone name, for a truth track (n, 2+) in ENU metres about the plan's origin: `samples_inside` (its
     boundary counts as inside), `min_distance_m` (closest approach of the track, 0 when it was inside; NaN
     without a track), `margin_m` (the clearance the plan keeps) and `margin_kept`."""

@@ -77,11 +77,11 @@ async def test_card_mavsdk_uploads_an_exclusion_polygon_and_reads_it_back(instan
     from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
 
     from harness.mission import Fence, MissionItem, fence_items
-    from harness.mission.fence import Exclusion
     from planner.geodesy import GeodeticOrigin
+    from planner.scenario import NoFlyZone
 
     square = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
-    fence = Fence(500.0 * square, 150.0, "card", (Exclusion("pond", np.array([200.0, 0.0]) + 40.0 * square, 30.0),))
+    fence = Fence(500.0 * square, 150.0, "card", (NoFlyZone("pond", np.array([200.0, 0.0]) + 40.0 * square, 30.0),))
     items = fence_items(fence, GeodeticOrigin(50.432, 13.807, 300.0))
     async with ground_station(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", 15.0) as system:
         mr = MissionRawAsync(system)

@@ -297,11 +297,11 @@ def harness_fence_with_a_zone(nav: Navigator) -> list[Item]:
     from dataclasses import astuple
 
     from harness.mission import Fence, fence_items
-    from harness.mission.fence import Exclusion
     from planner.geodesy import GeodeticOrigin
+    from planner.scenario import NoFlyZone
 
     square = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
-    zone = Exclusion("farmstead", np.array([150.0, 0.0]) + 50.0 * square, 30.0)
+    zone = NoFlyZone("farmstead", np.array([150.0, 0.0]) + 50.0 * square, 30.0)
     fence = Fence(400.0 * square, 150.0, "card", (zone,))
     return [Item(*astuple(it)) for it in fence_items(fence, GeodeticOrigin(LAT, LON, ALT))]
 

@@ -30,7 +30,7 @@ from harness.mission import (
     write_qgc_plan,
 )
 from harness.mission.build import fence_items
-from harness.mission.fence import Exclusion, require_legs_clear
+from harness.mission.fence import require_legs_clear
 from harness.mission.items import (
     DO_SET_CAM_TRIGG_DIST,
     FRAME_GLOBAL_RELATIVE_ALT,
@@ -41,7 +41,7 @@ from harness.mission.items import (
 )
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
-from planner.scenario import scenario_from_dict
+from planner.scenario import NoFlyZone, scenario_from_dict
 
 ORIGIN = GeodeticOrigin(50.4314, 13.8013, 300.0)
 
@@ -402,13 +402,13 @@ def fence_with_a_zone(plan):
 def test_a_no_fly_zone_goes_up_as_exclusion_vertices_after_the_inclusion_polygon(plan):
     fence = fence_with_a_zone(plan)
     (zone,) = fence.exclusions
-    assert shapely.Polygon(zone.polygon_enu).exterior.is_ccw
+    assert shapely.Polygon(zone.vertices).exterior.is_ccw
     m = build_mission(plan, Home(plan.end.x, plan.end.y, plan.end.heading), fence)
     n = len(fence.polygon_enu)
     assert [(it.command, it.param1) for it in m.fence_items] == [(5001, n)] * n + [(5002, 4)] * 4
     back = plan.origin.to_enu(np.array([it.lat_deg for it in m.fence_items[n:]]),
                               np.array([it.lon_deg for it in m.fence_items[n:]]))[:, :2]
-    assert np.allclose(back, zone.polygon_enu, atol=0.02)
+    assert np.allclose(back, zone.vertices, atol=0.02)
 
 
 def test_qgc_plan_round_trip_keeps_the_no_fly_zone_as_an_exclusion_polygon(plan, tmp_path):
@@ -466,9 +466,9 @@ def test_a_fence_beyond_px4s_63_items_is_refused_before_any_upload():
     square = np.array([[-2000.0, -2000.0], [2000.0, -2000.0], [2000.0, 2000.0], [-2000.0, 2000.0]])
     angles = np.linspace(0.0, 2.0 * np.pi, 30, endpoint=False)
     round_zone = np.column_stack([300.0 + 50.0 * np.cos(angles), 50.0 * np.sin(angles)])
-    fits = Fence(square, 120.0, "test", exclusions=(Exclusion("pond", round_zone, 0.0),))
+    fits = Fence(square, 120.0, "test", exclusions=(NoFlyZone("pond", round_zone, 0.0),))
     assert len(fence_items(fits, ORIGIN)) == 34
-    zones = (Exclusion("pond", round_zone, 0.0), Exclusion("wood", round_zone + 400.0, 0.0))
+    zones = (NoFlyZone("pond", round_zone, 0.0), NoFlyZone("wood", round_zone + 400.0, 0.0))
     with pytest.raises(InputError, match=r"the fence has 64 vertices .* PX4 holds 63"):
         fence_items(replace(fits, exclusions=zones), ORIGIN)
 
@@ -478,7 +478,7 @@ def test_a_mission_leg_across_a_no_fly_zone_is_refused_naming_the_leg_and_the_zo
     its waypoints are outside it."""
     square = np.array([[-2000.0, -2000.0], [2000.0, -2000.0], [2000.0, 2000.0], [-2000.0, 2000.0]])
     farm = np.array([[100.0, -50.0], [200.0, -50.0], [200.0, 50.0], [100.0, 50.0]])
-    fence = Fence(square, 120.0, "test", exclusions=(Exclusion("farm", farm, 37.5),))
+    fence = Fence(square, 120.0, "test", exclusions=(NoFlyZone("farm", farm, 37.5),))
     around = np.array([[0.0, 0.0, 60.0], [0.0, 100.0, 60.0], [300.0, 100.0, 60.0], [300.0, 0.0, 60.0]])
     require_legs_clear(fence, around)
     across = np.array([[0.0, 100.0, 60.0], [0.0, 0.0, 60.0], [300.0, 0.0, 60.0]])

@@ -77,4 +77,4 @@ def test_the_no_fly_zones_come_back_from_the_logs_fence(tmp_path):
         log.write_plan(0.0, plan, build_mission(plan, Home(plan.end.x, plan.end.y, plan.end.heading), fence), fence)
     (back,) = read_log(path).fence.exclusions
     assert (back.name, back.margin_m) == ("pond", 30.0)
-    assert np.allclose(back.polygon_enu, zone.vertices, atol=0.01)
+    assert np.allclose(back.vertices, zone.vertices, atol=0.01)
