@@ -73,8 +73,9 @@ def add_live_arguments(p: argparse.ArgumentParser) -> None:
                    help="stream the flight to this .rrd while flying (no viewer needed)")
 
 
-def live_observers(args: argparse.Namespace, names: list[str]) -> dict:
-    """One live observer per flight name on one recording (empty without --rerun / --rerun-save)."""
+def live_observers(args: argparse.Namespace, names: list[str], batch_sim_s: float | None = None) -> dict:
+    """One live observer per flight name on one recording (empty without --rerun / --rerun-save); batches
+    of `batch_sim_s` of sim time (default: the observer's own)."""
     if not (args.rerun or args.rerun_save):
         return {}
     from harness.replay.live import LiveRerun
@@ -84,4 +85,5 @@ def live_observers(args: argparse.Namespace, names: list[str]) -> dict:
     if args.rerun_save is not None and args.rerun_save.suffix.lower() != ".rrd":
         raise InputError(f"--rerun-save takes an .rrd file name, not {args.rerun_save}")
     rec = open_recording(names, save=args.rerun_save, spawn=args.rerun)
-    return {name: LiveRerun(rec, name, colour(i)) for i, name in enumerate(names)}
+    batch = {} if batch_sim_s is None else {"batch_sim_s": batch_sim_s}
+    return {name: LiveRerun(rec, name, colour(i), **batch) for i, name in enumerate(names)}

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from harness.commands.replay import add_live_arguments, live_observers
 from harness.sim.wind import TURBULENCE_LEVELS, WindSettings, parse_gust
 from harness.sitl import (
     EXCHANGE_RATE_HZ,
@@ -111,6 +112,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_wind_arguments(p)
     add_speed_factor_argument(p, 1.0, "1: real time, for flying by hand")
     add_autopilot_arguments(p)
+    add_live_arguments(p)
     p.set_defaults(run=run)
 
 
@@ -132,6 +134,26 @@ def _scenario_site(name: str) -> dict:
     return site
 
 
+SITL_BATCH_SIM_S = 1.0
+"""`--rerun` sends the session once a second of sim time: a session is mostly flown near real time, where a
+flight's 5 s batches would leave the viewer seconds behind."""
+
+
+def _live_session(sitl: Sitl, scenario: str | None):
+    """What `--rerun` streams of a SITL session: truth in the scenario's frame (or home's), its regions and fence."""
+    from harness.mission import scenario_fence
+    from harness.replay.flight import Site
+    from harness.replay.live import SitlSession
+    from planner.geodesy import GeodeticOrigin
+    from planner.scenario import load_scenario
+
+    if scenario is None:
+        return SitlSession(sitl.simulator, Site(GeodeticOrigin(*sitl.options.home)))
+    s = load_scenario(scenario)
+    return SitlSession(sitl.simulator, Site(s.origin, tuple((r.name, r.vertices) for r in s.regions)),
+                       scenario_fence(s))
+
+
 def run(args: argparse.Namespace) -> int:
     options = SitlOptions(wind=wind_from_args(args), seed=args.seed, speed_factor=args.speed_factor,
                           **autopilot_from_args(args))
@@ -141,14 +163,26 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    with Sitl(options) as sitl:
+    name = f"sitl-{args.instance}"
+    live = live_observers(args, [name], batch_sim_s=SITL_BATCH_SIM_S).get(name)
+    sitl = Sitl(options)
+    session = _live_session(sitl, args.scenario) if live is not None else None
+    with sitl:
         n = args.instance
         console.print(f"SITL instance {n} running: simulator tcp://127.0.0.1:{4560 + n}, {options.autopilot} autopilot")
         console.print(f"  MAVSDK:          udpin://0.0.0.0:{MAVSDK_BASE_PORT + n}")
         console.print(f"  QGroundControl:  UDP {QGC_PORT}")
+        if args.rerun_save:
+            console.print(f"  rerun recording: {args.rerun_save}")
         console.print("Ctrl-C to stop.")
-        while not stop.is_set() and sitl.autopilot_alive() and sitl.simulator.running:
-            stop.wait(0.2)
+        if live is not None:
+            live.start(session)
+        try:
+            while not stop.is_set() and sitl.autopilot_alive() and sitl.simulator.running:
+                stop.wait(0.2)
+        finally:
+            if live is not None:
+                live.stop()
         if not stop.is_set():
             raise InputError("the SITL stopped: " + (str(sitl.simulator.error) if sitl.simulator.error
                                                      else "the autopilot process exited"))

@@ -3,7 +3,7 @@ against its plan (as `harness score` takes them). Only reads; never flies."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +14,7 @@ from harness.log.reference import load_reference
 from harness.mission import Fence, Mission
 from harness.score import Match, track_matches
 from planner.errors import InputError
+from planner.geodesy import GeodeticOrigin
 from planner.plan import CoveragePlan
 
 LEVELS = {1: "DEBUG", 2: "INFO", 3: "WARN", 4: "ERROR", 5: "CRITICAL"}
@@ -28,6 +29,22 @@ class Event:
     level: str = "INFO"
 
 
+@dataclass(frozen=True)
+class Site:
+    """Where a flight without a plan is flown (a `harness sitl` session, the user's own mission): the ENU
+    frame's origin and, given a scenario, its regions."""
+
+    origin: GeodeticOrigin
+    regions: tuple[tuple[str, np.ndarray], ...] = ()
+
+
+def site_of(flight: Any) -> Site:
+    """The frame and regions a flight is drawn in: its plan's or, without a plan, its site's (a FlightData,
+    a harness.fly Flight or a SitlSession)."""
+    plan = flight.plan
+    return Site(plan.origin, plan.regions) if plan is not None else flight.site
+
+
 @dataclass
 class FlightData:
     """One flight, in the plan's ENU frame, on the simulation-time axis (s)."""
@@ -36,7 +53,8 @@ class FlightData:
     path: Path
     source: str
     """"mcap" (simulator truth) or "ulog" (PX4's own estimate)."""
-    plan: CoveragePlan
+    plan: CoveragePlan | None
+    """None for a `harness sitl` session (see `site`): nothing to match the track against."""
     mission: Mission | None
     fence: Fence | None
     track: Track
@@ -50,6 +68,8 @@ class FlightData:
     truncated: bool = False
     raw_events: list[dict[str, Any]] = field(default_factory=list)
     """Events as the score reads them (for the start-gated capture)."""
+    site: Site | None = None
+    """Origin and regions where there is no plan."""
 
     def matches(self) -> tuple[np.ndarray, list[Match]]:
         """Track indices and matches exactly as the score takes them (harness.score.track_matches)."""
@@ -70,10 +90,9 @@ class FlightData:
         track = Track(*(getattr(self.track, f)[keep] for f in Track.__dataclass_fields__))
         item = (self.mission_item_t_s >= lo) & (self.mission_item_t_s <= hi)
         wind = (self.wind_t_s >= lo) & (self.wind_t_s <= hi)
-        return FlightData(self.name, self.path, self.source, self.plan, self.mission, self.fence, track,
-                          [e for e in self.events if lo <= e.t_s <= hi], self.mission_item_t_s[item],
-                          self.mission_item[item], self.wind_t_s[wind], self.wind_ned_m_s[wind], self.truncated,
-                          self.raw_events)
+        return replace(self, track=track, events=[e for e in self.events if lo <= e.t_s <= hi],
+                       mission_item_t_s=self.mission_item_t_s[item], mission_item=self.mission_item[item],
+                       wind_t_s=self.wind_t_s[wind], wind_ned_m_s=self.wind_ned_m_s[wind])
 
 
 def _stamp_s(message: dict[str, Any]) -> float:

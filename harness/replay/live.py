@@ -9,16 +9,20 @@ matched as the score matches them: thinned to the score's rate, capture from sho
 from __future__ import annotations
 
 import threading
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import rerun as rr
 
 from harness.log import Track
-from harness.replay.flight import Event, FlightData
+from harness.mission import Fence
+from harness.replay.flight import Event, FlightData, Site, site_of
 from harness.replay.record import FlightRecorder
 from harness.score.match import ProgressMatcher
 from harness.score.score import MATCH_RATE_HZ
+from harness.sim.server import Simulator, TruthSample
 
 PERIOD_S = 0.5
 BATCH_SIM_S = 5.0
@@ -33,11 +37,33 @@ LEVELS = {"error": "ERROR", "timeout": "ERROR", "fence_breach": "WARN"}
 """TextLog level by event kind (the flight's own event list keeps no level); INFO otherwise."""
 
 
+@dataclass
+class SitlSession:
+    """What `harness sitl --rerun` streams: the simulator's truth and events. The user flies their own
+    mission through their own ground station, so there is no plan, mission or cross-track error."""
+
+    simulator: Simulator
+    site: Site
+    fence: Fence | None = None
+    out_dir: Path = Path(".")
+    plan: None = None
+    mission: None = None
+    samples: list[TruthSample] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.simulator.subscribe(self.samples.append)  # before it starts: every step
+
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        return [{"name": e.kind, "message": e.message, "data": {}, "t": e.time_s} for e in self.simulator.events]
+
+
 class LiveRerun:
     """A flight observer (`start(flight)`, `stop()`) that streams the flight to a rerun recording."""
 
-    def __init__(self, rec: rr.RecordingStream, name: str, rgb: tuple[int, int, int], period_s: float = PERIOD_S):
-        self.rec, self.name, self.period_s = rec, name, period_s
+    def __init__(self, rec: rr.RecordingStream, name: str, rgb: tuple[int, int, int], period_s: float = PERIOD_S,
+                 batch_sim_s: float = BATCH_SIM_S):
+        self.rec, self.name, self.period_s, self.batch_sim_s = rec, name, period_s, batch_sim_s
         self.recorder = FlightRecorder(rec, name, rgb)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -50,9 +76,9 @@ class LiveRerun:
 
     def start(self, flight: Any) -> None:
         """`flight` has plan, mission, fence, samples (TruthSample list) and events (dicts with t) — a harness.fly
-        Flight."""
+        Flight, or a SitlSession (no plan: nothing matched)."""
         self._flight = flight
-        self._matcher = ProgressMatcher.for_plan(flight.plan)
+        self._matcher = ProgressMatcher.for_plan(flight.plan) if flight.plan is not None else None
         self.recorder.static_scene(flight)
         self._thread = threading.Thread(target=self._run, name=f"rerun-live-{self.name}", daemon=True)
         self._thread.start()
@@ -70,6 +96,8 @@ class LiveRerun:
             self._drain()
 
     def _start_time(self, events: list[dict[str, Any]]) -> float | None:
+        if self._flight.mission is None:
+            return None
         seq = self._flight.mission.path_start_seq
         if seq is None:
             return -np.inf
@@ -81,7 +109,7 @@ class LiveRerun:
     def _drain(self, final: bool = False) -> None:
         flight = self._flight
         samples = flight.samples[self._n:]
-        if not final and (not samples or samples[-1].state.time_s - samples[0].state.time_s < BATCH_SIM_S):
+        if not final and (not samples or samples[-1].state.time_s - samples[0].state.time_s < self.batch_sim_s):
             return
         events = flight.events[self._e:]
         if self._start_after is None:
@@ -90,19 +118,19 @@ class LiveRerun:
             return
         self._n += len(samples)
         self._e += len(events)
-        track = Track.from_truth(samples, flight.plan.origin) if samples else None
-        used, matches = self._match(track) if track is not None else (np.zeros(0, dtype=int), [])
-        reached = [e for e in events if e["name"] == "item_reached"]
-        batch_events = [Event(e["t"], e["name"], e["message"], LEVELS.get(e["name"], "INFO"))
-                        for e in events]
-        if track is None:
+        batch_events = [Event(e["t"], e["name"], e["message"], LEVELS.get(e["name"], "INFO")) for e in events]
+        if not samples:
             self.recorder.events(batch_events)
             return
+        reached = [e for e in events if e["name"] == "item_reached"]
         wind = samples[::WIND_EVERY]
-        part = FlightData(self.name, flight.out_dir, "live", flight.plan, flight.mission, flight.fence, track,
-                          batch_events, np.array([e["t"] for e in reached]),
+        part = FlightData(self.name, flight.out_dir, "live", flight.plan, flight.mission, flight.fence,
+                          Track.from_truth(samples, site_of(flight).origin), batch_events,
+                          np.array([e["t"] for e in reached]),
                           np.array([e["data"]["seq"] + 1 for e in reached], dtype=int),
-                          np.array([s.state.time_s for s in wind]), np.array([s.state.wind_ned_mps for s in wind]))
+                          np.array([s.state.time_s for s in wind]), np.array([s.state.wind_ned_mps for s in wind]),
+                          site=None if flight.plan is not None else flight.site)
+        used, matches = self._match(part.track) if self._matcher is not None else (np.zeros(0, dtype=int), [])
         self.recorder.track(part, used, matches, f"/live/{self._part}")
         self._part += 1
 

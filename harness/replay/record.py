@@ -20,7 +20,7 @@ import numpy as np
 import rerun as rr
 
 from harness.autopilot.params import param_values
-from harness.replay.flight import FlightData
+from harness.replay.flight import FlightData, site_of
 from harness.score import Match, footprints, half_angle_tangents
 from harness.score.footprint import spaced
 from harness.sitl import MAJA_PARAMS
@@ -39,6 +39,8 @@ PALETTE = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 1
 PLOTS = ("xte/segments", "xte/turns", "altitude_error", "speed/airspeed", "speed/ground_speed", "attitude/bank",
          "attitude/bank_limit", "attitude/pitch", "attitude/pitch_limit", "throttle", "wind/speed",
          "mission_item")
+UNMATCHED_PLOTS = ("speed/airspeed", "speed/ground_speed", "attitude/bank", "attitude/pitch", "throttle", "wind/speed")
+"""The series of a flight without a plan (a `harness sitl` session)."""
 ENTITIES = ("map/regions", "map/fence", "map/planned_path", "map/waypoints", "map/footprints", "map/track",
             "map/aircraft", "world/ground", "world/regions", "world/planned_path", "world/track", "world/aircraft",
             "world/wind", "events", "flight_mode", *(f"plots/{p}" for p in PLOTS))
@@ -87,34 +89,47 @@ class FlightRecorder:
         return f"{self.root}/{entity}"
 
     def _latlon(self, flight: FlightData, xy: np.ndarray) -> np.ndarray:
-        return flight.plan.origin.to_geodetic(xy[:, 0], xy[:, 1])[:, :2]
+        return site_of(flight).origin.to_geodetic(xy[:, 0], xy[:, 1])[:, :2]
 
-    def static_scene(self, flight: FlightData) -> None:
-        """Regions, fence, planned path and mission waypoints on the map and in 3D; series styles; limits."""
-        plan, rec, p = flight.plan, self.rec, self.path
-        light = _shade(self.rgb, 0.5)
-        regions = [_closed(np.asarray(v, dtype=float)) for _, v in plan.regions]
-        rec.log(p("map/regions"), rr.GeoLineStrings(lat_lon=[self._latlon(flight, r) for r in regions],
-                                                    colors=[(60, 160, 60)], radii=rr.Radius.ui_points(2.0)),
-                static=True)
-        rec.log(p("world/regions"), rr.LineStrips3D([np.column_stack([r, np.zeros(len(r))]) for r in regions],
-                                                    colors=[(60, 160, 60)], radii=0.8,
-                                                    labels=[n for n, _ in plan.regions]), static=True)
-        planned = plan.points(2.0)[:, :2]
-        rec.log(p("map/planned_path"), rr.GeoLineStrings(lat_lon=[self._latlon(flight, planned)], colors=[light],
-                                                         radii=rr.Radius.ui_points(1.5)), static=True)
-        rec.log(p("world/planned_path"), rr.LineStrips3D(
-            [np.column_stack([planned, np.full(len(planned), plan.altitude_agl_m)])], colors=[light], radii=0.4),
-            static=True)
-        corners = np.vstack([planned, *(np.asarray(v) for _, v in plan.regions)])
+    def static_site(self, flight: FlightData, extra_xy: np.ndarray | None = None) -> None:
+        """Regions, fence and the ground plane under them (and under `extra_xy`, e.g. the planned path)."""
+        rec, p, site = self.rec, self.path, site_of(flight)
+        regions = [_closed(np.asarray(v, dtype=float)) for _, v in site.regions]
+        if regions:
+            rec.log(p("map/regions"), rr.GeoLineStrings(lat_lon=[self._latlon(flight, r) for r in regions],
+                                                        colors=[(60, 160, 60)], radii=rr.Radius.ui_points(2.0)),
+                    static=True)
+            rec.log(p("world/regions"), rr.LineStrips3D([np.column_stack([r, np.zeros(len(r))]) for r in regions],
+                                                        colors=[(60, 160, 60)], radii=0.8,
+                                                        labels=[n for n, _ in site.regions]), static=True)
+        corners = [*([] if extra_xy is None else [extra_xy]), *regions]
         if flight.fence is not None:
             fence = _closed(flight.fence.polygon_enu)
             rec.log(p("map/fence"), rr.GeoLineStrings(lat_lon=[self._latlon(flight, fence)], colors=[(220, 40, 40)],
                                                       radii=rr.Radius.ui_points(2.0)), static=True)
-            corners = np.vstack([corners, fence])
-        lo, hi = corners.min(axis=0), corners.max(axis=0)
+            corners.append(fence)
+        if not corners:
+            return
+        lo, hi = np.vstack(corners).min(axis=0), np.vstack(corners).max(axis=0)
         rec.log(p("world/ground"), rr.Boxes3D(centers=[[*(lo + hi) / 2, -0.5]], half_sizes=[[*(hi - lo) / 2, 0.5]],
                                               colors=[(120, 110, 90, 60)], fill_mode="solid"), static=True)
+
+    def static_scene(self, flight: FlightData) -> None:
+        """Regions, fence, planned path and mission waypoints on the map and in 3D; series styles; limits.
+        Without a plan (a `harness sitl` session: the user flies their own mission) the site and styles only."""
+        plan, rec, p = flight.plan, self.rec, self.path
+        light = _shade(self.rgb, 0.5)
+        if plan is None:
+            self.static_site(flight)
+        else:
+            planned = plan.points(2.0)[:, :2]
+            rec.log(p("map/planned_path"), rr.GeoLineStrings(lat_lon=[self._latlon(flight, planned)],
+                                                             colors=[light], radii=rr.Radius.ui_points(1.5)),
+                    static=True)
+            rec.log(p("world/planned_path"), rr.LineStrips3D(
+                [np.column_stack([planned, np.full(len(planned), plan.altitude_agl_m)])], colors=[light], radii=0.4),
+                static=True)
+            self.static_site(flight, planned)
         if flight.mission is not None:
             wp = flight.mission.positions_deg()
             rec.log(p("map/waypoints"), rr.GeoPoints(lat_lon=wp[:, :2], colors=[self.rgb],
@@ -124,6 +139,8 @@ class FlightRecorder:
                   "speed/ground_speed": (light, "ground speed"), "attitude/bank": (self.rgb, "bank"),
                   "attitude/pitch": (light, "pitch"), "throttle": (self.rgb, "throttle"),
                   "wind/speed": (self.rgb, "wind speed"), "mission_item": (self.rgb, "mission item")}
+        if plan is None:  # nothing to match: no cross-track or height error, no mission items
+            styles = {k: v for k, v in styles.items() if k in UNMATCHED_PLOTS}
         for entity, (rgb, label) in styles.items():
             rec.log(p(f"plots/{entity}"), rr.SeriesLines(colors=[rgb], names=[f"{label} ({self.root[1:]})"]),
                     static=True)
@@ -156,6 +173,8 @@ class FlightRecorder:
             rec.send_columns(p("plots/altitude_error"), indexes=[time_column(tr.t_s[used])],
                              columns=rr.Scalars.columns(scalars=tr.enu_m[used, 2] - flight.plan.altitude_agl_m))
             self._footprints(flight, used, seg, part)
+        elif flight.plan is None:  # nothing to match against: the 3D track in the flight's colour
+            rec.log(p(f"world/track{part}"), rr.LineStrips3D([tr.enu_m], colors=[self.rgb], radii=0.6), static=True)
         nose = _nose_enu(tr.quat_wxyz) * ARROW_LENGTH_M
         rec.send_columns(p("world/aircraft"), indexes=[t],
                          columns=rr.Arrows3D.columns(origins=tr.enu_m, vectors=nose))
