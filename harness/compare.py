@@ -63,12 +63,12 @@ def compare_flights(flights: Sequence[Flight], fly: Callable[[Flight], FlightRes
     scenario, plan, wind = first.scenario, first.plan, first.wind
     scores = {a: r.score for a, r in results.items()}
     stem = out_dir / f"{scenario.name}-compare-{dt.datetime.now(dt.UTC).strftime('%Y%m%dT%H%M%SZ')}"
-    report = {"scenario": scenario.name, "wind": {"speed_m_s": wind.speed_mps, "from_deg": wind.from_deg,
+    report = {"scenario": scenario.name, "wind": {"speed_m_s": wind.speed_m_s, "from_deg": wind.from_deg,
                                                   "turbulence": wind.turbulence}, "seed": first.seed,
               "logs": {a: str(r.log_path) for a, r in results.items()},
               "scores": {a: s.to_dict() for a, s in scores.items()},
               "fidelity": fidelity(scores["embedded"], scores["px4"]), "fidelity_goal": FIDELITY_GOAL}
     stem.with_suffix(".json").write_text(json.dumps(report, indent=2))
     plot_flights(plan, [(a, r.track, scores[a]) for a, r in results.items()], stem.with_suffix(".png"),
-                 f"{scenario.name}, wind {wind.speed_mps:g} m/s from {wind.from_deg:g}°: embedded vs PX4 SITL (truth)")
+                 f"{scenario.name}, wind {wind.speed_m_s:g} m/s from {wind.from_deg:g}°: embedded vs PX4 SITL (truth)")
     return Comparison(results, stem.with_suffix(".json"), stem.with_suffix(".png"))

@@ -120,13 +120,13 @@ class FlightResult:
     """After an injected fault: "home" (returned and held over home) or "landed"; None otherwise."""
 
 
-def refuse_unflyable_wind(wind_speed_mps: float, params: dict[str, float]) -> None:
+def refuse_unflyable_wind(wind_speed_m_s: float, params: dict[str, float]) -> None:
     """Refuse (InputError) a steady wind that leaves less than `GROUND_SPEED_MARGIN_M_S` of ground speed upwind
     at FW_AIRSPD_TRIM; it needs no plan, so commands refuse it before planning."""
     trim = params["FW_AIRSPD_TRIM"]
     limit = trim - GROUND_SPEED_MARGIN_M_S
-    if wind_speed_mps >= limit:
-        raise InputError(f"wind {wind_speed_mps:g} m/s is beyond what the Maja can fly: at its trim airspeed "
+    if wind_speed_m_s >= limit:
+        raise InputError(f"wind {wind_speed_m_s:g} m/s is beyond what the Maja can fly: at its trim airspeed "
                          f"FW_AIRSPD_TRIM = {trim:g} m/s it needs wind below {limit:g} m/s to keep "
                          f"{GROUND_SPEED_MARGIN_M_S:g} m/s of ground speed upwind")
 
@@ -135,11 +135,11 @@ def check_wind(wind: WindSettings, plan: CoveragePlan, params: dict[str, float])
     """Refuse wind the Maja cannot fly in (`refuse_unflyable_wind`); warn where the planned turns cannot be held:
     downwind, a turn at ground speed V + W with the bank limit FW_R_LIM has radius (V + W)² / (g·tan φ); above
     the plan's radius the autopilot cannot hold the Dubins arcs."""
-    refuse_unflyable_wind(wind.speed_mps, params)
+    refuse_unflyable_wind(wind.speed_m_s, params)
     trim = params["FW_AIRSPD_TRIM"]
     warnings = []
     bank = math.radians(params["FW_R_LIM"])
-    radius = (trim + wind.speed_mps) ** 2 / (GRAVITY_M_S2 * math.tan(bank))
+    radius = (trim + wind.speed_m_s) ** 2 / (GRAVITY_M_S2 * math.tan(bank))
     if radius > plan.turn_radius_m:
         warnings.append(f"downwind the tightest turn at FW_R_LIM = {params['FW_R_LIM']:g}° is {radius:.0f} m, "
                         f"wider than the planned {plan.turn_radius_m:g} m: expect the turns to be flown wide")
@@ -284,7 +284,7 @@ class Flight:
                                                               self.seed))
                 self._update_faults(writer, set())  # those due at 0 s: a lossy link from the first packet
             writer.write_plan(0.0, self.plan, self.mission, self.fence)
-            writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": self.wind.speed_mps, "from_deg": self.wind.from_deg,
+            writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": self.wind.speed_m_s, "from_deg": self.wind.from_deg,
                                                      "turbulence": self.wind.turbulence, "seed": self.seed})
             for observer in self.observers:
                 observer.start(self)
@@ -510,7 +510,7 @@ class Flight:
         if not self._airborne:
             return None
         x, y, _ = self.plan.origin.to_enu(s.lat_deg, s.lon_deg, s.alt_amsl_m)
-        if s.alt_agl_m < 1.0 and math.hypot(s.vel_ned_mps[0], s.vel_ned_mps[1]) < 1.0:
+        if s.alt_agl_m < 1.0 and math.hypot(s.vel_ned_m_s[0], s.vel_ned_m_s[1]) < 1.0:
             return "landed"
         home = home_from_scenario(self.scenario)
         returning = bool(self.vehicle_modes) and self.vehicle_modes[-1][1] == "RETURN_TO_LAUNCH"
@@ -558,7 +558,7 @@ class Flight:
                 if self._latest is not None:
                     s = self._latest.state
                     x, y, z = self.plan.origin.to_enu(s.lat_deg, s.lon_deg, s.alt_amsl_m)
-                    course = math.atan2(s.vel_ned_mps[0], s.vel_ned_mps[1])
+                    course = math.atan2(s.vel_ned_m_s[0], s.vel_ned_m_s[1])
                     match = matcher.update(x, y, z / self.plan.altitude_agl_m, course)
                     xte = match.xte_m if match else None
                 if self.status:

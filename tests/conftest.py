@@ -34,11 +34,11 @@ def _plan_cache_in_a_temporary_folder(tmp_path_factory):
 
 
 
-def fly(name: str, tmp_path, wind_mps: float = 0.0, **kwargs):
+def fly(name: str, tmp_path, wind_m_s: float = 0.0, **kwargs):
     scenario = load_scenario(name)
     plan = plan_scenario(scenario)
     mission, fence = mission_for_scenario(scenario, plan)
-    wind = WindSettings(wind_mps, 270.0, seed=1)
+    wind = WindSettings(wind_m_s, 270.0, seed=1)
     flight = Flight(scenario, plan, mission, fence, wind, 1, tmp_path, free_instance(), **kwargs)
     return flight, flight.run()
 
@@ -50,4 +50,4 @@ def scenario1_calm(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def scenario3_wind5(tmp_path_factory):
-    return fly("scenario3", tmp_path_factory.mktemp("s3"), wind_mps=5.0)
+    return fly("scenario3", tmp_path_factory.mktemp("s3"), wind_m_s=5.0)

@@ -34,7 +34,7 @@ def test_card_scenario1_in_calm_air_completes_and_images_the_field(scenario1_cal
     assert s.altitude_error_rms_m < 2.0
 
 
-def test_card_scenario3_with_5_mps_wind_completes_and_images_every_field(scenario3_wind5):
+def test_card_scenario3_with_5_m_s_wind_completes_and_images_every_field(scenario3_wind5):
     _, result = scenario3_wind5
     s = result.score
     assert result.completed, result.reason
@@ -89,7 +89,7 @@ def test_gusts_from_the_command_line_blow_from_the_wind_direction():
     args = build_parser().parse_args(["fly", "scenario1", "--wind", "5", "--wind-dir", "90", "--gust", "4@120",
                                       "--gust", "6@300+9"])
     wind = wind_from_args(args)
-    assert [(g.speed_mps, g.start_s, g.from_deg, g.rise_s + g.hold_s + g.fall_s) for g in wind.gusts] == \
+    assert [(g.speed_m_s, g.start_s, g.from_deg, g.rise_s + g.hold_s + g.fall_s) for g in wind.gusts] == \
            [(4.0, 120.0, 90.0, pytest.approx(6.0)), (6.0, 300.0, 90.0, pytest.approx(9.0))]
 
 

@@ -75,7 +75,7 @@ def test_card_scenario1_in_calm_air_is_go_with_a_self_contained_report(tmp_path,
 
 
 @pytest.mark.timeout(1800)  # planning scenario 3 and two flights: ~1 min alone, over 10 min on a loaded 2-core box
-def test_card_scenario3_in_5_mps_wind_is_go_from_every_direction_flown(tmp_path, capsys):
+def test_card_scenario3_in_5_m_s_wind_is_go_from_every_direction_flown(tmp_path, capsys):
     out = tmp_path / "s3"
     code, lines, report = preflight(capsys, "scenario3", "--wind", "5", "--directions", "2", "--out", out)
     assert code == 0, lines

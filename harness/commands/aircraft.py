@@ -29,19 +29,19 @@ def table_markdown(c: Characterisation) -> str:
         "| quantity | measured in JSBSim | thesis / check |",
         "|---|---|---|",
         f"| mass, wing area | {c.mass_kg:.2f} kg, {c.wing_area_m2:.2f} m² | 2.5 kg empty, 3.0 kg max |",
-        f"| trim at {c.trim.airspeed_mps:.1f} m/s: throttle | {c.trim.throttle:.3f} | < 1 |",
-        f"| trim at {c.trim.airspeed_mps:.1f} m/s: pitch, alpha, elevator | {c.trim.pitch_deg:.2f}°, "
+        f"| trim at {c.trim.airspeed_m_s:.1f} m/s: throttle | {c.trim.throttle:.3f} | < 1 |",
+        f"| trim at {c.trim.airspeed_m_s:.1f} m/s: pitch, alpha, elevator | {c.trim.pitch_deg:.2f}°, "
         f"{c.trim.alpha_deg:.2f}°, {c.trim.elevator_norm:+.3f} (norm) | |",
-        f"| 1-g stall speed (TAS, 0.5 m/s² deceleration) | {c.stall_speed_mps:.2f} m/s | below the 10 m/s "
+        f"| 1-g stall speed (TAS, 0.5 m/s² deceleration) | {c.stall_speed_m_s:.2f} m/s | below the 10 m/s "
         "minimum flight speed |",
     ]
     for t in c.turns:
         err = (t.radius_m / t.theory_radius_m - 1.0) * 100.0
-        rows.append(f"| level coordinated turn at {t.bank_deg:.0f}° bank, {t.airspeed_mps:.1f} m/s: radius | "
+        rows.append(f"| level coordinated turn at {t.bank_deg:.0f}° bank, {t.airspeed_m_s:.1f} m/s: radius | "
                     f"{t.radius_m:.1f} m | v²/(g·tan φ) = {t.theory_radius_m:.1f} m ({err:+.1f} %) |")
     rows += [
-        f"| best climb rate (full throttle) | {c.best_climb_mps:.2f} m/s "
-        f"at {c.best_climb_airspeed_mps:.0f} m/s | |",
+        f"| best climb rate (full throttle) | {c.best_climb_m_s:.2f} m/s "
+        f"at {c.best_climb_airspeed_m_s:.0f} m/s | |",
         f"| electrical power at cruise (propulsion) | {c.trim.electrical_power_w:.1f} W | |",
         f"| energy per km (propulsion + {b.avionics_w:.0f} W avionics) | {c.energy_wh_per_km:.2f} Wh/km | |",
         f"| endurance on {b.usable_wh:.1f} Wh usable | {c.endurance_h:.2f} h "

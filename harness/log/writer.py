@@ -127,12 +127,12 @@ def truth_message(sample: TruthSample) -> dict[str, Any]:
     return {
         "timestamp": stamp(t), "time_s": s.time_s,
         "lat_deg": s.lat_deg, "lon_deg": s.lon_deg, "alt_amsl_m": s.alt_amsl_m, "alt_agl_m": s.alt_agl_m,
-        "enu_home_m": [float(v) for v in sample.enu_m], "vel_ned_m_s": list(s.vel_ned_mps),
+        "enu_home_m": [float(v) for v in sample.enu_m], "vel_ned_m_s": list(s.vel_ned_m_s),
         "quat_wxyz": list(s.quat_wxyz),
         "roll_rad": s.roll_rad, "pitch_rad": s.pitch_rad, "heading_rad": s.heading_rad,
-        "airspeed_m_s": s.airspeed_tas_mps, "ground_speed_m_s": s.ground_speed_mps, "throttle": s.throttle,
+        "airspeed_m_s": s.airspeed_tas_m_s, "ground_speed_m_s": s.ground_speed_m_s, "throttle": s.throttle,
         "electrical_power_w": s.electrical_power_w, "energy_used_j": s.energy_used_j,
-        "wind_ned_m_s": list(s.wind_ned_mps), "on_ground": bool(s.on_ground),
+        "wind_ned_m_s": list(s.wind_ned_m_s), "on_ground": bool(s.on_ground),
     }
 
 
@@ -210,7 +210,7 @@ class FlightLogWriter:
             "pose": {"position": dict(zip("xyz", message["enu_home_m"], strict=True)),
                      "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}},
         })
-        self.write_wind(s.time_s, s.wind_ned_mps)
+        self.write_wind(s.time_s, s.wind_ned_m_s)
 
     def write_wind(self, t_s: float, wind_ned_m_s, settings: dict[str, Any] | None = None) -> None:
         n, e, d = (float(v) for v in wind_ned_m_s)

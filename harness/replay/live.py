@@ -102,7 +102,7 @@ class LiveRerun:
         part = FlightData(self.name, flight.out_dir, "live", flight.plan, flight.mission, flight.fence, track,
                           batch_events, np.array([e["t"] for e in reached]),
                           np.array([e["data"]["seq"] + 1 for e in reached], dtype=int),
-                          np.array([s.state.time_s for s in wind]), np.array([s.state.wind_ned_mps for s in wind]))
+                          np.array([s.state.time_s for s in wind]), np.array([s.state.wind_ned_m_s for s in wind]))
         self.recorder.track(part, used, matches, f"/live/{self._part}")
         self._part += 1
 

@@ -22,7 +22,7 @@ from harness.sim.server import THESIS_HOME, SimConfig, Simulator
 
 def jsbsim_step_us(steps: int = 20_000) -> float:
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, 68.0, airspeed_mps=15.0, alt_agl_m=100.0)
+    fdm.reset(*THESIS_HOME, 68.0, airspeed_m_s=15.0, alt_agl_m=100.0)
     fdm.set_controls(0.0, 0.0, 0.0, 0.2)
     t0 = time.perf_counter()
     fdm.step(steps)
@@ -31,7 +31,7 @@ def jsbsim_step_us(steps: int = 20_000) -> float:
 
 def state_read_us(n: int = 5_000) -> float:
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, 68.0, airspeed_mps=15.0, alt_agl_m=100.0)
+    fdm.reset(*THESIS_HOME, 68.0, airspeed_m_s=15.0, alt_agl_m=100.0)
     t0 = time.perf_counter()
     for _ in range(n):
         fdm.state()
@@ -49,7 +49,7 @@ def enu_us(n: int = 5_000) -> float:
 
 def protocol_us(n: int = 5_000) -> dict[str, float]:
     """Sensor models + encode of one exchange's messages, and decode of one HIL_ACTUATOR_CONTROLS."""
-    sim = Simulator(SimConfig(instance=999, start_alt_agl_m=100.0, start_airspeed_mps=15.0))
+    sim = Simulator(SimConfig(instance=999, start_alt_agl_m=100.0, start_airspeed_m_s=15.0))
     sent = []
 
     class Sink:
@@ -94,7 +94,7 @@ def _responder(port: int, exchanges: int) -> None:
 def loop_exchanges_per_s(rate_hz: int, exchanges: int, instance: int = 998) -> tuple[float, float]:
     """(exchanges per wall second, real-time factor) over TCP against an instant responder."""
     sim = Simulator(SimConfig(instance=instance, exchange_rate_hz=rate_hz, start_alt_agl_m=100.0,
-                              start_airspeed_mps=15.0))
+                              start_airspeed_m_s=15.0))
     sim.start()
     proc = mp.get_context("spawn").Process(target=_responder, args=(sim.port, exchanges + 50))
     proc.start()

@@ -43,7 +43,7 @@ class Battery:
 
 @dataclass(frozen=True)
 class TrimPoint:
-    airspeed_mps: float
+    airspeed_m_s: float
     throttle: float
     pitch_deg: float
     alpha_deg: float
@@ -54,7 +54,7 @@ class TrimPoint:
 @dataclass(frozen=True)
 class TurnPoint:
     bank_deg: float
-    airspeed_mps: float
+    airspeed_m_s: float
     radius_m: float
     theory_radius_m: float
     """v^2 / (g tan(phi)) for the measured true airspeed."""
@@ -65,16 +65,16 @@ class Characterisation:
     mass_kg: float
     wing_area_m2: float
     trim: TrimPoint
-    stall_speed_mps: float
+    stall_speed_m_s: float
     turns: tuple[TurnPoint, ...]
-    best_climb_mps: float
-    best_climb_airspeed_mps: float
+    best_climb_m_s: float
+    best_climb_airspeed_m_s: float
     battery: Battery
 
     @property
     def energy_wh_per_km(self) -> float:
         p = self.trim.electrical_power_w + self.battery.avionics_w
-        return p / self.trim.airspeed_mps * 1000.0 / 3600.0
+        return p / self.trim.airspeed_m_s * 1000.0 / 3600.0
 
     @property
     def endurance_h(self) -> float:
@@ -82,7 +82,7 @@ class Characterisation:
 
     @property
     def range_km(self) -> float:
-        return self.endurance_h * 3600.0 * self.trim.airspeed_mps / 1000.0
+        return self.endurance_h * 3600.0 * self.trim.airspeed_m_s / 1000.0
 
 
 class HoldLoops:
@@ -109,34 +109,34 @@ class HoldLoops:
         return aileron, elevator, rudder
 
     def pitch_for_altitude(self, s: FdmState, alt_cmd_m: float) -> float:
-        climb = -s.vel_ned_mps[2]
+        climb = -s.vel_ned_m_s[2]
         climb_cmd = float(np.clip(0.3 * (alt_cmd_m - s.alt_amsl_m), -2.0, 2.0))
         err = climb_cmd - climb
         self.pitch_i = float(np.clip(self.pitch_i + 0.02 * err * self.dt, -0.3, 0.4))
         return self.pitch_i + 0.05 * err
 
     def pitch_for_airspeed(self, s: FdmState, v_cmd: float) -> float:
-        err = s.airspeed_tas_mps - v_cmd  # too fast: pitch up
+        err = s.airspeed_tas_m_s - v_cmd  # too fast: pitch up
         self.pitch_i = float(np.clip(self.pitch_i + 0.02 * err * self.dt, -0.3, 0.5))
         return self.pitch_i + 0.05 * err
 
     def throttle_for_airspeed(self, s: FdmState, v_cmd: float) -> float:
-        err = v_cmd - s.airspeed_tas_mps
+        err = v_cmd - s.airspeed_tas_m_s
         self.thr_i = float(np.clip(self.thr_i + 0.05 * err * self.dt, 0.0, 1.0))
         return float(np.clip(self.thr_i + 0.15 * err, 0.0, 1.0))
 
 
-def _airborne(airspeed_mps: float) -> tuple[MajaFdm, int]:
+def _airborne(airspeed_m_s: float) -> tuple[MajaFdm, int]:
     lat, lon, alt = THESIS_HOME
     fdm = MajaFdm()
-    fdm.reset(lat, lon, alt, 0.0, airspeed_mps=airspeed_mps, alt_agl_m=TEST_ALT_AGL_M, pitch_deg=1.0)
+    fdm.reset(lat, lon, alt, 0.0, airspeed_m_s=airspeed_m_s, alt_agl_m=TEST_ALT_AGL_M, pitch_deg=1.0)
     return fdm, round(1.0 / (CONTROL_RATE_HZ * FDM_DT_S))
 
 
-def level_flight(airspeed_mps: float, bank_deg: float = 0.0, settle_s: float = 40.0,
+def level_flight(airspeed_m_s: float, bank_deg: float = 0.0, settle_s: float = 40.0,
                  measure_s: float = 30.0) -> tuple[list[FdmState], list[tuple[float, float]]]:
     """Fly level at the airspeed and bank; returns the measured states and (throttle, elevator)."""
-    fdm, sub = _airborne(airspeed_mps)
+    fdm, sub = _airborne(airspeed_m_s)
     loops = HoldLoops(sub * FDM_DT_S)
     alt_cmd = fdm.state().alt_amsl_m
     states, cmds = [], []
@@ -145,7 +145,7 @@ def level_flight(airspeed_mps: float, bank_deg: float = 0.0, settle_s: float = 4
         s = fdm.state()
         pitch_cmd = loops.pitch_for_altitude(s, alt_cmd)
         ail, elev, rud = loops.surfaces(s, math.radians(bank_deg), pitch_cmd)
-        thr = loops.throttle_for_airspeed(s, airspeed_mps)
+        thr = loops.throttle_for_airspeed(s, airspeed_m_s)
         fdm.set_controls(ail, elev, rud, thr)
         fdm.step(sub)
         if k >= settle_s * CONTROL_RATE_HZ:
@@ -154,10 +154,10 @@ def level_flight(airspeed_mps: float, bank_deg: float = 0.0, settle_s: float = 4
     return states, cmds
 
 
-def trim(airspeed_mps: float = 15.0) -> TrimPoint:
-    states, cmds = level_flight(airspeed_mps)
+def trim(airspeed_m_s: float = 15.0) -> TrimPoint:
+    states, cmds = level_flight(airspeed_m_s)
     return TrimPoint(
-        airspeed_mps=float(np.mean([s.airspeed_tas_mps for s in states])),
+        airspeed_m_s=float(np.mean([s.airspeed_tas_m_s for s in states])),
         throttle=float(np.mean([c[0] for c in cmds])),
         pitch_deg=math.degrees(float(np.mean([s.pitch_rad for s in states]))),
         alpha_deg=math.degrees(float(np.mean([s.alpha_rad for s in states]))),
@@ -174,23 +174,23 @@ def fit_circle_radius(east: np.ndarray, north: np.ndarray) -> float:
     return float(math.sqrt(c + cx**2 + cy**2))
 
 
-def turn(bank_deg: float, airspeed_mps: float = 15.0) -> TurnPoint:
-    states, _ = level_flight(airspeed_mps, bank_deg, settle_s=40.0, measure_s=40.0)
+def turn(bank_deg: float, airspeed_m_s: float = 15.0) -> TurnPoint:
+    states, _ = level_flight(airspeed_m_s, bank_deg, settle_s=40.0, measure_s=40.0)
     lat = np.array([s.lat_deg for s in states])
     lon = np.array([s.lon_deg for s in states])
     h = states[0].alt_amsl_m
     east, north, _ = pymap3d.geodetic2enu(lat, lon, h, lat[0], lon[0], h)
-    v = float(np.mean([s.airspeed_tas_mps for s in states]))
+    v = float(np.mean([s.airspeed_tas_m_s for s in states]))
     phi = float(np.mean([s.roll_rad for s in states]))
     return TurnPoint(
         bank_deg=math.degrees(phi),
-        airspeed_mps=v,
+        airspeed_m_s=v,
         radius_m=fit_circle_radius(east, north),
         theory_radius_m=v * v / (G * math.tan(phi)),
     )
 
 
-def stall_speed(decel_mps2: float = 0.5) -> float:
+def stall_speed(decel_m_s2: float = 0.5) -> float:
     """1-g stall speed: slow down at about 1 kt/s holding altitude until lift stops growing.
 
     The speed at the largest lift coefficient reached is the stall speed (true airspeed).
@@ -202,47 +202,47 @@ def stall_speed(decel_mps2: float = 0.5) -> float:
     for k in range(round(40.0 * CONTROL_RATE_HZ)):
         t = k / CONTROL_RATE_HZ
         s = fdm.state()
-        v_cmd = max(14.0 - decel_mps2 * max(t - 5.0, 0.0), 3.0)
+        v_cmd = max(14.0 - decel_m_s2 * max(t - 5.0, 0.0), 3.0)
         ail, elev, rud = loops.surfaces(s, 0.0, loops.pitch_for_altitude(s, alt_cmd))
         fdm.set_controls(ail, elev, rud, loops.throttle_for_airspeed(s, v_cmd))
         fdm.step(sub)
         cl = fdm["aero/maja/CL-alpha"]
         if cl > best_cl:
-            best_cl, v_at_best = cl, fdm.state().airspeed_tas_mps
+            best_cl, v_at_best = cl, fdm.state().airspeed_tas_m_s
         elif cl < best_cl - 0.05:
             break
     return v_at_best
 
 
-def climb_rate(airspeed_mps: float, settle_s: float = 20.0, measure_s: float = 15.0) -> float:
+def climb_rate(airspeed_m_s: float, settle_s: float = 20.0, measure_s: float = 15.0) -> float:
     """Steady climb rate at full throttle, airspeed held with the elevator."""
-    fdm, sub = _airborne(airspeed_mps)
+    fdm, sub = _airborne(airspeed_m_s)
     loops = HoldLoops(sub * FDM_DT_S)
     loops.pitch_i = 0.15
     climbs = []
     for k in range(round((settle_s + measure_s) * CONTROL_RATE_HZ)):
         s = fdm.state()
-        ail, elev, rud = loops.surfaces(s, 0.0, loops.pitch_for_airspeed(s, airspeed_mps))
+        ail, elev, rud = loops.surfaces(s, 0.0, loops.pitch_for_airspeed(s, airspeed_m_s))
         fdm.set_controls(ail, elev, rud, 1.0)
         fdm.step(sub)
         if k >= settle_s * CONTROL_RATE_HZ:
-            climbs.append(-fdm.state().vel_ned_mps[2])
+            climbs.append(-fdm.state().vel_ned_m_s[2])
     return float(np.mean(climbs))
 
 
 def characterise(banks_deg: tuple[float, ...] = (15.0, 25.0, 30.0), battery: Battery | None = None,
-                 climb_speeds_mps: tuple[float, ...] = (11.0, 12.0, 13.0, 14.0, 15.0, 16.0, 18.0)
+                 climb_speeds_m_s: tuple[float, ...] = (11.0, 12.0, 13.0, 14.0, 15.0, 16.0, 18.0)
                  ) -> Characterisation:
     fdm = MajaFdm()
-    climbs = {v: climb_rate(v) for v in climb_speeds_mps}
+    climbs = {v: climb_rate(v) for v in climb_speeds_m_s}
     v_best = max(climbs, key=lambda v: climbs[v])
     return Characterisation(
         mass_kg=fdm.mass_kg,
         wing_area_m2=fdm.wing_area_m2,
         trim=trim(15.0),
-        stall_speed_mps=stall_speed(),
+        stall_speed_m_s=stall_speed(),
         turns=tuple(turn(b) for b in banks_deg),
-        best_climb_mps=climbs[v_best],
-        best_climb_airspeed_mps=v_best,
+        best_climb_m_s=climbs[v_best],
+        best_climb_airspeed_m_s=v_best,
         battery=battery or Battery(),
     )

@@ -37,7 +37,7 @@ class FdmState:
     lon_deg: float
     alt_amsl_m: float
     alt_agl_m: float
-    vel_ned_mps: tuple[float, float, float]
+    vel_ned_m_s: tuple[float, float, float]
     quat_wxyz: tuple[float, float, float, float]
     """Rotation body FRD -> local NED (Hamilton, scalar first), as MAVLink uses it."""
     roll_rad: float
@@ -45,25 +45,25 @@ class FdmState:
     heading_rad: float
     """Yaw about NED down: 0 = north, clockwise positive."""
     rates_frd_rps: tuple[float, float, float]
-    specific_force_frd_mps2: tuple[float, float, float]
+    specific_force_frd_m_s2: tuple[float, float, float]
     """What an accelerometer at the CG measures (gravity excluded, reactions included)."""
-    airspeed_tas_mps: float
-    airspeed_cas_mps: float
+    airspeed_tas_m_s: float
+    airspeed_cas_m_s: float
     dynamic_pressure_pa: float
     alpha_rad: float
     beta_rad: float
     pressure_pa: float
     temperature_k: float
     air_density_kgpm3: float
-    wind_ned_mps: tuple[float, float, float]
+    wind_ned_m_s: tuple[float, float, float]
     electrical_power_w: float
     energy_used_j: float
     throttle: float
     on_ground: bool
 
     @property
-    def ground_speed_mps(self) -> float:
-        return math.hypot(self.vel_ned_mps[0], self.vel_ned_mps[1])
+    def ground_speed_m_s(self) -> float:
+        return math.hypot(self.vel_ned_m_s[0], self.vel_ned_m_s[1])
 
 
 def euler_to_quat_wxyz(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
@@ -112,16 +112,16 @@ class MajaFdm:
         lon_deg: float,
         ground_alt_amsl_m: float,
         heading_deg: float,
-        airspeed_mps: float = 0.0,
+        airspeed_m_s: float = 0.0,
         alt_agl_m: float = 0.0,
         pitch_deg: float = 0.0,
-        wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        wind_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
         """Place the aircraft: at rest on its gear at home (airspeed 0, AGL 0) or flying level.
 
         The ground is a flat plane at `ground_alt_amsl_m` (JSBSim's terrain elevation). A flying
         start is air-relative: give the steady wind the caller will set in the atmosphere, and the
-        aircraft starts at `airspeed_mps` through the air (no jump in airspeed when the wind comes on).
+        aircraft starts at `airspeed_m_s` through the air (no jump in airspeed when the wind comes on).
         """
         f = self._fdm
         f["ic/lat-geod-deg"] = lat_deg
@@ -131,13 +131,13 @@ class MajaFdm:
         f["ic/psi-true-deg"] = heading_deg
         f["ic/phi-deg"] = 0.0
         f["ic/theta-deg"] = pitch_deg
-        if airspeed_mps > 0.0:
+        if airspeed_m_s > 0.0:
             th, psi = math.radians(pitch_deg), math.radians(heading_deg)
-            air = (airspeed_mps * math.cos(th) * math.cos(psi), airspeed_mps * math.cos(th) * math.sin(psi),
-                   -airspeed_mps * math.sin(th))
-            f["ic/vn-fps"] = (air[0] + wind_ned_mps[0]) / FT
-            f["ic/ve-fps"] = (air[1] + wind_ned_mps[1]) / FT
-            f["ic/vd-fps"] = (air[2] + wind_ned_mps[2]) / FT
+            air = (airspeed_m_s * math.cos(th) * math.cos(psi), airspeed_m_s * math.cos(th) * math.sin(psi),
+                   -airspeed_m_s * math.sin(th))
+            f["ic/vn-fps"] = (air[0] + wind_ned_m_s[0]) / FT
+            f["ic/ve-fps"] = (air[1] + wind_ned_m_s[1]) / FT
+            f["ic/vd-fps"] = (air[2] + wind_ned_m_s[2]) / FT
         else:
             f["ic/u-fps"] = 0.0
             f["ic/v-fps"] = 0.0
@@ -185,23 +185,23 @@ class MajaFdm:
             lon_deg=f["position/long-gc-deg"],
             alt_amsl_m=f["position/h-sl-ft"] * FT,
             alt_agl_m=f["position/h-agl-ft"] * FT,
-            vel_ned_mps=(f["velocities/v-north-fps"] * FT, f["velocities/v-east-fps"] * FT,
+            vel_ned_m_s=(f["velocities/v-north-fps"] * FT, f["velocities/v-east-fps"] * FT,
                          f["velocities/v-down-fps"] * FT),
             quat_wxyz=euler_to_quat_wxyz(roll, pitch, yaw),
             roll_rad=roll,
             pitch_rad=pitch,
             heading_rad=yaw,
             rates_frd_rps=(f["velocities/p-rad_sec"], f["velocities/q-rad_sec"], f["velocities/r-rad_sec"]),
-            specific_force_frd_mps2=(fx, fy, fz),
-            airspeed_tas_mps=f["velocities/vt-fps"] * FT,
-            airspeed_cas_mps=f["velocities/vc-fps"] * FT,
+            specific_force_frd_m_s2=(fx, fy, fz),
+            airspeed_tas_m_s=f["velocities/vt-fps"] * FT,
+            airspeed_cas_m_s=f["velocities/vc-fps"] * FT,
             dynamic_pressure_pa=f["aero/qbar-psf"] * PSF,
             alpha_rad=f["aero/alpha-rad"],
             beta_rad=f["aero/beta-rad"],
             pressure_pa=f["atmosphere/P-psf"] * PSF,
             temperature_k=f["atmosphere/T-R"] * 5.0 / 9.0,
             air_density_kgpm3=f["atmosphere/rho-slugs_ft3"] * SLUG_FT3,
-            wind_ned_mps=(f["atmosphere/total-wind-north-fps"] * FT, f["atmosphere/total-wind-east-fps"] * FT,
+            wind_ned_m_s=(f["atmosphere/total-wind-north-fps"] * FT, f["atmosphere/total-wind-east-fps"] * FT,
                           f["atmosphere/total-wind-down-fps"] * FT),
             electrical_power_w=self.electrical_power_w(),
             energy_used_j=self._energy_j,

@@ -24,7 +24,7 @@ EARTH_RADIUS_M = 6378137.0
 class NoiseSettings:
     """1-sigma noise per sample (defaults close to PX4's Gazebo SITL sensor plugins)."""
 
-    accel_mps2: float = 0.03
+    accel_m_s2: float = 0.03
     gyro_rps: float = 0.003
     mag_gauss: float = 0.002
     baro_hpa: float = 0.01
@@ -33,7 +33,7 @@ class NoiseSettings:
     gps_walk_m: float = 0.5
     gps_walk_tau_s: float = 60.0
     gps_white_m: float = 0.05
-    gps_vel_mps: float = 0.05
+    gps_vel_m_s: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,7 @@ class GpsSample:
     lat_deg: float
     lon_deg: float
     alt_amsl_m: float
-    vel_ned_mps: tuple[float, float, float]
+    vel_ned_m_s: tuple[float, float, float]
     eph_m: float
     epv_m: float
     satellites: int
@@ -97,13 +97,13 @@ class SensorModel:
         self._mag_ned = earth_field_ned_gauss(home_lat_deg, home_lon_deg, home_alt_amsl_m, mag_year)
         self._gps_walk = np.zeros(3)
         n = self.noise
-        self._imu_sigma = np.repeat([n.accel_mps2, n.gyro_rps, n.mag_gauss, n.baro_hpa, n.diff_pressure_hpa,
+        self._imu_sigma = np.repeat([n.accel_m_s2, n.gyro_rps, n.mag_gauss, n.baro_hpa, n.diff_pressure_hpa,
                                      n.temperature_degc], [3, 3, 3, 1, 1, 1])
 
     def imu(self, state: FdmState) -> ImuSample:
         """One IMU/mag/baro/airspeed sample: the 12 noise values in one draw, in the order of the fields."""
         w = (self._rng.standard_normal(12) * self._imu_sigma).tolist()
-        f, r = state.specific_force_frd_mps2, state.rates_frd_rps
+        f, r = state.specific_force_frd_m_s2, state.rates_frd_rps
         mx, my, mz = ned_to_body(state.roll_rad, state.pitch_rad, state.heading_rad, self._mag_ned)
         baro_hpa = state.pressure_pa / 100.0 + w[9]
         return ImuSample(
@@ -124,9 +124,9 @@ class SensorModel:
         err = self._gps_walk + rng.normal(0.0, n.gps_white_m, 3)
         lat = state.lat_deg + math.degrees(err[0] / EARTH_RADIUS_M)
         lon = state.lon_deg + math.degrees(err[1] / (EARTH_RADIUS_M * math.cos(math.radians(state.lat_deg))))
-        vel = np.asarray(state.vel_ned_mps) + rng.normal(0.0, n.gps_vel_mps, 3)
+        vel = np.asarray(state.vel_ned_m_s) + rng.normal(0.0, n.gps_vel_m_s, 3)
         return GpsSample(
             lat_deg=lat, lon_deg=lon, alt_amsl_m=state.alt_amsl_m - float(err[2]) * 1.5,
-            vel_ned_mps=(float(vel[0]), float(vel[1]), float(vel[2])),
+            vel_ned_m_s=(float(vel[0]), float(vel[1]), float(vel[2])),
             eph_m=1.0, epv_m=1.5, satellites=12,
         )

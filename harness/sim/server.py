@@ -82,7 +82,7 @@ class SimConfig:
     """Sim seconds per wall second in lockstep; None runs as fast as the loop goes ("max")."""
     gps_rate_hz: float = 10.0
     start_alt_agl_m: float = 0.0
-    start_airspeed_mps: float = 0.0
+    start_airspeed_m_s: float = 0.0
     """Non-zero starts the aircraft flying level (tests, characterisation); default: on its gear."""
     lockstep_from_start: bool = False
     """Wait for the answer to every HIL_SENSOR from the first on (an autopilot that answers at once);
@@ -304,10 +304,10 @@ class Simulator:
     def _reset_fdm(self) -> None:
         c = self.config
         self.fdm.reset(c.home_lat_deg, c.home_lon_deg, c.home_alt_amsl_m, c.heading_deg,
-                       airspeed_mps=c.start_airspeed_mps, alt_agl_m=c.start_alt_agl_m,
-                       wind_ned_mps=wind_ned_from(c.wind.speed_mps, c.wind.from_deg))
+                       airspeed_m_s=c.start_airspeed_m_s, alt_agl_m=c.start_alt_agl_m,
+                       wind_ned_m_s=wind_ned_from(c.wind.speed_m_s, c.wind.from_deg))
         self.wind.apply(self.fdm)
-        on_gear = c.start_airspeed_mps == 0 and c.start_alt_agl_m == 0
+        on_gear = c.start_airspeed_m_s == 0 and c.start_alt_agl_m == 0
         settle = SETTLE_ON_GEAR_S if on_gear else 1.0 / c.exchange_rate_hz
         self.fdm.step(max(1, round(settle / FDM_DT_S)))
         self.state = self.fdm.state()
@@ -469,19 +469,19 @@ class Simulator:
             self._last_gps_s = s.time_s
             self._next_gps_s += 1.0 / self.config.gps_rate_hz
             g = self.sensors.gps(s, dt)
-            vn, ve, vd = g.vel_ned_mps
+            vn, ve, vd = g.vel_ned_m_s
             gs = math.hypot(vn, ve)
             cog = round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100) % 36000 if gs > 0.5 else 65535
             out.append(mav.hil_gps_encode(
                 t_us, 3, round(g.lat_deg * 1e7), round(g.lon_deg * 1e7), round(g.alt_amsl_m * 1000),
                 round(g.eph_m * 100), round(g.epv_m * 100), round(gs * 100), round(vn * 100), round(ve * 100),
                 round(vd * 100), cog, g.satellites, 0, 0))
-        vn, ve, vd = s.vel_ned_mps
-        ax, ay, az = (round(a / 9.80665 * 1000) for a in s.specific_force_frd_mps2)
+        vn, ve, vd = s.vel_ned_m_s
+        ax, ay, az = (round(a / 9.80665 * 1000) for a in s.specific_force_frd_m_s2)
         out.append(mav.hil_state_quaternion_encode(
             t_us, list(s.quat_wxyz), *s.rates_frd_rps, round(s.lat_deg * 1e7), round(s.lon_deg * 1e7),
             round(s.alt_amsl_m * 1000), _i16(vn * 100), _i16(ve * 100), _i16(vd * 100),
-            min(round(s.airspeed_cas_mps * 100), 65535), min(round(s.airspeed_tas_mps * 100), 65535),
+            min(round(s.airspeed_cas_m_s * 100), 65535), min(round(s.airspeed_tas_m_s * 100), 65535),
             _i16(ax), _i16(ay), _i16(az)))
         self._send(b"".join(m.pack(mav) for m in out))
 

@@ -36,18 +36,18 @@ class CosineGust:
     """One 1-cosine gust (JSBSim's cosine-gust model, local NED frame)."""
 
     start_s: float
-    speed_mps: float
+    speed_m_s: float
     from_deg: float
     rise_s: float = 2.0
     hold_s: float = 2.0
     fall_s: float = 2.0
-    vertical_mps: float = 0.0
+    vertical_m_s: float = 0.0
     """Positive is an updraft."""
 
 
 @dataclass(frozen=True)
 class WindSettings:
-    speed_mps: float = 0.0
+    speed_m_s: float = 0.0
     from_deg: float = 0.0
     gusts: tuple[CosineGust, ...] = ()
     turbulence: str = "none"
@@ -57,8 +57,8 @@ class WindSettings:
         if self.turbulence not in TURBULENCE_LEVELS:
             raise InputError(f"turbulence must be one of {sorted(TURBULENCE_LEVELS)}, "
                              f"not {self.turbulence!r}")
-        if self.speed_mps < 0:
-            raise InputError(f"wind speed must be >= 0 m/s, not {self.speed_mps}")
+        if self.speed_m_s < 0:
+            raise InputError(f"wind speed must be >= 0 m/s, not {self.speed_m_s}")
 
 
 def parse_gust(text: str, from_deg: float) -> CosineGust:
@@ -67,19 +67,19 @@ def parse_gust(text: str, from_deg: float) -> CosineGust:
     try:
         speed, rest = text.split("@")
         start, _, duration = rest.partition("+")
-        speed_mps, start_s, duration_s = float(speed), float(start), float(duration or 6.0)
+        speed_m_s, start_s, duration_s = float(speed), float(start), float(duration or 6.0)
     except ValueError:
         raise InputError(f"--gust takes M/S@T or M/S@T+S (e.g. 4@120+6), not {text!r}") from None
-    if not (0.0 < speed_mps < 50.0 and start_s >= 0.0 and duration_s > 0.0):
+    if not (0.0 < speed_m_s < 50.0 and start_s >= 0.0 and duration_s > 0.0):
         raise InputError(f"--gust {text!r}: speed must be in (0, 50) m/s, start ≥ 0 s and duration > 0 s")
     third = duration_s / 3.0
-    return CosineGust(start_s, speed_mps, from_deg, third, third, third)
+    return CosineGust(start_s, speed_m_s, from_deg, third, third, third)
 
 
-def wind_ned_from(speed_mps: float, from_deg: float) -> tuple[float, float, float]:
+def wind_ned_from(speed_m_s: float, from_deg: float) -> tuple[float, float, float]:
     """Air velocity (NED, m/s) of a wind blowing from the compass bearing `from_deg`."""
     rad = math.radians(from_deg)
-    return (-speed_mps * math.cos(rad), -speed_mps * math.sin(rad), 0.0)
+    return (-speed_m_s * math.cos(rad), -speed_m_s * math.sin(rad), 0.0)
 
 
 @dataclass
@@ -92,15 +92,15 @@ class WindInjector:
     def apply(self, fdm: PropertySink) -> None:
         """Set steady wind and turbulence; call once after the FDM's reset, before stepping."""
         s = self.settings
-        vn, ve, vd = wind_ned_from(s.speed_mps, s.from_deg)
+        vn, ve, vd = wind_ned_from(s.speed_m_s, s.from_deg)
         fdm["atmosphere/wind-north-fps"] = vn / FT
         fdm["atmosphere/wind-east-fps"] = ve / FT
         fdm["atmosphere/wind-down-fps"] = vd / FT
-        severity, w20_mps = TURBULENCE_LEVELS[s.turbulence]
+        severity, w20_m_s = TURBULENCE_LEVELS[s.turbulence]
         fdm["atmosphere/randomseed"] = s.seed
         if severity:
             fdm["atmosphere/turb-type"] = TURB_TYPE_MILSPEC
-            fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = max(w20_mps, s.speed_mps) / FT
+            fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = max(w20_m_s, s.speed_m_s) / FT
             fdm["atmosphere/turbulence/milspec/severity"] = severity
         else:
             fdm["atmosphere/turb-type"] = 0
@@ -110,8 +110,8 @@ class WindInjector:
         """Start every gust whose start time has come; call once per exchange."""
         while self._pending and self._pending[0].start_s <= time_s:
             g = self._pending.pop(0)
-            vn, ve, _ = wind_ned_from(g.speed_mps, g.from_deg)
-            vd = -g.vertical_mps
+            vn, ve, _ = wind_ned_from(g.speed_m_s, g.from_deg)
+            vd = -g.vertical_m_s
             mag = math.sqrt(vn * vn + ve * ve + vd * vd)
             if mag == 0.0:
                 continue

@@ -42,7 +42,7 @@ def _serve(sim, out) -> int:
                 s.roll_rad,
                 s.pitch_rad,
                 s.heading_rad,
-                s.airspeed_tas_mps,
+                s.airspeed_tas_m_s,
                 s.throttle,
                 s.on_ground,
             ]

@@ -34,7 +34,7 @@ ALT_M = 100.0
 PX4_BUILD = os.environ.get("HARNESS_PX4_BUILD")
 EXCHANGE_HZ = int(os.environ.get("HARNESS_SIM_EXCHANGE_HZ", "250" if PX4_BUILD else "50"))
 WIND = os.environ.get("HARNESS_SIM_WIND", "").split(",") if os.environ.get("HARNESS_SIM_WIND") else []
-"""Optional `speed_mps,from_deg,turbulence` for hand runs; the cards' bounds are for calm air."""
+"""Optional `speed_m_s,from_deg,turbulence` for hand runs; the cards' bounds are for calm air."""
 
 
 class Truth:

@@ -89,7 +89,7 @@ def test_coverage_is_worse_when_lower_and_xte_when_higher():
                                                                          "xte_segments_rms_m"}
 
 
-def test_the_ci_matrix_flies_the_three_thesis_scenarios_calm_and_in_5_mps_from_two_directions():
+def test_the_ci_matrix_flies_the_three_thesis_scenarios_calm_and_in_5_m_s_from_two_directions():
     m = load_matrix(DEFAULT_MATRIX)
     assert {s.scenario for s in m.specs} == {"scenario1", "scenario2", "scenario3"}
     assert {(s.wind_m_s, s.wind_dir_deg) for s in m.specs} == {(0.0, 0.0), (5.0, 270.0), (5.0, 0.0)}

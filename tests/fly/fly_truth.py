@@ -29,12 +29,12 @@ def truth_samples(origin: GeodeticOrigin, t_s: np.ndarray, enu_m: np.ndarray, ro
     for i, t in enumerate(t_s):
         state = FdmState(
             time_s=float(t), lat_deg=float(geo[i, 0]), lon_deg=float(geo[i, 1]), alt_amsl_m=float(geo[i, 2]),
-            alt_agl_m=float(enu_m[i, 2]), vel_ned_mps=(float(vel[i, 1]), float(vel[i, 0]), float(-vel[i, 2])),
+            alt_agl_m=float(enu_m[i, 2]), vel_ned_m_s=(float(vel[i, 1]), float(vel[i, 0]), float(-vel[i, 2])),
             quat_wxyz=euler_to_quat_wxyz(float(roll[i]), 0.0, float(heading[i])), roll_rad=float(roll[i]),
             pitch_rad=0.0, heading_rad=float(heading[i]), rates_frd_rps=(0.0, 0.0, 0.0),
-            specific_force_frd_mps2=(0.0, 0.0, -9.81), airspeed_tas_mps=15.0, airspeed_cas_mps=15.0,
+            specific_force_frd_m_s2=(0.0, 0.0, -9.81), airspeed_tas_m_s=15.0, airspeed_cas_m_s=15.0,
             dynamic_pressure_pa=138.0, alpha_rad=0.05, beta_rad=0.0, pressure_pa=100000.0, temperature_k=288.0,
-            air_density_kgpm3=1.2, wind_ned_mps=(0.0, -5.0, 0.0), electrical_power_w=power_w,
+            air_density_kgpm3=1.2, wind_ned_m_s=(0.0, -5.0, 0.0), electrical_power_w=power_w,
             energy_used_j=power_w * float(t), throttle=0.5, on_ground=False,
         )
         out.append(TruthSample(state, tuple(float(v) for v in enu_m[i] - np.asarray(home_enu_m)),

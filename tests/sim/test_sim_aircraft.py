@@ -9,14 +9,14 @@ import pytest
 from harness.sim import characterize as ch
 
 
-def test_trim_at_15mps_exists_with_throttle_below_one():
+def test_trim_at_15_m_s_exists_with_throttle_below_one():
     t = ch.trim(15.0)
-    assert t.airspeed_mps == pytest.approx(15.0, abs=0.1)
+    assert t.airspeed_m_s == pytest.approx(15.0, abs=0.1)
     assert 0.05 < t.throttle < 1.0
     assert -25.0 < t.pitch_deg < 25.0 and abs(t.elevator_norm) < 0.5
 
 
-def test_stall_is_below_the_10mps_minimum_flight_speed():
+def test_stall_is_below_the_10_m_s_minimum_flight_speed():
     v = ch.stall_speed()
     assert 6.0 < v < 10.0
 
@@ -25,7 +25,7 @@ def test_stall_is_below_the_10mps_minimum_flight_speed():
 def test_level_coordinated_turn_radius_matches_v2_over_g_tan_phi(bank_deg):
     t = ch.turn(bank_deg)
     assert t.bank_deg == pytest.approx(bank_deg, abs=0.5)
-    expected = t.airspeed_mps**2 / (9.80665 * math.tan(math.radians(bank_deg)))
+    expected = t.airspeed_m_s**2 / (9.80665 * math.tan(math.radians(bank_deg)))
     assert t.radius_m == pytest.approx(expected, rel=0.10)
 
 
@@ -66,7 +66,7 @@ def test_ground_roll_take_off_at_full_throttle_lifts_off_and_climbs():
     lift_off_s = None
     for _ in range(50 * 15):
         s = fdm.state()
-        rotate = s.airspeed_tas_mps >= 13.0 or not s.on_ground  # RWTO_AIRSPD_SCL 1.3 x 10 m/s
+        rotate = s.airspeed_tas_m_s >= 13.0 or not s.on_ground  # RWTO_AIRSPD_SCL 1.3 x 10 m/s
         ail, elev, rud = loops.surfaces(s, 0.0, math.radians(12.0) if rotate else 0.0)
         fdm.set_controls(ail, elev if rotate else 0.0, rud, 1.0)
         fdm.step(5)

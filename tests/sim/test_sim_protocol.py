@@ -132,16 +132,16 @@ def test_disarmed_aircraft_stays_on_its_gear_and_armed_full_throttle_rolls_it_fo
     full = [0.0] * 16
     full[4] = 1.0
     ap.fly_steps(250, full, mode=1)  # 1 s disarmed: the ESC ignores the throttle
-    assert sim.state.ground_speed_mps < 0.05 and sim.state.on_ground
+    assert sim.state.ground_speed_m_s < 0.05 and sim.state.on_ground
     ap.fly_steps(500, full, mode=1 | 128)  # 2 s armed at full throttle
     assert sim.wait_for_event("armed", 1.0) is not None
-    assert sim.state.ground_speed_mps > 4.0
-    heading = math.degrees(math.atan2(sim.state.vel_ned_mps[1], sim.state.vel_ned_mps[0])) % 360
+    assert sim.state.ground_speed_m_s > 4.0
+    heading = math.degrees(math.atan2(sim.state.vel_ned_m_s[1], sim.state.vel_ned_m_s[0])) % 360
     assert heading == pytest.approx(68.0, abs=3.0), "rolls along the initial heading"
 
 
 def test_aileron_index_5_negative_rolls_the_flying_maja_right(make_sim, autopilot_for):
-    sim = make_sim(start_alt_agl_m=100.0, start_airspeed_mps=15.0)
+    sim = make_sim(start_alt_agl_m=100.0, start_airspeed_m_s=15.0)
     ap = autopilot_for(sim)
     controls = [0.0] * 16
     controls[4], controls[5] = 0.2, -0.3  # PX4 left-aileron output for a right roll

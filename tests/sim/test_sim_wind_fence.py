@@ -17,8 +17,8 @@ from planner.errors import InputError
 def _gliding_maja(wind: WindSettings, seconds: float, heading_deg: float = 68.0) -> list:
     """Maja released at 15 m/s, 100 m AGL, hands off (it is statically stable), trim throttle."""
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, heading_deg, airspeed_mps=15.0, alt_agl_m=100.0,
-              wind_ned_mps=wind_ned_from(wind.speed_mps, wind.from_deg))
+    fdm.reset(*THESIS_HOME, heading_deg, airspeed_m_s=15.0, alt_agl_m=100.0,
+              wind_ned_m_s=wind_ned_from(wind.speed_m_s, wind.from_deg))
     inj = WindInjector(wind)
     inj.apply(fdm)
     fdm.set_controls(0.0, 0.0, 0.0, 0.2)
@@ -36,14 +36,14 @@ def test_wind_from_the_east_blows_west():
     assert wind_ned_from(5.0, 0.0) == pytest.approx((-5.0, 0.0, 0.0)), "a north wind moves south"
 
 
-def test_steady_5mps_wind_makes_ground_velocity_airspeed_plus_wind_vector():
+def test_steady_5_m_s_wind_makes_ground_velocity_airspeed_plus_wind_vector():
     from harness.sim.sensors import ned_to_body
 
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, 68.0, airspeed_mps=15.0, alt_agl_m=100.0, wind_ned_mps=(0.0, -5.0, 0.0))
-    WindInjector(WindSettings(speed_mps=5.0, from_deg=90.0)).apply(fdm)
+    fdm.reset(*THESIS_HOME, 68.0, airspeed_m_s=15.0, alt_agl_m=100.0, wind_ned_m_s=(0.0, -5.0, 0.0))
+    WindInjector(WindSettings(speed_m_s=5.0, from_deg=90.0)).apply(fdm)
     fdm.step(1)
-    assert fdm.state().airspeed_tas_mps == pytest.approx(15.0, abs=0.02), "flying start is air-relative"
+    assert fdm.state().airspeed_tas_m_s == pytest.approx(15.0, abs=0.02), "flying start is air-relative"
     fdm.set_controls(0.0, 0.0, 0.0, 0.2)
     for _ in range(20):  # 20 s gliding hands-off at trim throttle, checked every second
         fdm.step(250)
@@ -53,17 +53,17 @@ def test_steady_5mps_wind_makes_ground_velocity_airspeed_plus_wind_vector():
                             fdm["velocities/w-aero-fps"]]) * 0.3048
         basis = np.column_stack([ned_to_body(s.roll_rad, s.pitch_rad, s.heading_rad, e) for e in np.eye(3)])
         air_ned = basis.T @ uvw_air
-        assert np.linalg.norm(air_ned) == pytest.approx(s.airspeed_tas_mps, abs=0.02)
-        assert np.subtract(s.vel_ned_mps, air_ned) == pytest.approx([0.0, -5.0, 0.0], abs=0.02), \
+        assert np.linalg.norm(air_ned) == pytest.approx(s.airspeed_tas_m_s, abs=0.02)
+        assert np.subtract(s.vel_ned_m_s, air_ned) == pytest.approx([0.0, -5.0, 0.0], abs=0.02), \
             "ground velocity = air velocity + wind (5 m/s from the east blows west)"
-        assert s.wind_ned_mps == pytest.approx((0.0, -5.0, 0.0), abs=1e-6)
-    assert abs(s.ground_speed_mps - s.airspeed_tas_mps) > 1.0, "ground speed is not airspeed"
+        assert s.wind_ned_m_s == pytest.approx((0.0, -5.0, 0.0), abs=1e-6)
+    assert abs(s.ground_speed_m_s - s.airspeed_tas_m_s) > 1.0, "ground speed is not airspeed"
 
 
 def test_turbulence_is_reproducible_for_a_seed_and_differs_for_another():
     def series(seed: int) -> np.ndarray:
         st = _gliding_maja(WindSettings(turbulence="moderate", seed=seed), seconds=10.0)
-        return np.array([x.wind_ned_mps for x in st])
+        return np.array([x.wind_ned_m_s for x in st])
 
     a, b, c = series(7), series(7), series(8)
     assert np.std(a[:, 0]) > 0.1, "moderate turbulence moves the air"
@@ -72,9 +72,9 @@ def test_turbulence_is_reproducible_for_a_seed_and_differs_for_another():
 
 
 def test_cosine_gust_adds_its_peak_during_the_hold_and_fades_out():
-    gust = CosineGust(start_s=2.0, speed_mps=4.0, from_deg=0.0, rise_s=1.0, hold_s=2.0, fall_s=1.0)
+    gust = CosineGust(start_s=2.0, speed_m_s=4.0, from_deg=0.0, rise_s=1.0, hold_s=2.0, fall_s=1.0)
     st = _gliding_maja(WindSettings(gusts=(gust,)), seconds=8.0)
-    by_t = {round(x.time_s, 2): x.wind_ned_mps for x in st}
+    by_t = {round(x.time_s, 2): x.wind_ned_m_s for x in st}
     assert by_t[1.5] == pytest.approx((0, 0, 0), abs=1e-6)
     assert by_t[4.5][0] == pytest.approx(-4.0, abs=0.05), "4 m/s from the north during the hold"
     assert by_t[7.5] == pytest.approx((0, 0, 0), abs=1e-3)
@@ -120,7 +120,7 @@ def test_simulator_reports_fence_breach_from_true_state(make_sim, autopilot_for)
 
     lat0, lon0, h0 = THESIS_HOME
     small = [pymap3d.enu2geodetic(e / 5, n / 5, 0.0, lat0, lon0, h0)[:2] for e, n in SQUARE]  # +-20 m
-    sim = make_sim(fence=FenceSpec(small, 500.0), start_alt_agl_m=100.0, start_airspeed_mps=15.0,
+    sim = make_sim(fence=FenceSpec(small, 500.0), start_alt_agl_m=100.0, start_airspeed_m_s=15.0,
                    exchange_rate_hz=50)
     ap = autopilot_for(sim)
     controls = [0.0] * 16
