@@ -25,6 +25,7 @@ from elkai import _elkai
 from scipy.optimize import linear_sum_assignment
 
 from planner.dubins import length_matrix
+from planner.errors import InputError
 from planner.geometry import Pose
 from planner.segments import RegionSegments
 
@@ -343,7 +344,8 @@ def solve_exact(d: np.ndarray, cluster_region: np.ndarray, no_reentry: bool = Fa
     n = d.shape[0] - 1
     k = n // 2
     if k > EXACT_MAX_CLUSTERS:
-        raise ValueError(f"exact solver is exponential: {k} clusters is too many (≤ {EXACT_MAX_CLUSTERS})")
+        raise InputError(f"the exact solver (Held-Karp) is exponential: it takes at most {EXACT_MAX_CLUSTERS} "
+                         f"segments, this problem has {k} (use --solver auto or lkh)")
     if k == 1:
         return _single_cluster(d)
     w = d.copy()

@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 import shapely
@@ -46,7 +47,28 @@ from planner.segments import RegionSegments, polygon_segments, region_segments, 
 from planner.strips import optimized_segments
 
 Progress = Callable[[int, int], None]
-SOLVERS = ("auto", "lkh", "exact", "ilp")
+
+
+class Solver(StrEnum):
+    """How each combination's GTSP is solved (`SolverOptions.solver`); `_SOLVE` maps each to its function."""
+
+    AUTO = "auto"
+    LKH = "lkh"
+    EXACT = "exact"
+    ILP = "ilp"
+
+    @property
+    def heuristic(self) -> bool:
+        """May end on an LKH tour, which the final, harder LKH solve can still shorten."""
+        return self in (Solver.AUTO, Solver.LKH)
+
+    @property
+    def cheap(self) -> bool:
+        """Fast enough on the bounded search's small instances to run inline, from the precomputed blocks."""
+        return self in (Solver.AUTO, Solver.EXACT)
+
+
+SOLVERS = tuple(Solver)
 MAX_COMBINATIONS = {"bounded": 3_000_000, "exhaustive": 50_000}
 """Heading combinations a search takes on: the bounded search keeps a bound per combination in memory (24 MB
 at the limit); the exhaustive one solves every combination (50,000 LKH solves is about half an hour here)."""
@@ -62,7 +84,7 @@ class SolverOptions:
     small K), "auto" (Held-Karp up to `AUTO_EXACT_MAX_CLUSTERS` segments, LKH above; the planner's
     default), or the thesis's DFJ ILP with HiGHS ("ilp", warm-started from LKH, with a time limit)."""
 
-    solver: str = "lkh"
+    solver: Solver = Solver.LKH
     formulation: str = "symmetric"
     runs: int = 3
     max_trials: int = 300
@@ -76,6 +98,20 @@ class SolverOptions:
     optimize_strips: bool = False
     """Segments from planner/strips.py (strip offsets chosen, ends trimmed to the camera's reach) instead
     of the thesis's centred, prolonged ones."""
+
+    def __post_init__(self) -> None:
+        if self.solver not in SOLVERS:
+            raise InputError(f"unknown solver {self.solver!r}; known: {', '.join(SOLVERS)}")
+        object.__setattr__(self, "solver", Solver(self.solver))
+
+
+@dataclass(frozen=True)
+class Incumbent:
+    """The shortest heading combination found so far: its total length (coverage + turns), tour and headings."""
+
+    length_m: float
+    tour: Tour
+    headings: tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -145,12 +181,12 @@ class Problem:
                                      np.vstack([inst.entries, inst.end.as_array()]), d)
         return inst, d
 
-    def final(self, best: tuple[float, Tour, tuple[float, ...]]) -> tuple[float, Tour, tuple[float, ...]]:
+    def final(self, best: Incumbent) -> Incumbent:
         """The winning combination re-solved with the final LKH effort, if that finds a shorter tour."""
         o = self.options
-        if o.solver not in ("lkh", "auto") or best[1].proven_optimal:
+        if not o.solver.heuristic or best.tour.proven_optimal:
             return best
-        inst, d = self.instance(best[2])
+        inst, d = self.instance(best.headings)
         solvable = _penalised_infeasible(d)
         for formulation in FORMULATIONS:
             tour = solve_lkh(solvable, inst.cluster_region, self.no_reentry, formulation, o.final_runs,
@@ -158,8 +194,8 @@ class Problem:
             if solvable is not d:
                 tour = _true_length(d, tour)
             length = float(inst.segment_lengths.sum() + tour.turn_length)
-            if length < best[0] - 1e-9:
-                best = (length, tour, best[2])
+            if length < best.length_m - 1e-9:
+                best = Incumbent(length, tour, best.headings)
         return best
 
     def solve(self, headings: tuple[float, ...]) -> tuple[float, Tour]:
@@ -177,16 +213,34 @@ class Problem:
         return self._solve(d, cluster_region, coverage_m)
 
     def _solve(self, d: np.ndarray, cluster_region: np.ndarray, coverage_m: float) -> tuple[float, Tour]:
-        o = self.options
-        if o.solver == "exact" or (o.solver == "auto" and len(cluster_region) <= AUTO_EXACT_MAX_CLUSTERS):
-            tour = solve_exact(d, cluster_region, self.no_reentry)
-        elif o.solver == "ilp":
-            warm = solve_lkh(d, cluster_region, self.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
-            result = solve_ilp(d, cluster_region, self.no_reentry, o.ilp_time_limit_s, warm)
-            tour = result.tour if result.tour is not None else warm
-        else:
-            tour = solve_lkh(d, cluster_region, self.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
+        tour = _SOLVE[self.options.solver](self, d, cluster_region)
         return coverage_m + tour.turn_length, tour
+
+
+def _lkh(problem: Problem, d: np.ndarray, cluster_region: np.ndarray) -> Tour:
+    o = problem.options
+    return solve_lkh(d, cluster_region, problem.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
+
+
+def _held_karp(problem: Problem, d: np.ndarray, cluster_region: np.ndarray) -> Tour:
+    return solve_exact(d, cluster_region, problem.no_reentry)
+
+
+def _auto(problem: Problem, d: np.ndarray, cluster_region: np.ndarray) -> Tour:
+    small = len(cluster_region) <= AUTO_EXACT_MAX_CLUSTERS
+    return (_held_karp if small else _lkh)(problem, d, cluster_region)
+
+
+def _ilp(problem: Problem, d: np.ndarray, cluster_region: np.ndarray) -> Tour:
+    """The thesis's DFJ ILP, warm-started from LKH; LKH's tour where HiGHS found none in its time limit."""
+    warm = _lkh(problem, d, cluster_region)
+    result = solve_ilp(d, cluster_region, problem.no_reentry, problem.options.ilp_time_limit_s, warm)
+    return result.tour if result.tour is not None else warm
+
+
+_SOLVE: dict[Solver, Callable[[Problem, np.ndarray, np.ndarray], Tour]] = {
+    Solver.AUTO: _auto, Solver.LKH: _lkh, Solver.EXACT: _held_karp, Solver.ILP: _ilp,
+}
 
 
 CLEARANCE_TURN_RADII = 1.1
@@ -332,8 +386,8 @@ def evaluate(
                 progress(len(out), len(combos))
     if final:
         best = min(range(len(combos)), key=lambda i: out[i][0])
-        length, tour, _ = problem.final((*out[best], combos[best]))
-        out[best] = (length, tour)
+        winner = problem.final(Incumbent(*out[best], combos[best]))
+        out[best] = (winner.length_m, winner.tour)
     return out
 
 
@@ -371,8 +425,8 @@ def bounded(
     bounds = blocks.endpoint_bounds()
     order = np.argsort(bounds, axis=None)
     shape = bounds.shape
-    inline = problem.options.solver in ("auto", "exact") and problem.keep_outs is None
-    best: tuple[float, Tour, tuple[float, ...]] | None = None
+    inline = problem.options.solver.cheap and problem.keep_outs is None
+    best: Incumbent | None = None
     solved = 0
     batch = 1 if inline else 2 * max(1, workers)
     pending: list[tuple[tuple[float, ...], tuple]] = []
@@ -385,17 +439,17 @@ def bounded(
             else:
                 results = pool.map([combo for combo, _ in pending])
             for (combo, _), (length, tour) in zip(pending, results, strict=True):
-                if best is None or length < best[0]:
-                    best = (length, tour, combo)
+                if best is None or length < best.length_m:
+                    best = Incumbent(length, tour, combo)
             solved += len(pending)
             pending.clear()
 
         for rank, flat in enumerate(order):
-            if best is not None and bounds.flat[flat] >= best[0]:
+            if best is not None and bounds.flat[flat] >= best.length_m:
                 break
             ix = np.unravel_index(flat, shape)
             d, cluster_region, coverage = blocks.instance(ix)
-            if best is not None and coverage + matching_bound(d) >= best[0]:
+            if best is not None and coverage + matching_bound(d) >= best.length_m:
                 continue
             pending.append((tuple(grid[list(ix)].tolist()), (d, cluster_region, coverage)))
             if len(pending) == batch:
@@ -409,11 +463,11 @@ def bounded(
         best = problem.final(best)
     if progress:
         progress(order.size, order.size)
-    return SearchResult(best[2], best[1], best[0], "bounded", step_deg, order.size, solved + refined,
+    return SearchResult(best.headings, best.tour, best.length_m, "bounded", step_deg, order.size, solved + refined,
                         time.perf_counter() - t0)
 
 
-def _refine(pool: _Pool, best, step_deg: float, fine_deg: float):
+def _refine(pool: _Pool, best: Incumbent, step_deg: float, fine_deg: float) -> tuple[Incumbent, int]:
     """Coordinate descent: move one region's heading by multiples of `fine_deg` within ±step/2."""
     if fine_deg <= 0 or fine_deg >= step_deg:
         return best, 0
@@ -423,17 +477,17 @@ def _refine(pool: _Pool, best, step_deg: float, fine_deg: float):
     improved = True
     while improved:
         improved = False
-        for region in range(len(best[2])):
+        for region in range(len(best.headings)):
             combos = []
             for dlt in deltas:
-                h = list(best[2])
+                h = list(best.headings)
                 h[region] = float(np.mod(h[region] + dlt, math.pi))
                 combos.append(tuple(h))
             results = pool.map(combos)
             solved += len(combos)
             for combo, (length, tour) in zip(combos, results, strict=True):
-                if length < best[0] - 1e-6:
-                    best, improved = (length, tour, combo), True
+                if length < best.length_m - 1e-6:
+                    best, improved = Incumbent(length, tour, combo), True
     return best, solved
 
 

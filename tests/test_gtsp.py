@@ -7,8 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from planner.errors import InputError
 from planner.geometry import Pose
 from planner.gtsp import (
+    EXACT_MAX_CLUSTERS,
     Instance,
     build_instance,
     cost_matrix,
@@ -83,6 +85,13 @@ def test_no_reentry_tours_cover_each_region_in_one_go():
         tour = solve_lkh(cost_matrix(inst, R), inst.cluster_region, no_reentry=True)
         blocks = region_blocks(inst.cluster_region[list(tour.order)].tolist())
         assert len(blocks) == len(set(blocks))
+
+
+def test_held_karp_refuses_more_segments_than_it_can_hold_as_bad_input():
+    """`--solver exact` on a big survey is the user's choice: one line (InputError), not a traceback."""
+    inst = random_instance(7, EXACT_MAX_CLUSTERS + 1)
+    with pytest.raises(InputError, match=f"at most {EXACT_MAX_CLUSTERS} segments"):
+        solve_exact(cost_matrix(inst, R), inst.cluster_region)
 
 
 def test_transformed_tour_costs_are_the_length_plus_a_constant():
