@@ -11,10 +11,12 @@ import math
 import struct
 from pathlib import Path
 
+from pymavlink.dialects.v20 import common as mavlink
+
 from planner.errors import InputError
 
-MAV_PARAM_TYPE_INT32 = 6
-MAV_PARAM_TYPE_REAL32 = 9
+MAV_PARAM_TYPE_INT32 = mavlink.MAV_PARAM_TYPE_INT32
+MAV_PARAM_TYPE_REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 _TYPES = {MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32}
 DEFAULTS_PATH = Path(__file__).with_name("default.params")
 

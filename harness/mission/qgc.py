@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
 
 from harness.mission.build import Mission
 from harness.mission.items import (
@@ -41,9 +42,10 @@ from harness.mission.items import (
 )
 from planner.errors import InputError
 
-FIRMWARE_PX4 = 12
-VEHICLE_FIXED_WING = 1
+FIRMWARE_PX4 = mavlink.MAV_AUTOPILOT_PX4
+VEHICLE_FIXED_WING = mavlink.MAV_TYPE_FIXED_WING
 ALTITUDE_MODE_RELATIVE = 1
+"""QGroundControl's own AltitudeMode (not MAVLink's): relative to home."""
 
 
 def _param(v: float) -> float | None:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from pymavlink.dialects.v20 import common as mavlink
 from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import unary_union
 
@@ -19,14 +20,10 @@ from harness.preflight.limits import Limits
 
 GRAVITY_M_S2 = 9.80665
 GO, CAUTION, NO_GO, NA = "go", "caution", "no-go", "n/a"
-NAV_LAND = 21
-NAV_LOITER_TURNS = 18
-NAV_LOITER_TIME = 19
-NAV_LOITER_TO_ALT = 31
-DO_LAND_START = 189
-NAV_VTOL_TAKEOFF = 84
-NAV_VTOL_LAND = 85
-LOITERS = (NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_LOITER_TO_ALT)
+LOITERS = (NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TURNS, mavlink.MAV_CMD_NAV_LOITER_TIME,
+           mavlink.MAV_CMD_NAV_LOITER_TO_ALT)
+TAKEOFFS = (NAV_TAKEOFF, mavlink.MAV_CMD_NAV_VTOL_TAKEOFF)
+LANDINGS = (mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_VTOL_LAND, mavlink.MAV_CMD_DO_LAND_START)
 MIS_TKO_LAND_REQ = {
     0: "no requirement", 1: "a takeoff", 2: "a landing", 3: "a takeoff and a landing",
     4: "both a takeoff and a landing, or neither", 5: "both a takeoff and a landing, or neither (when landed)",
@@ -223,8 +220,8 @@ def mission_checks(m: FlyableMission, params: dict[str, float], c: Conditions, l
                      "PX4 on NuttX: NUM_MISSIONS_SUPPORTED (SITL holds 65534)"))
     req = int(params.get("MIS_TKO_LAND_REQ", 0))
     commands = [it.command for it in m.mission.items]
-    takeoff = any(cmd in (NAV_TAKEOFF, NAV_VTOL_TAKEOFF) for cmd in commands)
-    land = any(cmd in (NAV_LAND, NAV_VTOL_LAND, DO_LAND_START) for cmd in commands)
+    takeoff = any(cmd in TAKEOFFS for cmd in commands)
+    land = any(cmd in LANDINGS for cmd in commands)
     ok = {0: True, 1: takeoff, 2: land, 3: takeoff and land, 4: takeoff == land, 5: takeoff == land}.get(req, False)
     out.append(Check("mission", "takeoff and landing (MIS_TKO_LAND_REQ)",
                      f"takeoff {'yes' if takeoff else 'no'}, landing {'yes' if land else 'no'}",

@@ -17,6 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from pymavlink.dialects.v20 import common as mavlink
+
 
 class ActuatorChannel(NamedTuple):
     index: int
@@ -33,10 +35,8 @@ ACTUATOR_MAP: tuple[ActuatorChannel, ...] = (
     ActuatorChannel(7, "fcs/elevator-cmd-norm", -1.0, -1.0, 1.0),
 )
 
-MODE_FLAG_SAFETY_ARMED = 128
-"""HIL_ACTUATOR_CONTROLS.mode bit that says the vehicle is armed (MAV_MODE_FLAG_SAFETY_ARMED)."""
-FLAG_LOCKSTEP = 1
-"""HIL_ACTUATOR_CONTROLS.flags bit 0: the autopilot runs in lockstep."""
+MODE_FLAG_SAFETY_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+"""HIL_ACTUATOR_CONTROLS.mode bit that says the vehicle is armed."""
 
 
 @dataclass(frozen=True)
