@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from planner.geodesy import GeodeticOrigin
+from planner.geodesy import THESIS_AIRFIELD
 from planner.geometry import Pose, coverage_heading_to_compass_deg
 from planner.scenario import Region, Scenario
 from planner.search import Problem, SolverOptions, evaluate, heading_grid
@@ -36,7 +36,7 @@ def two_squares(distance_m: float, turn_radius_m: float = 85.0, footprint_m: flo
     centre = SIDE_M + distance_m / 2.0
     return Scenario(
         name=f"two-squares-{distance_m:g}m",
-        origin=GeodeticOrigin(50.4320, 13.8070, 300.0),
+        origin=THESIS_AIRFIELD,
         regions=(Region("west", square), Region("east", square + np.array([SIDE_M + distance_m, 0.0]))),
         start=Pose(centre - 50.0, -START_OFFSET_M, math.pi / 2),
         end=Pose(centre + 50.0, -START_OFFSET_M, -math.pi / 2),

@@ -25,8 +25,8 @@ import math
 import os
 import threading
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Protocol
 
@@ -49,10 +49,11 @@ from harness.mission import Fence, Mission, fence_items, home_from_scenario
 from harness.score import Score, score_track
 from harness.score.failsafe import failsafe_section, px4_mode_name
 from harness.score.match import ProgressMatcher
-from harness.sim.server import FenceSpec, TruthSample
+from harness.sim.server import FenceSpec, SimConfig, TruthSample
 from harness.sim.wind import WindSettings
-from harness.sitl import MAJA_PARAMS, MAVSDK_BASE_PORT, Sitl, SitlOptions
+from harness.sitl import MAJA_PARAMS, MAVSDK_BASE_PORT, AutopilotChoice, Sitl, SitlOptions
 from planner.errors import InputError
+from planner.geodesy import GeodeticOrigin
 from planner.geometry import enu_rad_to_compass_deg
 from planner.plan import CoveragePlan
 from planner.scenario import Scenario
@@ -94,6 +95,25 @@ class FlightObserver(Protocol):
     def start(self, flight: Flight) -> None: ...
 
     def stop(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class FlightOptions:
+    """How a mission is flown: the air, the seed, which autopilot on which instance, its parameters, the faults
+    injected, and how fast and how long the simulation may run."""
+
+    wind: WindSettings = field(default_factory=WindSettings)
+    seed: int = 1
+    """Seed of turbulence and sensor noise: with the embedded autopilot, one seed is one flight."""
+    autopilot: AutopilotChoice = field(default_factory=AutopilotChoice)
+    speed_factor: float | None = None
+    """Sim seconds per wall second at most; None: as fast as the loop goes."""
+    param_overrides: Mapping[str, float] = field(default_factory=dict)
+    """PX4 parameters over aircraft/maja/maja.params, for either autopilot (kept as `<stem>.params`)."""
+    faults: Sequence[Fault] = ()
+    """Resolved faults (`flight_faults`): injected on the sim clock as the flight reaches them."""
+    sim_timeout_s: float | None = None
+    """Sim time the mission may take; None: three times the plan's flight time plus 10 minutes."""
 
 
 @dataclass(frozen=True)
@@ -206,26 +226,22 @@ def output_folder(path: Path) -> Path:
 class Flight:
     """One flight of a mission in SITL, logged and scored."""
 
-    def __init__(self, scenario: Scenario, plan: CoveragePlan, mission: Mission, fence: Fence, wind: WindSettings,
-                 seed: int, out_dir: Path, instance: int = 0, autopilot: str = "embedded",
-                 px4_build: Path | None = None, sim_timeout_s: float | None = None,
-                 status: Callable[[FlightStatus], None] | None = None, label: str | None = None,
-                 speed_factor: float | None = None, param_overrides: dict[str, float] | None = None,
-                 stem: Path | None = None, observers: Sequence[FlightObserver] = (), faults: Sequence[Fault] = ()):
+    def __init__(self, scenario: Scenario, plan: CoveragePlan, mission: Mission, fence: Fence, out_dir: Path,
+                 options: FlightOptions | None = None, *, label: str | None = None, stem: Path | None = None,
+                 status: Callable[[FlightStatus], None] | None = None, observers: Sequence[FlightObserver] = ()):
         self.scenario, self.plan, self.mission, self.fence = scenario, plan, mission, fence
-        self.wind, self.seed, self.instance, self.autopilot, self.px4_build = wind, seed, instance, autopilot, px4_build
-        self.out_dir, self.speed_factor = out_dir, speed_factor
-        self.synchronous = autopilot == "embedded"
+        self.options = options = options or FlightOptions()
+        self.out_dir = out_dir
+        self.autopilot = options.autopilot.autopilot
+        self.synchronous = self.autopilot == "embedded"
         """The ground station acts on held sim times only (see the module docstring)."""
-        self.sim_timeout_s = sim_timeout_s or 3.0 * plan.flight_time_s + 600.0
+        self.sim_timeout_s = options.sim_timeout_s or 3.0 * plan.flight_time_s + 600.0
         self.status = status
         self.observers = tuple(observers)
         """Started once the log holds the plan, stopped when the flight has ended (also on failure); they read
         `samples` and `events` on their own threads and must not block (e.g. harness.replay.live)."""
         self.label = label or scenario.name
         """Stem of the log's file names (before the time stamp)."""
-        self.param_overrides = dict(param_overrides or {})
-        """PX4 parameters over aircraft/maja/maja.params, for either autopilot (kept as `<stem>.params`)."""
         self.stem = stem
         """The log's path without suffix; None: `out_dir/<label>-<UTC time stamp>`."""
         self.samples: list[TruthSample] = []
@@ -238,8 +254,7 @@ class Flight:
         self._sitl: Sitl | None = None
         self._battery_requests: list[str] = []
         self._battery_thresholds = (0.15, 0.07, 0.05)
-        self.faults = list(faults)
-        """Resolved faults (`flight_faults`): injected on the sim clock as the flight reaches them."""
+        self.faults = list(options.faults)
         self.proxy: GcsLinkProxy | None = None
         self._pending = list(self.faults)
         self._active: list[tuple[Fault, dict]] = []
@@ -255,22 +270,24 @@ class Flight:
         stem = self.stem or output_folder(self.out_dir) / log_name(self.label)
         stem.parent.mkdir(parents=True, exist_ok=True)
         log_path = stem.with_suffix(".mcap")
+        o = self.options
         params = MAJA_PARAMS
-        if self.param_overrides:
-            params = write_with_overrides(MAJA_PARAMS, self.param_overrides, stem.with_suffix(".params"),
+        if o.param_overrides:
+            params = write_with_overrides(MAJA_PARAMS, dict(o.param_overrides), stem.with_suffix(".params"),
                                           check_names=self.autopilot == "embedded")
         origin = self.plan.origin
         home = home_from_scenario(self.scenario)
         lat, lon, _ = origin.to_geodetic(home.x, home.y)
-        options = SitlOptions(
-            instance=self.instance, home=(float(lat), float(lon), origin.alt_amsl_m),
-            heading_deg=enu_rad_to_compass_deg(home.heading),
-            wind=self.wind, seed=self.seed,
+        sim = SimConfig(
+            home=GeodeticOrigin(float(lat), float(lon), origin.alt_amsl_m),
+            heading_deg=enu_rad_to_compass_deg(home.heading), wind=o.wind, seed=o.seed,
             fence=FenceSpec(self.fence.vertices_deg(origin), self.fence.max_altitude_m,
-                            self.fence.exclusions_deg(origin)), autopilot=self.autopilot,
-            params=params, px4_build=self.px4_build, console_log=stem.with_suffix(".autopilot.log"),
+                            self.fence.exclusions_deg(origin)), speed_factor=o.speed_factor,
+        )
+        options = SitlOptions.flown_by(
+            o.autopilot, sim, params=params, console_log=stem.with_suffix(".autopilot.log"),
             ulog_path=stem.with_suffix(".ulg") if self.autopilot == "px4" else None,
-            speed_factor=self.speed_factor, hold_at_s=ARM_AT_S if self.synchronous else None,
+            hold_at_s=ARM_AT_S if self.synchronous else None,
         )
         flown = ParamStore(params)  # what the embedded autopilot flies with; PX4 has the same names
         self._loiter_radius_m = flown["NAV_LOITER_RAD"]
@@ -280,12 +297,12 @@ class Flight:
         outcome = None
         with contextlib.ExitStack() as stack, FlightLogWriter(log_path) as writer:
             if self.faults:  # the link's proxy also hears the vehicle's reaction, whatever the fault
-                self.proxy = stack.enter_context(GcsLinkProxy(MAVSDK_BASE_PORT + self.instance, self._sim_time,
-                                                              self.seed))
+                self.proxy = stack.enter_context(GcsLinkProxy(MAVSDK_BASE_PORT + options.instance, self._sim_time,
+                                                              o.seed))
                 self._update_faults(writer, set())  # those due at 0 s: a lossy link from the first packet
             writer.write_plan(0.0, self.plan, self.mission, self.fence)
-            writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": self.wind.speed_m_s, "from_deg": self.wind.from_deg,
-                                                     "turbulence": self.wind.turbulence, "seed": self.seed})
+            writer.write_wind(0.0, (0.0, 0.0, 0.0), {"speed_m_s": o.wind.speed_m_s, "from_deg": o.wind.from_deg,
+                                                     "turbulence": o.wind.turbulence, "seed": o.seed})
             for observer in self.observers:
                 observer.start(self)
             try:

@@ -19,18 +19,21 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from harness.autopilot.params import MAV_PARAM_TYPE_INT32, parse_param_file
-from harness.sim.server import THESIS_HOME, FenceSpec, SimConfig, Simulator
-from harness.sim.wind import WindSettings
+from harness.sim.server import SimConfig, Simulator
 from planner.errors import InputError
+from planner.geodesy import THESIS_AIRFIELD, GeodeticOrigin
 
 REPO = Path(__file__).resolve().parent.parent
 MAJA_PARAMS = REPO / "aircraft" / "maja" / "maja.params"
 MAVSDK_BASE_PORT = 14540
+"""The ground station's side of the autopilot's MAVLink link: MAVSDK listens on UDP 14540+N."""
 QGC_PORT = 14550
+PX4_MAX_INSTANCE = 9
+"""PX4 serves MAVSDK on 14540+N only for N ≤ 9 (above, it shares 14549)."""
 EXCHANGE_RATE_HZ = {"embedded": 25, "px4": 250}
 """The embedded autopilot agrees 25 Hz with 10 JSBSim sub-steps (docs/BENCHMARKS.md); PX4 needs 250 Hz."""
 LOCKSTEP_FROM_START = {"embedded"}
@@ -77,15 +80,28 @@ def px4_params_script(params: Path) -> str:
 
 
 @dataclass(frozen=True)
-class SitlOptions:
+class AutopilotChoice:
+    """Which autopilot flies, on which SITL instance (`--autopilot`, `--instance`, `--px4-build`)."""
+
+    autopilot: str = "embedded"
     instance: int = 0
-    home: tuple[float, float, float] = THESIS_HOME
-    """lat_deg, lon_deg, alt_amsl_m of the launch point."""
-    heading_deg: float = 68.0
-    wind: WindSettings = field(default_factory=WindSettings)
-    seed: int = 0
-    fence: FenceSpec | None = None
-    speed_factor: float | None = None
+    px4_build: Path | None = None
+    """The PX4 SITL build folder for autopilot "px4" (`px4_build_from`); None: the embedded autopilot."""
+
+    def __post_init__(self) -> None:
+        if self.instance < 0:
+            raise InputError(f"--instance must be ≥ 0, got {self.instance}")
+        if self.autopilot == "px4" and self.instance > PX4_MAX_INSTANCE:
+            raise InputError(f"--instance must be in 0..{PX4_MAX_INSTANCE} for PX4 (above {PX4_MAX_INSTANCE} it "
+                             f"shares MAVSDK port {MAVSDK_BASE_PORT + PX4_MAX_INSTANCE}), got {self.instance}")
+
+
+@dataclass(frozen=True)
+class SitlOptions:
+    """One SITL instance: the simulator's configuration (instance, home, wind, seed, fence, speed factor) and
+    the autopilot that joins it. `Sitl` gives the simulator the exchange rate and lockstep of the autopilot."""
+
+    sim: SimConfig = field(default_factory=SimConfig)
     autopilot: str = "embedded"
     params: Path = MAJA_PARAMS
     console_log: Path | None = None
@@ -99,9 +115,24 @@ class SitlOptions:
     hold_at_s: float | None = None
     """Hold the sim clock at this sim time from the start (`Simulator.advance_to` and `release` move it on)."""
 
+    @classmethod
+    def flown_by(cls, choice: AutopilotChoice, sim: SimConfig | None = None, **options) -> SitlOptions:
+        """The options of `choice`'s autopilot on its instance (`sim`'s own instance is replaced)."""
+        return cls(replace(sim or SimConfig(), instance=choice.instance), choice.autopilot,
+                   px4_build=choice.px4_build, **options)
+
+    @property
+    def instance(self) -> int:
+        return self.sim.instance
+
     @property
     def mavsdk_address(self) -> str:
         return f"udpin://0.0.0.0:{MAVSDK_BASE_PORT + self.instance}"
+
+    def sim_config(self) -> SimConfig:
+        """The simulator's configuration with this autopilot's exchange rate and lockstep."""
+        return replace(self.sim, exchange_rate_hz=self.exchange_rate_hz or EXCHANGE_RATE_HZ[self.autopilot],
+                       lockstep_from_start=self.autopilot in LOCKSTEP_FROM_START)
 
 
 class AutopilotProcess:
@@ -114,7 +145,7 @@ class AutopilotProcess:
     waits for the simulator."""
 
     def __init__(self, autopilot: str, instance: int, params: Path = MAJA_PARAMS,
-                 home: tuple[float, float, float] = THESIS_HOME, px4_build: Path | None = None,
+                 home: GeodeticOrigin = THESIS_AIRFIELD, px4_build: Path | None = None,
                  console_log: Path | None = None, ulog_path: Path | None = None):
         if autopilot not in EXCHANGE_RATE_HZ:
             raise InputError(f"unknown autopilot {autopilot!r}; known: {', '.join(EXCHANGE_RATE_HZ)}")
@@ -129,7 +160,7 @@ class AutopilotProcess:
 
     def _command(self) -> tuple[list[str], dict[str, str], Path]:
         if self.px4_build is None:
-            lat, lon, alt = self.home
+            lat, lon, alt = self.home.lat_deg, self.home.lon_deg, self.home.alt_amsl_m
             return ([sys.executable, "-m", "harness.autopilot", "--instance", str(self.instance), "--params",
                      str(self.params), "--home", f"{lat},{lon},{alt}"], dict(os.environ), REPO)
         self.workdir = Path(tempfile.mkdtemp(prefix=f"harness-px4-{self.instance}-"))
@@ -189,16 +220,9 @@ class Sitl:
 
     def __init__(self, options: SitlOptions):
         self.options = options
-        self.autopilot = AutopilotProcess(options.autopilot, options.instance, options.params, options.home,
+        self.autopilot = AutopilotProcess(options.autopilot, options.instance, options.params, options.sim.home,
                                           options.px4_build, options.console_log, options.ulog_path)
-        lat, lon, alt = options.home
-        self.simulator = Simulator(SimConfig(
-            instance=options.instance, home_lat_deg=lat, home_lon_deg=lon, home_alt_amsl_m=alt,
-            heading_deg=options.heading_deg, wind=options.wind, seed=options.seed, fence=options.fence,
-            speed_factor=options.speed_factor,
-            exchange_rate_hz=options.exchange_rate_hz or EXCHANGE_RATE_HZ[options.autopilot],
-            lockstep_from_start=options.autopilot in LOCKSTEP_FROM_START,
-        ))
+        self.simulator = Simulator(options.sim_config())
         if options.hold_at_s is not None:
             self.simulator.hold_at(options.hold_at_s)
 

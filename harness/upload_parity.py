@@ -24,6 +24,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as m
 
 from harness.sitl import MAVSDK_BASE_PORT
+from planner.geodesy import THESIS_AIRFIELD, GeodeticOrigin
 
 MISSION, FENCE, RALLY = m.MAV_MISSION_TYPE_MISSION, m.MAV_MISSION_TYPE_FENCE, m.MAV_MISSION_TYPE_RALLY
 GLOBAL_REL = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
@@ -110,7 +111,7 @@ def corpus() -> tuple[Variant, ...]:
     for fname in ("GLOBAL", "GLOBAL_INT", "GLOBAL_RELATIVE_ALT", "GLOBAL_TERRAIN_ALT_INT", "LOCAL_NED", "LOCAL_ENU"):
         single.append(Variant(f"NAV_WAYPOINT in {fname}", MISSION, (_wp(100, frame=frames[fname]),)))
     single += [
-        Variant("NAV_WAYPOINT at latitude 91°", MISSION, (_wp((91.0 - 50.432) / _METRE_DEG),)),
+        Variant("NAV_WAYPOINT at latitude 91°", MISSION, (_wp((91.0 - THESIS_AIRFIELD.lat_deg) / _METRE_DEG),)),
         Variant("NAV_WAYPOINT with a NaN altitude", MISSION, (_wp(100, alt=math.nan),)),
         Variant("DO_SET_ROI (mode ROI_LOCATION) in GLOBAL_RELATIVE_ALT_INT", MISSION,
                 (_wp(100, command=m.MAV_CMD_DO_SET_ROI, p1=float(m.MAV_ROI_LOCATION)),)),
@@ -185,7 +186,7 @@ def corpus() -> tuple[Variant, ...]:
 class RawGcs:
     """A raw pymavlink ground station on the MAVSDK port 14540+N: what `upload` needs, nothing more."""
 
-    def __init__(self, instance: int, home: tuple[float, float, float]):
+    def __init__(self, instance: int, home: GeodeticOrigin):
         self.target = 1 + instance
         self.home = home
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{MAVSDK_BASE_PORT + instance}",
@@ -202,7 +203,7 @@ class RawGcs:
             pass
 
     def message(self, seq: int, item: Item, mission_type: int) -> m.MAVLink_message:
-        lat0, lon0, alt0 = self.home
+        lat0, lon0, alt0 = self.home.lat_deg, self.home.lon_deg, self.home.alt_amsl_m
         lat = lat0 + item.north_m * _METRE_DEG
         lon = lon0 + item.east_m * _METRE_DEG / math.cos(math.radians(lat0))
         alt = item.alt_m + (alt0 if item.frame in (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT) else 0.0)

@@ -8,9 +8,10 @@ session's flights are one group."""
 
 import pytest
 
-from harness.fly import Flight
+from harness.fly import Flight, FlightOptions
 from harness.mission import mission_for_scenario
 from harness.sim.wind import WindSettings
+from harness.sitl import AutopilotChoice
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
 from tests.autopilot.sitl import free_instance
@@ -34,12 +35,12 @@ def _plan_cache_in_a_temporary_folder(tmp_path_factory):
 
 
 
-def fly(name: str, tmp_path, wind_m_s: float = 0.0, **kwargs):
+def fly(name: str, tmp_path, wind_m_s: float = 0.0, observers=()):
     scenario = load_scenario(name)
     plan = plan_scenario(scenario)
     mission, fence = mission_for_scenario(scenario, plan)
-    wind = WindSettings(wind_m_s, 270.0, seed=1)
-    flight = Flight(scenario, plan, mission, fence, wind, 1, tmp_path, free_instance(), **kwargs)
+    options = FlightOptions(WindSettings(wind_m_s, 270.0, seed=1), 1, AutopilotChoice(instance=free_instance()))
+    flight = Flight(scenario, plan, mission, fence, tmp_path, options, observers=observers)
     return flight, flight.run()
 
 

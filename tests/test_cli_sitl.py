@@ -48,16 +48,15 @@ async def test_card_a_users_mavsdk_script_arms_starts_and_finishes_a_mission_at_
     (takeoff, four 400 m legs) must be reported finished."""
     import math
 
-    import pymap3d
     from mavsdk.asyncio.plugins.action.action import ActionAsync
     from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
     from mavsdk.plugins.mission_raw import MissionItem
 
-    from harness.sim.server import THESIS_HOME
+    from planner.geodesy import THESIS_AIRFIELD
 
     def item(seq: int, command: int, east: float, north: float, p1: float = 0.0) -> MissionItem:
-        lat, lon, _ = pymap3d.enu2geodetic(east, north, 0.0, *THESIS_HOME)
+        lat, lon, _ = THESIS_AIRFIELD.point_to_geodetic(east, north, 0.0)
         return MissionItem(seq, 6, command, int(seq == 0), 1, p1, 0, 0, math.nan, round(float(lat) * 1e7),
                            round(float(lon) * 1e7), 60.0, 0)
 

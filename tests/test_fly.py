@@ -10,10 +10,11 @@ import threading
 import pytest
 
 from harness.cli import main
-from harness.fly import Flight, check_wind
+from harness.fly import Flight, FlightOptions, check_wind
 from harness.log import read_log
 from harness.mission import mission_for_scenario
 from harness.sim.wind import WindSettings
+from harness.sitl import AutopilotChoice
 from planner.errors import InputError
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
@@ -137,8 +138,8 @@ def test_the_autopilot_dying_mid_flight_is_reported_and_the_log_is_kept(tmp_path
             killed.set()
             os.kill(flight_ref[0].autopilot_pid, signal.SIGKILL)
 
-    flight = Flight(scenario, plan, mission, fence, WindSettings(), 1, tmp_path, free_instance(),
-                    status=kill_once_airborne)
+    flight = Flight(scenario, plan, mission, fence, tmp_path, FlightOptions(autopilot=AutopilotChoice(
+        instance=free_instance())), status=kill_once_airborne)
     flight_ref = [flight]
     result = flight.run()
     assert killed.is_set()

@@ -10,7 +10,14 @@ from pathlib import Path
 import pytest
 
 from harness.cli import main
-from harness.sitl import MAJA_PARAMS, PX4_BUILD_ENV, AutopilotProcess, px4_build_from, px4_params_script
+from harness.sitl import (
+    MAJA_PARAMS,
+    PX4_BUILD_ENV,
+    AutopilotChoice,
+    AutopilotProcess,
+    px4_build_from,
+    px4_params_script,
+)
 from planner.errors import InputError
 
 PX4_BUILD = os.environ.get(PX4_BUILD_ENV)
@@ -68,7 +75,7 @@ def test_px4_instance_above_9_is_refused_because_px4_shares_its_mavsdk_port_ther
 
 @pytest.mark.skipif(not PX4_BUILD, reason="needs a PX4 SITL build in HARNESS_PX4_BUILD")
 def test_card_real_px4_flies_scenario1_through_the_harness_and_keeps_its_ulog(tmp_path):
-    from harness.fly import Flight
+    from harness.fly import Flight, FlightOptions
     from harness.log.ulog import read_ulog
     from harness.mission import mission_for_scenario
     from harness.score import score_ulog
@@ -79,8 +86,8 @@ def test_card_real_px4_flies_scenario1_through_the_harness_and_keeps_its_ulog(tm
     scenario = load_scenario("scenario1")
     plan = plan_scenario(scenario)
     mission, fence = mission_for_scenario(scenario, plan)
-    flight = Flight(scenario, plan, mission, fence, WindSettings(0.0, 270.0, seed=1), 1, tmp_path, 3, "px4",
-                    px4_build=Path(PX4_BUILD))
+    options = FlightOptions(WindSettings(0.0, 270.0, seed=1), 1, AutopilotChoice("px4", 3, Path(PX4_BUILD)))
+    flight = Flight(scenario, plan, mission, fence, tmp_path, options)
     result = flight.run()
     assert result.completed, result.reason
     s = result.score

@@ -11,6 +11,7 @@ import numpy as np
 from harness.gcs import ground_station
 from harness.mission import fence_items, mission_for_scenario
 from harness.mission.fence import with_no_fly
+from harness.sim.server import SimConfig
 from harness.sitl import Sitl, SitlOptions
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
@@ -46,6 +47,5 @@ async def main(sitl):
                   out.stderr.strip(), flush=True)
 
 
-with Sitl(SitlOptions(instance=4, autopilot="px4", px4_build=build,
-                      console_log=None)) as sitl:
+with Sitl(SitlOptions(SimConfig(instance=4), "px4", px4_build=build)) as sitl:
     asyncio.run(main(sitl))

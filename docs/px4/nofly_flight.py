@@ -11,10 +11,11 @@ from pathlib import Path
 import numpy as np
 from shapely.geometry import LineString, Point
 
-from harness.fly import Flight
+from harness.fly import Flight, FlightOptions
 from harness.mission import build_mission, home_from_scenario, mission_for_scenario
 from harness.mission.fence import with_no_fly
 from harness.sim.wind import WindSettings
+from harness.sitl import AutopilotChoice
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
 
@@ -45,9 +46,9 @@ fence = with_no_fly(fence, [zone])
 print(f"zone centre E {c[0]:.0f} N {c[1]:.0f}, {route.distance(Point(c)) - 25:.0f} m from the route", flush=True)
 mission = build_mission(plan, home_from_scenario(scenario), fence)
 print("fence items:", [(it.command, int(it.param1)) for it in mission.fence_items], flush=True)
-flight = Flight(scenario, plan, mission, fence, WindSettings(0.0, 270.0, seed=1), 1, out, instance=4,
-                sim_timeout_s=300.0 if "across" in sys.argv[3:] else None,
-                autopilot=autopilot, px4_build=Path("/work/px4/build/px4_sitl_default") if autopilot == "px4" else None)
+choice = AutopilotChoice(autopilot, 4, Path("/work/px4/build/px4_sitl_default") if autopilot == "px4" else None)
+flight = Flight(scenario, plan, mission, fence, out, FlightOptions(
+    WindSettings(0.0, 270.0, seed=1), 1, choice, sim_timeout_s=300.0 if "across" in sys.argv[3:] else None))
 result = flight.run()
 print("completed", result.completed, result.reason, flush=True)
 for e in flight.events:

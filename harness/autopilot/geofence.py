@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 from harness.autopilot import mission as mp
-from harness.autopilot.geo import Origin
+from planner.geodesy import GeodeticOrigin
 
 
 def point_in_polygon(x: float, y: float, poly: list[tuple[float, float]]) -> bool:
@@ -37,20 +37,20 @@ class Geofence:
     exclusion_circles: list[tuple[float, float, float]] = field(default_factory=list)
 
     @classmethod
-    def from_items(cls, items: list[mp.Item], origin: Origin) -> Geofence:
+    def from_items(cls, items: list[mp.Item], origin: GeodeticOrigin) -> Geofence:
         fence = cls()
         i = 0
         while i < len(items):
             it = items[i]
             if it.command in mp.POLYGON_COMMANDS:
                 n = int(it.param1)
-                poly = [origin.to_enu(v.lat_deg, v.lon_deg, origin.alt_m)[:2] for v in items[i : i + n]]
+                poly = [origin.point_to_enu(v.lat_deg, v.lon_deg, origin.alt_amsl_m)[:2] for v in items[i : i + n]]
                 inclusion = it.command == mp.mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
                 (fence.inclusion_polygons if inclusion else fence.exclusion_polygons).append(poly)
                 i += n
                 continue
             if it.command in mp.CIRCLE_COMMANDS:
-                cx, cy, _ = origin.to_enu(it.lat_deg, it.lon_deg, origin.alt_m)
+                cx, cy, _ = origin.point_to_enu(it.lat_deg, it.lon_deg, origin.alt_amsl_m)
                 inclusion = it.command == mp.mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION
                 (fence.inclusion_circles if inclusion else fence.exclusion_circles).append(
                     (cx, cy, it.param1)

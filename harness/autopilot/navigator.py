@@ -29,10 +29,10 @@ from harness.autopilot.control import (
     roll_for_course_rate,
     wrap_pi,
 )
-from harness.autopilot.geo import Origin
 from harness.autopilot.geofence import Geofence
 from harness.autopilot.modes import NAMES, NavMode
 from harness.autopilot.params import ParamStore
+from planner.geodesy import GeodeticOrigin
 
 mav = mp.mavlink
 SEV_INFO = mav.MAV_SEVERITY_INFO
@@ -94,7 +94,7 @@ class Navigator:
         self.mode = NavMode.HOLD
         self.armed = False
         self.terminated = False
-        self.origin: Origin | None = None
+        self.origin: GeodeticOrigin | None = None
         self.home: tuple[float, float, float] | None = None
         self.home_forced = False
         self.ground_z: float | None = None
@@ -136,14 +136,14 @@ class Navigator:
 
     # ------------------------------------------------------------------ plan and origin
     def set_origin(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:
-        self.origin = Origin(lat_deg, lon_deg, alt_m)
+        self.origin = GeodeticOrigin(lat_deg, lon_deg, alt_m)
         self._convert_plans()
 
     def set_home_geodetic(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:
         """DO_SET_HOME / --home: home fixed from outside, not overwritten at arming."""
         if self.origin is None:
             self.set_origin(lat_deg, lon_deg, alt_m)
-        self.home = self.origin.to_enu(lat_deg, lon_deg, alt_m)
+        self.home = self.origin.point_to_enu(lat_deg, lon_deg, alt_m)
         self.home_forced = True
         self._convert_plans()
 
@@ -173,14 +173,15 @@ class Navigator:
                 if it.x == 0 and it.y == 0:
                     has_pos = False
                 else:
-                    x, y, _ = self.origin.to_enu(it.lat_deg, it.lon_deg, self.origin.alt_m)
-                z = ref_z + it.z if it.frame in mp.RELATIVE_FRAMES else it.z - self.origin.alt_m
+                    x, y, _ = self.origin.point_to_enu(it.lat_deg, it.lon_deg, self.origin.alt_amsl_m)
+                z = ref_z + it.z if it.frame in mp.RELATIVE_FRAMES else it.z - self.origin.alt_amsl_m
             out.append(
                 NavItem(it.seq, it.command, x, y, z, has_pos, it.param1, it.param2, it.param3, it.param4)
             )
         self.mission = out
         self.fence = Geofence.from_items(self.fence_raw, self.origin)
-        self.rally = [self.origin.to_enu(r.lat_deg, r.lon_deg, self.origin.alt_m)[:2] for r in self.rally_raw]
+        self.rally = [self.origin.point_to_enu(r.lat_deg, r.lon_deg, self.origin.alt_amsl_m)[:2]
+                      for r in self.rally_raw]
 
     # ------------------------------------------------------------------ commander
     def prearm_ok(self, gcs_ok: bool) -> str | None:

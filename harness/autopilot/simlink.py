@@ -20,8 +20,8 @@ import struct
 from pymavlink.dialects.v20 import common as mavlink
 
 from harness.autopilot.control import State
-from harness.autopilot.geo import Origin
 from harness.autopilot.navigator import Outputs
+from planner.geodesy import GeodeticOrigin
 
 BASE_PORT = 4560
 
@@ -39,7 +39,7 @@ ACTUATOR_MAP: tuple[tuple[int, str, float, str, float], ...] = (
 _CHANNELS = tuple((idx, axis, sign / scale) for idx, _prop, scale, axis, sign in ACTUATOR_MAP)
 MODE_CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 MODE_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-FLAG_LOCKSTEP = 1
+FLAG_LOCKSTEP = mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
 MAGIC_V2 = 0xFD
 HIL_SENSOR_ID = mavlink.MAVLINK_MSG_ID_HIL_SENSOR
 HIL_STATE_ID = mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
@@ -55,7 +55,7 @@ def controls_for(out: Outputs) -> list[float]:
     return controls
 
 
-def state_from_hil(fields: tuple, origin: Origin, s: State,
+def state_from_hil(fields: tuple, origin: GeodeticOrigin, s: State,
                    position_error: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
     """Fill s (ENU, radians, SI) from HIL_STATE_QUATERNION's unpacked fields (NED, cm/s, degE7, mm), its
     position shifted by `position_error` (lat_deg, lon_deg, alt_m: the navigation error to fly with)."""
@@ -67,7 +67,7 @@ def state_from_hil(fields: tuple, origin: Origin, s: State,
     s.p, s.q, s.r = p, q, r
     d_lat, d_lon, d_alt = position_error
     s.lat_deg, s.lon_deg, s.alt_m = lat * 1e-7 + d_lat, lon * 1e-7 + d_lon, alt * 1e-3 + d_alt
-    s.x, s.y, s.z = origin.to_enu(s.lat_deg, s.lon_deg, s.alt_m)
+    s.x, s.y, s.z = origin.point_to_enu(s.lat_deg, s.lon_deg, s.alt_m)
     s.vn, s.ve, s.vu = vx * 0.01, vy * 0.01, -vz * 0.01
     s.airspeed = tas * 0.01
     s.valid = True

@@ -348,7 +348,7 @@ class Vehicle:
             if nav.home is None or nav.origin is None:
                 return None
             hx, hy, hz = nav.home
-            lat, lon, alt = nav.origin.to_geodetic(hx, hy, hz)
+            lat, lon, alt = nav.origin.point_to_geodetic(hx, hy, hz)
             return mavlink.MAVLink_home_position_message(
                 round(lat * 1e7),
                 round(lon * 1e7),
@@ -579,7 +579,7 @@ class Vehicle:
         elif c == mavlink.MAV_CMD_NAV_TAKEOFF:
             reason = nav.set_mode(NavMode.TAKEOFF)
             if reason is None and math.isfinite(alt) and nav.origin is not None:
-                nav.set_takeoff_altitude(alt - nav.origin.alt_m)
+                nav.set_takeoff_altitude(alt - nav.origin.alt_amsl_m)
             self._mode_ack(msg, reason)
         elif c == mavlink.MAV_CMD_MISSION_START:
             if 0 < p1 < len(nav.mission):
@@ -594,8 +594,8 @@ class Vehicle:
         elif c == mavlink.MAV_CMD_DO_REPOSITION:
             reason = nav.set_mode(NavMode.HOLD)
             if reason is None and math.isfinite(lat) and math.isfinite(lon) and nav.origin is not None:
-                x, y, _ = nav.origin.to_enu(lat, lon, nav.origin.alt_m)
-                z = alt - nav.origin.alt_m if math.isfinite(alt) else nav.state.z
+                x, y, _ = nav.origin.point_to_enu(lat, lon, nav.origin.alt_amsl_m)
+                z = alt - nav.origin.alt_amsl_m if math.isfinite(alt) else nav.state.z
                 radius = abs(p3) if math.isfinite(p3) and p3 != 0 else self.params["NAV_LOITER_RAD"]
                 nav.hold_at(x, y, z, radius, clockwise=not (math.isfinite(p3) and p3 < 0))
             self._mode_ack(msg, reason)

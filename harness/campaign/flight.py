@@ -13,10 +13,10 @@ from harness.autopilot.params import check_override_names, param_values
 from harness.campaign.instances import claim_instance
 from harness.campaign.row import Row, flatten
 from harness.campaign.spec import FlightSpec
-from harness.fly import Flight, refuse_unflyable_wind
+from harness.fly import Flight, FlightOptions, refuse_unflyable_wind
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.sim.wind import WindSettings, parse_gust
-from harness.sitl import MAJA_PARAMS
+from harness.sitl import MAJA_PARAMS, AutopilotChoice
 from planner.plan import CoveragePlan, plan_scenario
 from planner.scenario import Scenario, load_scenario
 
@@ -65,9 +65,10 @@ def fly_spec(spec: FlightSpec, planned: Planned, out_dir: Path, px4_build: Path 
     a supervisor can stop it by PID if this process has to be killed."""
     stem = out_dir / FLIGHTS_DIR / spec.key
     with claim_instance(spec.autopilot) as instance:
-        flight = Flight(planned.scenario, planned.plan, planned.mission, planned.fence, wind_of(spec), spec.seed,
-                        stem.parent, instance=instance, autopilot=spec.autopilot, px4_build=px4_build,
-                        label=spec.key, param_overrides=dict(spec.params), stem=stem)
+        options = FlightOptions(wind_of(spec), spec.seed, AutopilotChoice(spec.autopilot, instance, px4_build),
+                                param_overrides=dict(spec.params))
+        flight = Flight(planned.scenario, planned.plan, planned.mission, planned.fence, stem.parent, options,
+                        label=spec.key, stem=stem)
         if on_start is not None:
             flight.status = _once(lambda _: on_start(flight.autopilot_pid))
         result = flight.run()

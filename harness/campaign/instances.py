@@ -13,12 +13,11 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from harness.sim.server import BASE_PORT as SIM_BASE_PORT
-from harness.sitl import MAVSDK_BASE_PORT, QGC_PORT, port_free
+from harness.sitl import MAVSDK_BASE_PORT, PX4_MAX_INSTANCE, QGC_PORT, port_free
 
 EMBEDDED_INSTANCES = range(100, 40, -1)
 """Counted down from the embedded autopilot's highest instance, away from the tests' (20 + pid % 40 upwards)."""
-PX4_INSTANCES = range(9, 0, -1)
-"""PX4 serves MAVSDK on 14540+N only for N ≤ 9."""
+PX4_INSTANCES = range(PX4_MAX_INSTANCE, 0, -1)
 LOCK_DIR = Path(tempfile.gettempdir()) / "coverage-harness-instances"
 
 

@@ -94,6 +94,7 @@ def run_loop(args: argparse.Namespace) -> int:
     import asyncio
 
     from harness.gcs import ground_station, route_mavsdk_logs
+    from harness.sim.server import SimConfig
     from harness.sitl import Sitl, SitlOptions
 
     async def attached(sitl: Sitl, until_s: float) -> None:
@@ -114,7 +115,7 @@ def run_loop(args: argparse.Namespace) -> int:
     print("| exchange rate | MAVSDK client attached | sim s | wall s | real-time factor |\n|---|---|---|---|---|")
     for rate in args.rate:
         for with_client in (False, True):
-            with Sitl(SitlOptions(instance=args.instance, exchange_rate_hz=rate)) as sitl:
+            with Sitl(SitlOptions(SimConfig(instance=args.instance), exchange_rate_hz=rate)) as sitl:
                 t0, s0 = time.monotonic(), sitl.simulator.sim_time_s
                 if with_client:
                     asyncio.run(attached(sitl, s0 + args.sim_seconds))

@@ -15,8 +15,9 @@ from harness.commands.replay import live_observers
 from harness.commands.score import format_value
 from harness.commands.sitl import add_param_argument, add_px4_arguments, autopilot_from_args, param_overrides_from_args
 from harness.compare import AUTOPILOTS, FIDELITY_GOAL, FIDELITY_METRICS, compare_flights, fidelity
-from harness.fly import Flight
+from harness.fly import Flight, FlightOptions
 from harness.score import Score
+from harness.sitl import AutopilotChoice
 
 ROWS = (
     ("xte_segments_rms_m", "XTE segments RMS", "m"),
@@ -76,11 +77,11 @@ def run(args: argparse.Namespace) -> int:
     live = live_observers(args, [f"{scenario.name}-{a}" for a in AUTOPILOTS])
     flights = []
     for autopilot in AUTOPILOTS:
-        options = px4 if autopilot == "px4" else {**px4, "autopilot": autopilot, "px4_build": None}
+        choice = px4 if autopilot == "px4" else AutopilotChoice(autopilot, px4.instance)
         label = f"{scenario.name}-{autopilot}"
         observers = (live[label],) if label in live else ()
-        flights.append(Flight(scenario, plan, mission, fence, wind, args.seed, args.out, label=label,
-                              observers=observers, param_overrides=param_overrides_from_args(args), **options))
+        options = FlightOptions(wind, args.seed, choice, param_overrides=param_overrides_from_args(args))
+        flights.append(Flight(scenario, plan, mission, fence, args.out, options, label=label, observers=observers))
     comparison = compare_flights(flights, lambda f: fly_with_progress(err, f, f"{scenario.name}: {f.autopilot}"),
                                  args.out)
     print_comparison(console, scenario.name, comparison.scores)

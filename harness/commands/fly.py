@@ -22,7 +22,15 @@ from harness.commands.sitl import (
     wind_from_args,
 )
 from harness.faults import KINDS, parse_fault
-from harness.fly import Flight, FlightResult, FlightStatus, check_wind, flight_faults, output_folder
+from harness.fly import (
+    Flight,
+    FlightOptions,
+    FlightResult,
+    FlightStatus,
+    check_wind,
+    flight_faults,
+    output_folder,
+)
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.mission.source import FlyableMission, load_plan_json, load_qgc_mission, mission_kind
 from harness.sim.wind import WindSettings
@@ -126,9 +134,9 @@ def run(args: argparse.Namespace) -> int:
     params.update(param_overrides_from_args(args))
     faults = flight_faults(faults, mission, plan, params)
     live = live_observers(args, [scenario.name])
-    flight = Flight(scenario, plan, mission, fence, wind, args.seed, args.out, speed_factor=args.speed_factor,
-                    param_overrides=param_overrides_from_args(args), observers=tuple(live.values()),
-                    faults=faults, **autopilot)
+    options = FlightOptions(wind, args.seed, autopilot, args.speed_factor, param_overrides_from_args(args),
+                            tuple(faults))
+    flight = Flight(scenario, plan, mission, fence, args.out, options, observers=tuple(live.values()))
     result = fly_with_progress(err, flight, f"flying {scenario.name}")
     if result.score is not None:
         print_score(console, scenario.name, result.score)

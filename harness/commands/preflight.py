@@ -87,8 +87,8 @@ def run(args: argparse.Namespace) -> int:
                             args.max_agl if args.max_agl is not None else limits.limits.legal_ceiling_agl_m)
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
     out = args.out or DEFAULT_OUT / f"preflight-{mission.scenario.name}-{stamp}"
-    request = PreflightRequest(mission, args.params, conditions, limits, directions, autopilot["autopilot"],
-                               autopilot["px4_build"], out, args.workers, args.seed, args.turbulence, args.fly_anyway)
+    request = PreflightRequest(mission, args.params, conditions, limits, directions, autopilot.autopilot,
+                               autopilot.px4_build, out, args.workers, args.seed, args.turbulence, args.fly_anyway)
     with progress_bar(err, "preflight: SITL flights in the forecast wind", "flights") as update:
         report = run_preflight(request, update)
     mission_file = Path(args.scenario) if mission_kind(args.scenario) == ".plan" else None

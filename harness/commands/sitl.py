@@ -11,12 +11,14 @@ from pathlib import Path
 
 from rich.console import Console
 
+from harness.sim.server import SimConfig
 from harness.sim.wind import TURBULENCE_LEVELS, WindSettings, parse_gust
 from harness.sitl import (
     EXCHANGE_RATE_HZ,
     MAVSDK_BASE_PORT,
     PX4_BUILD_ENV,
     QGC_PORT,
+    AutopilotChoice,
     Sitl,
     SitlOptions,
     px4_build_from,
@@ -86,15 +88,11 @@ def param_overrides_from_args(args: argparse.Namespace) -> dict[str, float]:
     return dict(parse_override(text) for text in args.param)
 
 
-def autopilot_from_args(args: argparse.Namespace, autopilot: str | None = None) -> dict:
-    """SitlOptions fields for the chosen autopilot (`autopilot` overrides --autopilot); the instance and the PX4
-    build are checked here, before anything starts."""
-    autopilot = autopilot or args.autopilot
-    if args.instance < 0 or (autopilot == "px4" and args.instance > 9):
-        raise InputError(f"--instance must be in 0..9 for PX4 (above 9 it shares MAVSDK port 14549), got "
-                         f"{args.instance}" if args.instance >= 0 else f"--instance must be ≥ 0, got {args.instance}")
-    build = px4_build_from(args.px4_build) if autopilot == "px4" else None
-    return {"autopilot": autopilot, "px4_build": build, "instance": args.instance}
+def autopilot_from_args(args: argparse.Namespace, autopilot: str | None = None) -> AutopilotChoice:
+    """The chosen autopilot (`autopilot` overrides --autopilot) on --instance; the instance, then the PX4 build,
+    are checked here, before anything starts."""
+    choice = AutopilotChoice(autopilot or args.autopilot, args.instance)
+    return replace(choice, px4_build=px4_build_from(args.px4_build)) if choice.autopilot == "px4" else choice
 
 
 def wind_from_args(args: argparse.Namespace) -> WindSettings:
@@ -115,16 +113,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _scenario_site(name: str) -> dict:
-    """Home (and the scenario's own fence, if it has one) for a SITL instance."""
+    """Home (and the scenario's own fence, if it has one) for a SITL instance: SimConfig fields."""
     from harness.mission import home_from_scenario, scenario_fence
     from harness.sim.server import FenceSpec
+    from planner.geodesy import GeodeticOrigin
     from planner.geometry import enu_rad_to_compass_deg
     from planner.scenario import load_scenario
 
     scenario = load_scenario(name)
     home = home_from_scenario(scenario)
     lat, lon, _ = scenario.origin.to_geodetic(home.x, home.y)
-    site = {"home": (float(lat), float(lon), scenario.origin.alt_amsl_m),
+    site = {"home": GeodeticOrigin(float(lat), float(lon), scenario.origin.alt_amsl_m),
             "heading_deg": enu_rad_to_compass_deg(home.heading)}
     fence = scenario_fence(scenario)
     if fence is not None:
@@ -133,17 +132,17 @@ def _scenario_site(name: str) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    options = SitlOptions(wind=wind_from_args(args), seed=args.seed, speed_factor=args.speed_factor,
-                          **autopilot_from_args(args))
-    if args.scenario:
-        options = replace(options, **_scenario_site(args.scenario))
+    site = _scenario_site(args.scenario) if args.scenario else {}
+    sim = SimConfig(wind=wind_from_args(args), seed=args.seed, speed_factor=args.speed_factor, **site)
+    options = SitlOptions.flown_by(autopilot_from_args(args), sim)
     console = Console()
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     with Sitl(options) as sitl:
         n = args.instance
-        console.print(f"SITL instance {n} running: simulator tcp://127.0.0.1:{4560 + n}, {options.autopilot} autopilot")
+        console.print(f"SITL instance {n} running: simulator tcp://127.0.0.1:{sitl.simulator.config.port}, "
+                      f"{options.autopilot} autopilot")
         console.print(f"  MAVSDK:          udpin://0.0.0.0:{MAVSDK_BASE_PORT + n}")
         console.print(f"  QGroundControl:  UDP {QGC_PORT}")
         console.print("Ctrl-C to stop.")

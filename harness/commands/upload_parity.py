@@ -8,7 +8,8 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.sitl import PX4_BUILD_ENV, Sitl, SitlOptions
+from harness.sim.server import SimConfig
+from harness.sitl import MAVSDK_BASE_PORT, PX4_BUILD_ENV, Sitl, SitlOptions
 from harness.upload_parity import PX4_ANSWERS, RawGcs, corpus, load_answers, markdown_table, run_corpus, save_answers
 from planner.errors import InputError
 
@@ -34,11 +35,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def answers_of(autopilot: str, instance: int, px4_build: Path | None, console: Console):
     variants = corpus()
-    with Sitl(SitlOptions(instance=instance, autopilot=autopilot, px4_build=px4_build)) as sitl:
-        gcs = RawGcs(instance, sitl.options.home)
+    with Sitl(SitlOptions(SimConfig(instance=instance), autopilot, px4_build=px4_build)) as sitl:
+        gcs = RawGcs(instance, sitl.options.sim.home)
         try:
             if not gcs.wait_heartbeat(60.0):
-                raise RuntimeError(f"no HEARTBEAT from the {autopilot} autopilot on port {14540 + instance}")
+                raise RuntimeError(f"no HEARTBEAT from the {autopilot} autopilot on port {MAVSDK_BASE_PORT + instance}")
             with console.status(f"{autopilot}: uploading {len(variants)} variants"):
                 return run_corpus(gcs, variants)
         finally:

@@ -7,14 +7,16 @@ the autopilot times out / disconnects; prints the events it reports, one a line.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import signal
 import sys
 import threading
 
-from harness.sim.server import THESIS_HOME, FenceSpec, SimConfig, Simulator
+from harness.sim.server import FenceSpec, SimConfig, Simulator
 from harness.sim.wind import TURBULENCE_LEVELS, WindSettings
 from planner.errors import InputError
+from planner.geodesy import THESIS_AIRFIELD, GeodeticOrigin
 
 
 def parse_speed_factor(text: str) -> float | None:
@@ -30,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m harness.sim", description=__doc__.splitlines()[0])
     p.add_argument("--instance", type=int, default=0, help="TCP port 4560+N")
     p.add_argument("--home", type=float, nargs=3, metavar=("LAT_DEG", "LON_DEG", "ALT_AMSL_M"),
-                   default=THESIS_HOME)
+                   default=dataclasses.astuple(THESIS_AIRFIELD))
     p.add_argument("--heading-deg", type=float, default=68.0)
     p.add_argument("--wind", type=float, default=0.0, help="steady wind speed, m/s")
     p.add_argument("--wind-dir", type=float, default=0.0, help="compass bearing the wind comes from, deg")
@@ -50,8 +52,7 @@ def main(argv: list[str] | None = None) -> int:
             with open(a.fence) as fh:
                 spec = json.load(fh)
             fence = FenceSpec([tuple(v) for v in spec["vertices_deg"]], float(spec["max_alt_m"]))
-        cfg = SimConfig(instance=a.instance, home_lat_deg=a.home[0], home_lon_deg=a.home[1],
-                        home_alt_amsl_m=a.home[2], heading_deg=a.heading_deg,
+        cfg = SimConfig(instance=a.instance, home=GeodeticOrigin(*a.home), heading_deg=a.heading_deg,
                         wind=WindSettings(a.wind, a.wind_dir, turbulence=a.turbulence, seed=a.seed),
                         seed=a.seed, fence=fence, exchange_rate_hz=a.rate, speed_factor=a.speed_factor)
         sim = Simulator(cfg)

@@ -13,16 +13,16 @@ import platform
 import socket
 import time
 
-import pymap3d
 from pymavlink.dialects.v20 import common as mavlink2
 
 from harness.sim.fdm import FDM_DT_S, MajaFdm
-from harness.sim.server import THESIS_HOME, SimConfig, Simulator
+from harness.sim.server import SimConfig, Simulator
+from planner.geodesy import THESIS_AIRFIELD
 
 
 def jsbsim_step_us(steps: int = 20_000) -> float:
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, 68.0, airspeed_m_s=15.0, alt_agl_m=100.0)
+    fdm.reset(THESIS_AIRFIELD, 68.0, airspeed_m_s=15.0, alt_agl_m=100.0)
     fdm.set_controls(0.0, 0.0, 0.0, 0.2)
     t0 = time.perf_counter()
     fdm.step(steps)
@@ -31,7 +31,7 @@ def jsbsim_step_us(steps: int = 20_000) -> float:
 
 def state_read_us(n: int = 5_000) -> float:
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, 68.0, airspeed_m_s=15.0, alt_agl_m=100.0)
+    fdm.reset(THESIS_AIRFIELD, 68.0, airspeed_m_s=15.0, alt_agl_m=100.0)
     t0 = time.perf_counter()
     for _ in range(n):
         fdm.state()
@@ -39,11 +39,11 @@ def state_read_us(n: int = 5_000) -> float:
 
 
 def enu_us(n: int = 5_000) -> float:
-    """Truth position about home (pymap3d) as the loop computes it every exchange."""
-    lat, lon, alt = THESIS_HOME
+    """Truth position about home as the loop computes it every exchange (`GeodeticOrigin.point_to_enu`)."""
+    home = THESIS_AIRFIELD
     t0 = time.perf_counter()
     for _ in range(n):
-        pymap3d.geodetic2enu(lat + 1e-4, lon + 1e-4, alt + 100.0, lat, lon, alt)
+        home.point_to_enu(home.lat_deg + 1e-4, home.lon_deg + 1e-4, home.alt_amsl_m + 100.0)
     return (time.perf_counter() - t0) / n * 1e6
 
 
@@ -124,7 +124,7 @@ def main() -> None:
         ("sensor models + encode HIL_SENSOR + HIL_STATE_QUATERNION (+ HIL_GPS at 10 Hz)",
          f"{proto['encode_us']:.1f} µs"),
         ("decode HIL_ACTUATOR_CONTROLS + actuator map", f"{proto['decode_us']:.1f} µs"),
-        ("truth ENU about home (pymap3d.geodetic2enu)", f"{enu:.1f} µs"),
+        ("truth ENU about home (GeodeticOrigin.point_to_enu)", f"{enu:.1f} µs"),
     ]
     for rate in (250, 50, 25):
         sub = round(1 / FDM_DT_S) // rate

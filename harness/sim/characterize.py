@@ -12,10 +12,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pymap3d
 
 from harness.sim.fdm import FDM_DT_S, FdmState, MajaFdm
-from harness.sim.server import THESIS_HOME
+from planner.geodesy import THESIS_AIRFIELD, GeodeticOrigin
 
 G = 9.80665
 CONTROL_RATE_HZ = 50
@@ -127,9 +126,8 @@ class HoldLoops:
 
 
 def _airborne(airspeed_m_s: float) -> tuple[MajaFdm, int]:
-    lat, lon, alt = THESIS_HOME
     fdm = MajaFdm()
-    fdm.reset(lat, lon, alt, 0.0, airspeed_m_s=airspeed_m_s, alt_agl_m=TEST_ALT_AGL_M, pitch_deg=1.0)
+    fdm.reset(THESIS_AIRFIELD, 0.0, airspeed_m_s=airspeed_m_s, alt_agl_m=TEST_ALT_AGL_M, pitch_deg=1.0)
     return fdm, round(1.0 / (CONTROL_RATE_HZ * FDM_DT_S))
 
 
@@ -179,7 +177,7 @@ def turn(bank_deg: float, airspeed_m_s: float = 15.0) -> TurnPoint:
     lat = np.array([s.lat_deg for s in states])
     lon = np.array([s.lon_deg for s in states])
     h = states[0].alt_amsl_m
-    east, north, _ = pymap3d.geodetic2enu(lat, lon, h, lat[0], lon[0], h)
+    east, north, _ = GeodeticOrigin(lat[0], lon[0], h).to_enu(lat, lon, h).T
     v = float(np.mean([s.airspeed_tas_m_s for s in states]))
     phi = float(np.mean([s.roll_rad for s in states]))
     return TurnPoint(

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import jsbsim
 
+from planner.geodesy import GeodeticOrigin
+
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 AIRCRAFT_DIR = PROJECT_ROOT / "aircraft"
 
@@ -108,9 +110,7 @@ class MajaFdm:
 
     def reset(
         self,
-        lat_deg: float,
-        lon_deg: float,
-        ground_alt_amsl_m: float,
+        home: GeodeticOrigin,
         heading_deg: float,
         airspeed_m_s: float = 0.0,
         alt_agl_m: float = 0.0,
@@ -119,14 +119,14 @@ class MajaFdm:
     ) -> None:
         """Place the aircraft: at rest on its gear at home (airspeed 0, AGL 0) or flying level.
 
-        The ground is a flat plane at `ground_alt_amsl_m` (JSBSim's terrain elevation). A flying
+        The ground is a flat plane at the home's altitude (JSBSim's terrain elevation). A flying
         start is air-relative: give the steady wind the caller will set in the atmosphere, and the
         aircraft starts at `airspeed_m_s` through the air (no jump in airspeed when the wind comes on).
         """
         f = self._fdm
-        f["ic/lat-geod-deg"] = lat_deg
-        f["ic/long-gc-deg"] = lon_deg
-        f["ic/terrain-elevation-ft"] = ground_alt_amsl_m / FT
+        f["ic/lat-geod-deg"] = home.lat_deg
+        f["ic/long-gc-deg"] = home.lon_deg
+        f["ic/terrain-elevation-ft"] = home.alt_amsl_m / FT
         f["ic/h-agl-ft"] = max(alt_agl_m, GEAR_HEIGHT_M) / FT
         f["ic/psi-true-deg"] = heading_deg
         f["ic/phi-deg"] = 0.0

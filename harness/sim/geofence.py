@@ -10,10 +10,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import pymap3d
 import shapely
 
 from planner.errors import InputError
+from planner.geodesy import GeodeticOrigin
 
 
 @dataclass(frozen=True)
@@ -39,9 +39,7 @@ class GeofenceMonitor:
 
     polygon_en_m: Sequence[tuple[float, float]]
     max_alt_m: float
-    origin_lat_deg: float
-    origin_lon_deg: float
-    origin_alt_amsl_m: float
+    origin: GeodeticOrigin
     exclusions_en_m: Sequence[tuple[str, Sequence[tuple[float, float]]]] = ()
     breaches: list[Breach] = field(default_factory=list)
 
@@ -62,9 +60,7 @@ class GeofenceMonitor:
         cls,
         vertices_deg: Sequence[tuple[float, float]],
         max_alt_m: float,
-        origin_lat_deg: float,
-        origin_lon_deg: float,
-        origin_alt_amsl_m: float,
+        origin: GeodeticOrigin,
         exclusions_deg: Sequence[tuple[str, Sequence[tuple[float, float]]]] = (),
     ) -> GeofenceMonitor:
         """Fence from (lat, lon) vertices in degrees; ENU about the given origin (usually home)."""
@@ -72,13 +68,11 @@ class GeofenceMonitor:
         def en(vertices: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
             out = []
             for lat, lon in vertices:
-                e, n, _ = pymap3d.geodetic2enu(lat, lon, origin_alt_amsl_m, origin_lat_deg, origin_lon_deg,
-                                               origin_alt_amsl_m)
-                out.append((float(e), float(n)))
+                e, n, _ = origin.point_to_enu(lat, lon, origin.alt_amsl_m)
+                out.append((e, n))
             return out
 
-        return cls(en(vertices_deg), max_alt_m, origin_lat_deg, origin_lon_deg, origin_alt_amsl_m,
-                   [(name, en(v)) for name, v in exclusions_deg])
+        return cls(en(vertices_deg), max_alt_m, origin, [(name, en(v)) for name, v in exclusions_deg])
 
     def check_enu(self, time_s: float, east_m: float, north_m: float, up_m: float) -> list[Breach]:
         """New breaches at this position (empty while inside, or while still outside)."""
@@ -93,9 +87,7 @@ class GeofenceMonitor:
         return new
 
     def check(self, time_s: float, lat_deg: float, lon_deg: float, alt_amsl_m: float) -> list[Breach]:
-        e, n, u = pymap3d.geodetic2enu(lat_deg, lon_deg, alt_amsl_m, self.origin_lat_deg, self.origin_lon_deg,
-                                       self.origin_alt_amsl_m)
-        return self.check_enu(time_s, float(e), float(n), float(u))
+        return self.check_enu(time_s, *self.origin.point_to_enu(lat_deg, lon_deg, alt_amsl_m))
 
     @property
     def outside(self) -> bool:

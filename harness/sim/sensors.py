@@ -16,6 +16,7 @@ from pygeomag import GeoMag
 
 if TYPE_CHECKING:
     from harness.sim.fdm import FdmState
+    from planner.geodesy import GeodeticOrigin
 
 EARTH_RADIUS_M = 6378137.0
 
@@ -87,14 +88,14 @@ def ned_to_body(roll: float, pitch: float, yaw: float, v) -> tuple[float, float,
 class SensorModel:
     """Noisy IMU/mag/baro/airspeed and GPS samples from the true state."""
 
-    def __init__(self, seed: int, home_lat_deg: float, home_lon_deg: float, home_alt_amsl_m: float,
-                 noise: NoiseSettings | None = None, mag_year: float = 2026.0) -> None:
+    def __init__(self, seed: int, home: GeodeticOrigin, noise: NoiseSettings | None = None,
+                 mag_year: float = 2026.0) -> None:
         self.noise = noise or NoiseSettings()
         self._rng = np.random.default_rng(seed)
         self._gps_rng = np.random.default_rng((seed, 1))
         """Its own stream: the GPS wander is then the same function of sim time for a seed whatever the
         exchange rate (25 Hz embedded, 250 Hz PX4), so two autopilots fly through the same GPS error."""
-        self._mag_ned = earth_field_ned_gauss(home_lat_deg, home_lon_deg, home_alt_amsl_m, mag_year)
+        self._mag_ned = earth_field_ned_gauss(home.lat_deg, home.lon_deg, home.alt_amsl_m, mag_year)
         self._gps_walk = np.zeros(3)
         n = self.noise
         self._imu_sigma = np.repeat([n.accel_m_s2, n.gyro_rps, n.mag_gauss, n.baro_hpa, n.diff_pressure_hpa,

@@ -31,7 +31,6 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-import pymap3d
 from pymavlink.dialects.v20 import common as mavlink2
 
 from harness.sim.actuators import SurfaceCommands, surfaces_from_controls
@@ -40,6 +39,7 @@ from harness.sim.geofence import Breach, GeofenceMonitor
 from harness.sim.sensors import NoiseSettings, SensorModel
 from harness.sim.wind import WindInjector, WindSettings, wind_ned_from
 from planner.errors import InputError
+from planner.geodesy import THESIS_AIRFIELD, GeodeticOrigin
 
 BASE_PORT = 4560
 SIM_SYSTEM_ID = 1
@@ -48,10 +48,6 @@ HIL_SENSOR_ALL_FIELDS = (1 << 13) - 1
 """Bits 0-12: accel xyz, gyro xyz, mag xyz, abs pressure, diff pressure, pressure alt, temperature."""
 SETTLE_ON_GEAR_S = 1.0
 """Sim time the aircraft spends settling on its gear before the link opens (clock starts there)."""
-
-THESIS_HOME = (50.432, 13.807, 300.0)
-"""The thesis's reference point (scenario files' origin), lat/lon deg and metres AMSL."""
-
 
 class SimulatorTimeout(RuntimeError):
     """The autopilot did not answer in time (wall clock); the simulator stopped stepping."""
@@ -70,9 +66,8 @@ class FenceSpec:
 @dataclass(frozen=True)
 class SimConfig:
     instance: int = 0
-    home_lat_deg: float = THESIS_HOME[0]
-    home_lon_deg: float = THESIS_HOME[1]
-    home_alt_amsl_m: float = THESIS_HOME[2]
+    home: GeodeticOrigin = THESIS_AIRFIELD
+    """Where the aircraft starts; truth and fence are ENU about it."""
     heading_deg: float = 68.0
     wind: WindSettings = field(default_factory=WindSettings)
     seed: int = 0
@@ -145,11 +140,9 @@ class Simulator:
         self.config = config
         self.fdm = MajaFdm()
         self.wind = WindInjector(config.wind)
-        self.sensors = SensorModel(config.seed, config.home_lat_deg, config.home_lon_deg,
-                                   config.home_alt_amsl_m, config.noise)
-        self.fence = (GeofenceMonitor.from_latlon(config.fence.vertices_deg, config.fence.max_alt_m,
-                                                  config.home_lat_deg, config.home_lon_deg,
-                                                  config.home_alt_amsl_m, config.fence.exclusions_deg)
+        self.sensors = SensorModel(config.seed, config.home, config.noise)
+        self.fence = (GeofenceMonitor.from_latlon(config.fence.vertices_deg, config.fence.max_alt_m, config.home,
+                                                  config.fence.exclusions_deg)
                       if config.fence else None)
         self.events: list[SimEvent] = []
         self.error: Exception | None = None
@@ -303,7 +296,7 @@ class Simulator:
     # ---------------------------------------------------------------- loop
     def _reset_fdm(self) -> None:
         c = self.config
-        self.fdm.reset(c.home_lat_deg, c.home_lon_deg, c.home_alt_amsl_m, c.heading_deg,
+        self.fdm.reset(c.home, c.heading_deg,
                        airspeed_m_s=c.start_airspeed_m_s, alt_agl_m=c.start_alt_agl_m,
                        wind_ned_m_s=wind_ned_from(c.wind.speed_m_s, c.wind.from_deg))
         self.wind.apply(self.fdm)
@@ -429,9 +422,7 @@ class Simulator:
         self.fdm.step(c.substeps)
         self.wind.update(self.fdm, self.fdm.time_s)
         state = self.fdm.state()
-        e, n, u = pymap3d.geodetic2enu(state.lat_deg, state.lon_deg, state.alt_amsl_m,
-                                       c.home_lat_deg, c.home_lon_deg, c.home_alt_amsl_m)
-        enu = (float(e), float(n), float(u))
+        enu = c.home.point_to_enu(state.lat_deg, state.lon_deg, state.alt_amsl_m)
         if self.fence is not None:
             for b in self.fence.check_enu(state.time_s, *enu):
                 self._emit("fence_breach", f"{b.limit} breached at t={b.time_s:.2f} s, ENU "

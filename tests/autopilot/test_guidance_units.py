@@ -117,7 +117,7 @@ def test_card_actuator_map_drives_the_maja_surfaces_with_the_right_signs():
 
 
 def test_card_hil_state_quaternion_becomes_enu_radians():
-    from harness.autopilot.geo import Origin
+    from planner.geodesy import THESIS_AIRFIELD
 
     yaw = math.radians(90.0)  # NED yaw 90 deg: nose east
     tx = MAVLink(None, 1, 200)
@@ -144,7 +144,7 @@ def test_card_hil_state_quaternion_becomes_enu_radians():
     ((kind, msg),) = link.receive()
     assert kind == "HIL_STATE_QUATERNION" and msg[0] == 7
     s = State()
-    state_from_hil(msg, Origin(50.432, 13.807, 300.0), s)
+    state_from_hil(msg, THESIS_AIRFIELD, s)
     assert s.heading == pytest.approx(0.0, abs=1e-6)  # ENU: east is 0 (float32 quaternion)
     assert (s.ve, s.vn, s.vu) == pytest.approx((15.0, 0.0, 1.0))
     assert s.z == pytest.approx(100.0, abs=0.01) and s.airspeed == 15.0
@@ -205,14 +205,15 @@ def test_card_command_line_rejects_bad_input_with_one_line_and_exit_2(tmp_path):
     assert r.returncode == 0 and "--instance" in r.stdout
 
 
-def test_card_local_frame_matches_pymap3d_geodetic2enu():
+def test_card_local_frame_is_pymap3d_geodetic2enu_to_the_last_bit():
+    """The autopilot's and the simulator's per-step form (origin's ECEF once) and the planner's array form
+    give pymap3d's very numbers: one origin class, whichever side of the wire converts."""
     import pymap3d
 
-    from harness.autopilot.geo import Origin
+    from planner.geodesy import THESIS_AIRFIELD as o
 
-    o = Origin(50.432, 13.807, 300.0)
     for lat, lon, alt in [(50.44, 13.80, 420.0), (50.40, 13.85, 250.0)]:
-        assert o.to_enu(lat, lon, alt) == pytest.approx(
-            pymap3d.geodetic2enu(lat, lon, alt, 50.432, 13.807, 300.0)
-        )
-        assert o.to_geodetic(*o.to_enu(lat, lon, alt)) == pytest.approx((lat, lon, alt))
+        expected = tuple(float(v) for v in pymap3d.geodetic2enu(lat, lon, alt, 50.432, 13.807, 300.0))
+        assert o.point_to_enu(lat, lon, alt) == expected
+        assert tuple(o.to_enu(lat, lon, alt).tolist()) == expected
+        assert o.point_to_geodetic(*o.point_to_enu(lat, lon, alt)) == pytest.approx((lat, lon, alt))

@@ -3,6 +3,7 @@ PX4 answered it. PX4's answers are the ones it gave, recorded from a PX4 SITL bu
 `harness upload-parity --autopilot px4 --record` into docs/px4-upload-parity.json; re-record after changing the
 corpus."""
 
+from harness.sim.server import SimConfig
 from harness.sitl import Sitl, SitlOptions
 from harness.upload_parity import PX4_ANSWERS, RawGcs, corpus, load_answers, run_corpus
 from tests.autopilot.sitl import free_instance
@@ -14,8 +15,8 @@ def test_card_every_upload_of_the_corpus_gets_the_answer_px4_gave():
     assert sorted(px4) == sorted(v.name for v in variants), "the recorded PX4 answers are for another corpus"
     assert len(variants) >= 40
     instance = free_instance()
-    with Sitl(SitlOptions(instance=instance)) as sitl:
-        gcs = RawGcs(instance, sitl.options.home)
+    with Sitl(SitlOptions(SimConfig(instance=instance))) as sitl:
+        gcs = RawGcs(instance, sitl.options.sim.home)
         try:
             assert gcs.wait_heartbeat(30.0), "no HEARTBEAT from the embedded autopilot"
             embedded = run_corpus(gcs, variants)

@@ -9,11 +9,10 @@ import pytest
 from harness.autopilot.params import ParamStore, param_values
 from harness.cli import main
 from harness.faults import parse_fault
-from harness.fly import Flight, flight_faults
+from harness.fly import Flight, FlightOptions, flight_faults
 from harness.log import read_log
 from harness.mission import mission_for_scenario
-from harness.sim.wind import WindSettings
-from harness.sitl import MAJA_PARAMS
+from harness.sitl import MAJA_PARAMS, AutopilotChoice
 from planner.errors import InputError
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
@@ -43,7 +42,8 @@ def fly_with_faults(tmp_path, *specs: str, field=SMALL_FIELD):
     plan = plan_scenario(scenario)
     mission, fence = mission_for_scenario(scenario, plan)
     faults = flight_faults([parse_fault(s) for s in specs], mission, plan, MAJA)
-    flight = Flight(scenario, plan, mission, fence, WindSettings(), 1, tmp_path, free_instance(), faults=faults)
+    options = FlightOptions(autopilot=AutopilotChoice(instance=free_instance()), faults=tuple(faults))
+    flight = Flight(scenario, plan, mission, fence, tmp_path, options)
     return flight, flight.run()
 
 

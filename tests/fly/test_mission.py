@@ -362,8 +362,7 @@ def test_the_fence_feeds_the_simulators_geofence_monitor(plan):
 
     fence = default_fence(plan)
     o = plan.origin
-    monitor = GeofenceMonitor.from_latlon(fence.vertices_deg(o), fence.max_altitude_m, o.lat_deg, o.lon_deg,
-                                          o.alt_amsl_m)
+    monitor = GeofenceMonitor.from_latlon(fence.vertices_deg(o), fence.max_altitude_m, o)
     path = plan.points(5.0)
     assert not any(monitor.check_enu(0.0, x, y, plan.altitude_agl_m) for x, y, _ in path)
     far = fence.polygon_enu[:, 0].max() + 10.0
@@ -453,8 +452,7 @@ def test_the_no_fly_zone_reaches_the_geojson_and_the_simulators_truth_monitor(pl
     assert [(f["properties"]["name"], f["properties"]["margin_m"], f["properties"]["inclusion"]) for f in zones] == [
         ("farmstead", 37.5, False)]
     o = plan.origin
-    monitor = GeofenceMonitor.from_latlon(fence.vertices_deg(o), fence.max_altitude_m, o.lat_deg, o.lon_deg,
-                                          o.alt_amsl_m, fence.exclusions_deg(o))
+    monitor = GeofenceMonitor.from_latlon(fence.vertices_deg(o), fence.max_altitude_m, o, fence.exclusions_deg(o))
     assert not monitor.check_enu(0.0, 110.0, 300.0, 100.0)  # 10 m west of the zone
     assert [b.limit for b in monitor.check_enu(1.0, 125.0, 300.0, 100.0)] == ["no-fly zone farmstead"]
     assert not monitor.check_enu(2.0, 150.0, 300.0, 100.0)  # still inside: one breach per entry

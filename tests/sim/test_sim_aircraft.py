@@ -56,10 +56,10 @@ def test_cli_rejects_an_unknown_aircraft_with_a_one_line_error(capsys):
 
 def test_ground_roll_take_off_at_full_throttle_lifts_off_and_climbs():
     from harness.sim.fdm import MajaFdm
-    from harness.sim.server import THESIS_HOME
+    from planner.geodesy import THESIS_AIRFIELD
 
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, 68.0)
+    fdm.reset(THESIS_AIRFIELD, 68.0)
     fdm.step(250)
     assert fdm.state().on_ground
     loops = ch.HoldLoops(0.02)

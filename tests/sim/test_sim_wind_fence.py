@@ -9,15 +9,15 @@ import pytest
 
 from harness.sim.fdm import MajaFdm
 from harness.sim.geofence import GeofenceMonitor
-from harness.sim.server import THESIS_HOME
 from harness.sim.wind import CosineGust, WindInjector, WindSettings, wind_ned_from
 from planner.errors import InputError
+from planner.geodesy import THESIS_AIRFIELD as HOME
 
 
 def _gliding_maja(wind: WindSettings, seconds: float, heading_deg: float = 68.0) -> list:
     """Maja released at 15 m/s, 100 m AGL, hands off (it is statically stable), trim throttle."""
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, heading_deg, airspeed_m_s=15.0, alt_agl_m=100.0,
+    fdm.reset(HOME, heading_deg, airspeed_m_s=15.0, alt_agl_m=100.0,
               wind_ned_m_s=wind_ned_from(wind.speed_m_s, wind.from_deg))
     inj = WindInjector(wind)
     inj.apply(fdm)
@@ -40,7 +40,7 @@ def test_steady_5_m_s_wind_makes_ground_velocity_airspeed_plus_wind_vector():
     from harness.sim.sensors import ned_to_body
 
     fdm = MajaFdm()
-    fdm.reset(*THESIS_HOME, 68.0, airspeed_m_s=15.0, alt_agl_m=100.0, wind_ned_m_s=(0.0, -5.0, 0.0))
+    fdm.reset(HOME, 68.0, airspeed_m_s=15.0, alt_agl_m=100.0, wind_ned_m_s=(0.0, -5.0, 0.0))
     WindInjector(WindSettings(speed_m_s=5.0, from_deg=90.0)).apply(fdm)
     fdm.step(1)
     assert fdm.state().airspeed_tas_m_s == pytest.approx(15.0, abs=0.02), "flying start is air-relative"
@@ -89,7 +89,7 @@ SQUARE = [(-100.0, -100.0), (100.0, -100.0), (100.0, 100.0), (-100.0, 100.0)]
 
 
 def test_geofence_reports_a_point_outside_a_square_and_above_the_ceiling():
-    fence = GeofenceMonitor(SQUARE, 120.0, *THESIS_HOME)
+    fence = GeofenceMonitor(SQUARE, 120.0, HOME)
     assert fence.check_enu(0.0, 0.0, 0.0, 50.0) == []
     out = fence.check_enu(1.0, 150.0, 0.0, 50.0)
     assert [(b.limit, b.time_s, b.east_m) for b in out] == [("polygon", 1.0, 150.0)]
@@ -102,24 +102,18 @@ def test_geofence_reports_a_point_outside_a_square_and_above_the_ceiling():
 
 
 def test_geofence_from_latlon_matches_the_enu_square():
-    import pymap3d
-
-    lat0, lon0, h0 = THESIS_HOME
-    corners = [pymap3d.enu2geodetic(e, n, 0.0, lat0, lon0, h0)[:2] for e, n in SQUARE]
-    fence = GeofenceMonitor.from_latlon(corners, 120.0, lat0, lon0, h0)
-    lat, lon, _ = pymap3d.enu2geodetic(99.0, 0.0, 0.0, lat0, lon0, h0)
-    assert fence.check(0.0, lat, lon, h0 + 10.0) == []
-    lat, lon, _ = pymap3d.enu2geodetic(101.0, 0.0, 0.0, lat0, lon0, h0)
-    assert [b.limit for b in fence.check(1.0, lat, lon, h0 + 10.0)] == ["polygon"]
+    corners = [HOME.point_to_geodetic(e, n, 0.0)[:2] for e, n in SQUARE]
+    fence = GeofenceMonitor.from_latlon(corners, 120.0, HOME)
+    lat, lon, _ = HOME.point_to_geodetic(99.0, 0.0, 0.0)
+    assert fence.check(0.0, lat, lon, HOME.alt_amsl_m + 10.0) == []
+    lat, lon, _ = HOME.point_to_geodetic(101.0, 0.0, 0.0)
+    assert [b.limit for b in fence.check(1.0, lat, lon, HOME.alt_amsl_m + 10.0)] == ["polygon"]
 
 
 def test_simulator_reports_fence_breach_from_true_state(make_sim, autopilot_for):
-    import pymap3d
-
     from harness.sim.server import FenceSpec
 
-    lat0, lon0, h0 = THESIS_HOME
-    small = [pymap3d.enu2geodetic(e / 5, n / 5, 0.0, lat0, lon0, h0)[:2] for e, n in SQUARE]  # +-20 m
+    small = [HOME.point_to_geodetic(e / 5, n / 5, 0.0)[:2] for e, n in SQUARE]  # +-20 m
     sim = make_sim(fence=FenceSpec(small, 500.0), start_alt_agl_m=100.0, start_airspeed_m_s=15.0,
                    exchange_rate_hz=50)
     ap = autopilot_for(sim)
