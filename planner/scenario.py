@@ -209,7 +209,7 @@ def _footprint(data: dict, altitude: float, where: str) -> float:
     return f
 
 
-def _points(value: Any, origin: GeodeticOrigin, where: str) -> np.ndarray:
+def _points(value: Any, where: str) -> np.ndarray:
     try:
         pts = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -223,7 +223,7 @@ def _points(value: Any, origin: GeodeticOrigin, where: str) -> np.ndarray:
 
 def _pose(d: dict, origin: GeodeticOrigin, where: str) -> Pose:
     if "enu_m" in d:
-        x, y = _points([d["enu_m"]], origin, where)[0]
+        x, y = _points([d["enu_m"]], where)[0]
     else:
         lat, lon = _number(d, "lat_deg", where), _number(d, "lon_deg", where)
         x, y = origin.to_enu(lat, lon)[:2]
@@ -240,8 +240,8 @@ def _regions(d: Any, index: int, origin: GeodeticOrigin, where: str, convex_hull
         holes = d.get("holes", [])
         if not isinstance(holes, list):
             raise InputError(f"{label}: 'holes' must be a list of rings")
-        rings = [(_points(d["enu_m"], origin, label),
-                  [_points(h, origin, f"{label} hole {j + 1}") for j, h in enumerate(holes)])]
+        rings = [(_points(d["enu_m"], label),
+                  [_points(h, f"{label} hole {j + 1}") for j, h in enumerate(holes)])]
         names = [rname]
     elif "geometry" in d:
         polygons = _geojson_polygons(d["geometry"], label, allow_multi=True)
@@ -267,7 +267,7 @@ def _geojson_polygons(geom: Any, label: str, allow_multi: bool) -> list[list[Any
 
 
 def _lonlat_to_enu(ring: Any, origin: GeodeticOrigin, label: str) -> np.ndarray:
-    lonlat = _points(ring, origin, label)
+    lonlat = _points(ring, label)
     return origin.to_enu(lonlat[:, 1], lonlat[:, 0])[:, :2]
 
 
@@ -328,11 +328,11 @@ def _no_fly(data: dict, origin: GeodeticOrigin, where: str, footprint: float) ->
             raise InputError(f"{where}: no-fly zone {i + 1} must be an object")
         label = f"{where}: no-fly zone '{z.get('name', f'no-fly {i + 1}')}'"
         if "enu_m" in z:
-            pts = _points(z["enu_m"], origin, label)
+            pts = _points(z["enu_m"], label)
         elif "geometry" in z:
             pts = _lonlat_to_enu(_geojson_polygons(z["geometry"], label, allow_multi=False)[0][0], origin, label)
         elif "latlon_deg" in z:  # the form `harness preflight` has read since before issue 15
-            pts = _lonlat_to_enu(_points(z["latlon_deg"], origin, label)[:, ::-1], origin, label)
+            pts = _lonlat_to_enu(_points(z["latlon_deg"], label)[:, ::-1], origin, label)
         else:
             raise InputError(f"{label}: needs 'enu_m', 'latlon_deg' or a GeoJSON 'geometry'")
         margin = _number(z, "margin_m", label, default=default)
