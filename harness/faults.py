@@ -43,10 +43,6 @@ class Fault:
     text: str = ""
     """As the user wrote it."""
 
-    @property
-    def is_link(self) -> bool:
-        return self.kind in LINK_KINDS
-
 
 def _number(text: str, what: str, spec: str) -> float:
     try:
