@@ -10,10 +10,11 @@ import threading
 import pytest
 
 from harness.cli import main
-from harness.fly import Flight, check_wind
+from harness.fly import Flight, FlightOptions, check_wind
 from harness.log import read_log
 from harness.mission import mission_for_scenario
 from harness.sim.wind import WindSettings
+from harness.sitl import AutopilotChoice
 from planner.errors import InputError
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
@@ -34,7 +35,7 @@ def test_card_scenario1_in_calm_air_completes_and_images_the_field(scenario1_cal
     assert s.altitude_error_rms_m < 2.0
 
 
-def test_card_scenario3_with_5_mps_wind_completes_and_images_every_field(scenario3_wind5):
+def test_card_scenario3_with_5_m_s_wind_completes_and_images_every_field(scenario3_wind5):
     _, result = scenario3_wind5
     s = result.score
     assert result.completed, result.reason
@@ -89,7 +90,7 @@ def test_gusts_from_the_command_line_blow_from_the_wind_direction():
     args = build_parser().parse_args(["fly", "scenario1", "--wind", "5", "--wind-dir", "90", "--gust", "4@120",
                                       "--gust", "6@300+9"])
     wind = wind_from_args(args)
-    assert [(g.speed_mps, g.start_s, g.from_deg, g.rise_s + g.hold_s + g.fall_s) for g in wind.gusts] == \
+    assert [(g.speed_m_s, g.start_s, g.from_deg, g.rise_s + g.hold_s + g.fall_s) for g in wind.gusts] == \
            [(4.0, 120.0, 90.0, pytest.approx(6.0)), (6.0, 300.0, 90.0, pytest.approx(9.0))]
 
 
@@ -137,8 +138,8 @@ def test_the_autopilot_dying_mid_flight_is_reported_and_the_log_is_kept(tmp_path
             killed.set()
             os.kill(flight_ref[0].autopilot_pid, signal.SIGKILL)
 
-    flight = Flight(scenario, plan, mission, fence, WindSettings(), 1, tmp_path, free_instance(),
-                    status=kill_once_airborne)
+    flight = Flight(scenario, plan, mission, fence, tmp_path, FlightOptions(autopilot=AutopilotChoice(
+        instance=free_instance())), status=kill_once_airborne)
     flight_ref = [flight]
     result = flight.run()
     assert killed.is_set()

@@ -12,12 +12,14 @@ from pathlib import Path
 from rich.console import Console
 
 from harness.commands.replay import add_live_arguments, live_observers
+from harness.sim.server import SimConfig
 from harness.sim.wind import TURBULENCE_LEVELS, WindSettings, parse_gust
 from harness.sitl import (
     EXCHANGE_RATE_HZ,
     MAVSDK_BASE_PORT,
     PX4_BUILD_ENV,
     QGC_PORT,
+    AutopilotChoice,
     Sitl,
     SitlOptions,
     px4_build_from,
@@ -87,15 +89,11 @@ def param_overrides_from_args(args: argparse.Namespace) -> dict[str, float]:
     return dict(parse_override(text) for text in args.param)
 
 
-def autopilot_from_args(args: argparse.Namespace, autopilot: str | None = None) -> dict:
-    """SitlOptions fields for the chosen autopilot (`autopilot` overrides --autopilot); the instance and the PX4
-    build are checked here, before anything starts."""
-    autopilot = autopilot or args.autopilot
-    if args.instance < 0 or (autopilot == "px4" and args.instance > 9):
-        raise InputError(f"--instance must be in 0..9 for PX4 (above 9 it shares MAVSDK port 14549), got "
-                         f"{args.instance}" if args.instance >= 0 else f"--instance must be ≥ 0, got {args.instance}")
-    build = px4_build_from(args.px4_build) if autopilot == "px4" else None
-    return {"autopilot": autopilot, "px4_build": build, "instance": args.instance}
+def autopilot_from_args(args: argparse.Namespace, autopilot: str | None = None) -> AutopilotChoice:
+    """The chosen autopilot (`autopilot` overrides --autopilot) on --instance; the instance, then the PX4 build,
+    are checked here, before anything starts."""
+    choice = AutopilotChoice(autopilot or args.autopilot, args.instance)
+    return replace(choice, px4_build=px4_build_from(args.px4_build)) if choice.autopilot == "px4" else choice
 
 
 def wind_from_args(args: argparse.Namespace) -> WindSettings:
@@ -117,16 +115,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _scenario_site(name: str) -> dict:
-    """Home (and the scenario's own fence, if it has one) for a SITL instance."""
+    """Home (and the scenario's own fence, if it has one) for a SITL instance: SimConfig fields."""
     from harness.mission import home_from_scenario, scenario_fence
     from harness.sim.server import FenceSpec
+    from planner.geodesy import GeodeticOrigin
     from planner.geometry import enu_rad_to_compass_deg
     from planner.scenario import load_scenario
 
     scenario = load_scenario(name)
     home = home_from_scenario(scenario)
     lat, lon, _ = scenario.origin.to_geodetic(home.x, home.y)
-    site = {"home": (float(lat), float(lon), scenario.origin.alt_amsl_m),
+    site = {"home": GeodeticOrigin(float(lat), float(lon), scenario.origin.alt_amsl_m),
             "heading_deg": enu_rad_to_compass_deg(home.heading)}
     fence = scenario_fence(scenario)
     if fence is not None:
@@ -144,21 +143,19 @@ def _live_session(sitl: Sitl, scenario: str | None):
     from harness.mission import scenario_fence
     from harness.replay.flight import Site
     from harness.replay.live import SitlSession
-    from planner.geodesy import GeodeticOrigin
     from planner.scenario import load_scenario
 
     if scenario is None:
-        return SitlSession(sitl.simulator, Site(GeodeticOrigin(*sitl.options.home)))
+        return SitlSession(sitl.simulator, Site(sitl.options.sim.home))
     s = load_scenario(scenario)
     return SitlSession(sitl.simulator, Site(s.origin, tuple((r.name, r.vertices) for r in s.regions)),
                        scenario_fence(s))
 
 
 def run(args: argparse.Namespace) -> int:
-    options = SitlOptions(wind=wind_from_args(args), seed=args.seed, speed_factor=args.speed_factor,
-                          **autopilot_from_args(args))
-    if args.scenario:
-        options = replace(options, **_scenario_site(args.scenario))
+    site = _scenario_site(args.scenario) if args.scenario else {}
+    sim = SimConfig(wind=wind_from_args(args), seed=args.seed, speed_factor=args.speed_factor, **site)
+    options = SitlOptions.flown_by(autopilot_from_args(args), sim)
     console = Console()
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
@@ -169,7 +166,8 @@ def run(args: argparse.Namespace) -> int:
     session = _live_session(sitl, args.scenario) if live is not None else None
     with sitl:
         n = args.instance
-        console.print(f"SITL instance {n} running: simulator tcp://127.0.0.1:{4560 + n}, {options.autopilot} autopilot")
+        console.print(f"SITL instance {n} running: simulator tcp://127.0.0.1:{sitl.simulator.config.port}, "
+                      f"{options.autopilot} autopilot")
         console.print(f"  MAVSDK:          udpin://0.0.0.0:{MAVSDK_BASE_PORT + n}")
         console.print(f"  QGroundControl:  UDP {QGC_PORT}")
         if args.rerun_save:

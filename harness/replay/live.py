@@ -128,7 +128,7 @@ class LiveRerun:
                           Track.from_truth(samples, site_of(flight).origin), batch_events,
                           np.array([e["t"] for e in reached]),
                           np.array([e["data"]["seq"] + 1 for e in reached], dtype=int),
-                          np.array([s.state.time_s for s in wind]), np.array([s.state.wind_ned_mps for s in wind]),
+                          np.array([s.state.time_s for s in wind]), np.array([s.state.wind_ned_m_s for s in wind]),
                           site=None if flight.plan is not None else flight.site)
         used, matches = self._match(part.track) if self._matcher is not None else (np.zeros(0, dtype=int), [])
         self.recorder.track(part, used, matches, f"/live/{self._part}")

@@ -31,7 +31,6 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-import pymap3d
 from pymavlink.dialects.v20 import common as mavlink2
 
 from harness.sim.actuators import SurfaceCommands, surfaces_from_controls
@@ -40,6 +39,7 @@ from harness.sim.geofence import Breach, GeofenceMonitor
 from harness.sim.sensors import NoiseSettings, SensorModel
 from harness.sim.wind import WindInjector, WindSettings, wind_ned_from
 from planner.errors import InputError
+from planner.geodesy import THESIS_AIRFIELD, GeodeticOrigin
 
 BASE_PORT = 4560
 SIM_SYSTEM_ID = 1
@@ -48,10 +48,6 @@ HIL_SENSOR_ALL_FIELDS = (1 << 13) - 1
 """Bits 0-12: accel xyz, gyro xyz, mag xyz, abs pressure, diff pressure, pressure alt, temperature."""
 SETTLE_ON_GEAR_S = 1.0
 """Sim time the aircraft spends settling on its gear before the link opens (clock starts there)."""
-
-THESIS_HOME = (50.432, 13.807, 300.0)
-"""The thesis's reference point (scenario files' origin), lat/lon deg and metres AMSL."""
-
 
 class SimulatorTimeout(RuntimeError):
     """The autopilot did not answer in time (wall clock); the simulator stopped stepping."""
@@ -70,9 +66,8 @@ class FenceSpec:
 @dataclass(frozen=True)
 class SimConfig:
     instance: int = 0
-    home_lat_deg: float = THESIS_HOME[0]
-    home_lon_deg: float = THESIS_HOME[1]
-    home_alt_amsl_m: float = THESIS_HOME[2]
+    home: GeodeticOrigin = THESIS_AIRFIELD
+    """Where the aircraft starts; truth and fence are ENU about it."""
     heading_deg: float = 68.0
     wind: WindSettings = field(default_factory=WindSettings)
     seed: int = 0
@@ -82,7 +77,7 @@ class SimConfig:
     """Sim seconds per wall second in lockstep; None runs as fast as the loop goes ("max")."""
     gps_rate_hz: float = 10.0
     start_alt_agl_m: float = 0.0
-    start_airspeed_mps: float = 0.0
+    start_airspeed_m_s: float = 0.0
     """Non-zero starts the aircraft flying level (tests, characterisation); default: on its gear."""
     lockstep_from_start: bool = False
     """Wait for the answer to every HIL_SENSOR from the first on (an autopilot that answers at once);
@@ -145,11 +140,9 @@ class Simulator:
         self.config = config
         self.fdm = MajaFdm()
         self.wind = WindInjector(config.wind)
-        self.sensors = SensorModel(config.seed, config.home_lat_deg, config.home_lon_deg,
-                                   config.home_alt_amsl_m, config.noise)
-        self.fence = (GeofenceMonitor.from_latlon(config.fence.vertices_deg, config.fence.max_alt_m,
-                                                  config.home_lat_deg, config.home_lon_deg,
-                                                  config.home_alt_amsl_m, config.fence.exclusions_deg)
+        self.sensors = SensorModel(config.seed, config.home, config.noise)
+        self.fence = (GeofenceMonitor.from_latlon(config.fence.vertices_deg, config.fence.max_alt_m, config.home,
+                                                  config.fence.exclusions_deg)
                       if config.fence else None)
         self.events: list[SimEvent] = []
         self.error: Exception | None = None
@@ -303,11 +296,11 @@ class Simulator:
     # ---------------------------------------------------------------- loop
     def _reset_fdm(self) -> None:
         c = self.config
-        self.fdm.reset(c.home_lat_deg, c.home_lon_deg, c.home_alt_amsl_m, c.heading_deg,
-                       airspeed_mps=c.start_airspeed_mps, alt_agl_m=c.start_alt_agl_m,
-                       wind_ned_mps=wind_ned_from(c.wind.speed_mps, c.wind.from_deg))
+        self.fdm.reset(c.home, c.heading_deg,
+                       airspeed_m_s=c.start_airspeed_m_s, alt_agl_m=c.start_alt_agl_m,
+                       wind_ned_m_s=wind_ned_from(c.wind.speed_m_s, c.wind.from_deg))
         self.wind.apply(self.fdm)
-        on_gear = c.start_airspeed_mps == 0 and c.start_alt_agl_m == 0
+        on_gear = c.start_airspeed_m_s == 0 and c.start_alt_agl_m == 0
         settle = SETTLE_ON_GEAR_S if on_gear else 1.0 / c.exchange_rate_hz
         self.fdm.step(max(1, round(settle / FDM_DT_S)))
         self.state = self.fdm.state()
@@ -429,9 +422,7 @@ class Simulator:
         self.fdm.step(c.substeps)
         self.wind.update(self.fdm, self.fdm.time_s)
         state = self.fdm.state()
-        e, n, u = pymap3d.geodetic2enu(state.lat_deg, state.lon_deg, state.alt_amsl_m,
-                                       c.home_lat_deg, c.home_lon_deg, c.home_alt_amsl_m)
-        enu = (float(e), float(n), float(u))
+        enu = c.home.point_to_enu(state.lat_deg, state.lon_deg, state.alt_amsl_m)
         if self.fence is not None:
             for b in self.fence.check_enu(state.time_s, *enu):
                 self._emit("fence_breach", f"{b.limit} breached at t={b.time_s:.2f} s, ENU "
@@ -469,19 +460,19 @@ class Simulator:
             self._last_gps_s = s.time_s
             self._next_gps_s += 1.0 / self.config.gps_rate_hz
             g = self.sensors.gps(s, dt)
-            vn, ve, vd = g.vel_ned_mps
+            vn, ve, vd = g.vel_ned_m_s
             gs = math.hypot(vn, ve)
             cog = round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100) % 36000 if gs > 0.5 else 65535
             out.append(mav.hil_gps_encode(
                 t_us, 3, round(g.lat_deg * 1e7), round(g.lon_deg * 1e7), round(g.alt_amsl_m * 1000),
                 round(g.eph_m * 100), round(g.epv_m * 100), round(gs * 100), round(vn * 100), round(ve * 100),
                 round(vd * 100), cog, g.satellites, 0, 0))
-        vn, ve, vd = s.vel_ned_mps
-        ax, ay, az = (round(a / 9.80665 * 1000) for a in s.specific_force_frd_mps2)
+        vn, ve, vd = s.vel_ned_m_s
+        ax, ay, az = (round(a / 9.80665 * 1000) for a in s.specific_force_frd_m_s2)
         out.append(mav.hil_state_quaternion_encode(
             t_us, list(s.quat_wxyz), *s.rates_frd_rps, round(s.lat_deg * 1e7), round(s.lon_deg * 1e7),
             round(s.alt_amsl_m * 1000), _i16(vn * 100), _i16(ve * 100), _i16(vd * 100),
-            min(round(s.airspeed_cas_mps * 100), 65535), min(round(s.airspeed_tas_mps * 100), 65535),
+            min(round(s.airspeed_cas_m_s * 100), 65535), min(round(s.airspeed_tas_m_s * 100), 65535),
             _i16(ax), _i16(ay), _i16(az)))
         self._send(b"".join(m.pack(mav) for m in out))
 
