@@ -330,19 +330,19 @@ class Vehicle:
                 mavlink.MAV_VTOL_STATE_UNDEFINED, self.nav.landed_state()
             )
         if msg_id == mavlink.MAVLINK_MSG_ID_MISSION_CURRENT:
-            total = len(nav.mission)
+            total, prog = len(nav.mission), nav.mission_mode.progress
             if total == 0:
                 state = mavlink.MISSION_STATE_NO_MISSION
-            elif nav.mission_done or nav.last_item_reached:
+            elif prog.done or prog.last_item_reached:
                 state = mavlink.MISSION_STATE_COMPLETE
             elif nav.mode == NavMode.MISSION and nav.armed:
                 state = mavlink.MISSION_STATE_ACTIVE
-            elif nav.cur > 0:
+            elif prog.cur > 0:
                 state = mavlink.MISSION_STATE_PAUSED
             else:
                 state = mavlink.MISSION_STATE_NOT_STARTED
             return mavlink.MAVLink_mission_current_message(
-                min(nav.cur, max(total - 1, 0)), total, state, 1 if nav.mode == NavMode.MISSION else 2
+                min(prog.cur, max(total - 1, 0)), total, state, 1 if nav.mode == NavMode.MISSION else 2
             )
         if msg_id == mavlink.MAVLINK_MSG_ID_HOME_POSITION:
             if nav.home is None or nav.origin is None:

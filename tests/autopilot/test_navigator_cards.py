@@ -124,7 +124,7 @@ def test_card_mission_do_items_run_at_once_and_are_reported_reached(tmp_path):
     nav.set_plan(MISSION, [speed, cam, wp])
     assert nav.mission[2].x == pytest.approx(500.0, abs=0.01) and nav.mission[2].z == pytest.approx(100.0)
     assert nav.set_mode(NavMode.MISSION) is None
-    assert reached == [0, 1] and nav.cur == 2 and nav.airspeed_sp == 18.0
+    assert reached == [0, 1] and nav.mission_mode.progress.cur == 2 and nav.airspeed_sp == 18.0
     assert "Camera trigger distance 75.0 m" in texts
     assert nav.events[-1][1] == "camera trigger distance 75.0 m"
 
@@ -163,7 +163,7 @@ def test_card_waypoint_switches_at_px4s_npfg_switch_distance(tmp_path):
     fly_to(nav, 500.0 - switch - 2.0, 0.0, 100.0, 2.0)
     assert reached == []
     fly_to(nav, 500.0 - switch + 2.0, 0.0, 100.0, 3.0)
-    assert reached == [0] and nav.cur == 1
+    assert reached == [0] and nav.mission_mode.progress.cur == 1
     fly_to(nav, 500.0 - switch + 2.0, 0.0, 70.0, 4.0)  # 30 m low: outside NAV_FW_ALT_RAD
     fly_to(nav, 500.0, 495.0, 70.0, 5.0)
     assert reached == [0]
@@ -213,11 +213,12 @@ def test_card_rtl_goes_to_the_closest_of_home_and_the_rally_points(tmp_path):
     )
     nav.set_plan(RALLY, [rally])
     fly_to(nav, 300.0, 0.0, 80.0, 1.0)
+    rtl = nav.modes[NavMode.RTL]
     assert nav.set_mode(NavMode.RTL) is None
-    assert nav._rtl_dest == pytest.approx((0.0, 0.0))  # home is closer
+    assert rtl.route.destination == pytest.approx((0.0, 0.0))  # home is closer
     fly_to(nav, 700.0, 0.0, 80.0, 2.0)
     assert nav.set_mode(NavMode.RTL) is None
-    assert nav._rtl_dest == pytest.approx((900.0, 0.0), abs=0.01)  # the rally point is closer
+    assert rtl.route.destination == pytest.approx((900.0, 0.0), abs=0.01)  # the rally point is closer
 
 
 def test_card_a_home_given_from_outside_is_kept_at_arming(tmp_path):
@@ -279,7 +280,7 @@ def test_card_do_jump_repeats_the_legs_as_often_as_param2_says_then_goes_on(tmp_
         fly_to(nav, 500.0, 0.0, 100.0, t)
         fly_to(nav, 500.0, 500.0, 100.0, t + 1.0)
         t += 2.0
-    assert [seq for seq in reached if seq != 2] == [0, 1, 0, 1, 0, 1] and nav.cur == 3
+    assert [seq for seq in reached if seq != 2] == [0, 1, 0, 1, 0, 1] and nav.mission_mode.progress.cur == 3
 
 
 def test_card_a_command_px4_stores_but_this_autopilot_does_not_fly_is_skipped_with_a_warning(tmp_path):
@@ -287,7 +288,7 @@ def test_card_a_command_px4_stores_but_this_autopilot_does_not_fly_is_skipped_wi
     digicam = Item(0, m.MAV_FRAME_MISSION, m.MAV_CMD_DO_DIGICAM_CONTROL, 0, 1, 0, 0, 0, 0, 0, 0, 0.0, MISSION)
     nav.set_plan(MISSION, [digicam, waypoint(nav, 1, 500.0, 0.0)])
     assert nav.set_mode(NavMode.MISSION) is None
-    assert reached == [0] and nav.cur == 1
+    assert reached == [0] and nav.mission_mode.progress.cur == 1
     assert f"Mission item 0: command {m.MAV_CMD_DO_DIGICAM_CONTROL} not flown here, skipped" in texts
 
 

@@ -1,0 +1,70 @@
+"""Land (PX4's land.cpp with FixedwingPositionControl's landing): glide at FW_LND_ANG along the approach line
+at FW_LND_AIRSPD, flare below FW_LND_FLALT (wings level, motor off, nose up) and roll out; the land detector
+and COM_DISARM_LAND do the rest. Return's last phase and a mission's NAV_LAND item fly the same approach."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from harness.autopilot.control import State
+from harness.autopilot.navigation.base import NavigatorMode, course_over_ground
+
+if TYPE_CHECKING:
+    from harness.autopilot.navigator import Navigator
+
+
+@dataclass
+class Approach:
+    """The landing line from (ax, ay) to the touchdown point (bx, by), ENU metres, and the ground's height there."""
+
+    ax: float
+    ay: float
+    bx: float
+    by: float
+    ground_z: float
+
+
+def approach_here(nav: Navigator) -> Approach:
+    """Straight ahead from where the aircraft is, long enough to glide down at FW_LND_ANG."""
+    s = nav.state
+    gz = nav.ground_z if nav.ground_z is not None else s.z
+    course = course_over_ground(s)
+    run = max(s.z - gz, 0.0) / math.tan(math.radians(max(nav.p["FW_LND_ANG"], 1.0)))
+    return Approach(s.x, s.y, s.x + run * math.cos(course), s.y + run * math.sin(course), gz)
+
+
+def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
+    """One step down the glide slope, the flare or (landed) motor off; the line goes on 500 m past touchdown."""
+    p = nav.p
+    if nav.landed:
+        nav.out.zero()
+        return
+    dx, dy = a.bx - a.ax, a.by - a.ay
+    length = max(math.hypot(dx, dy), 1e-3)
+    if s.z - a.ground_z < p["FW_LND_FLALT"]:
+        nav.fly(s, 0.0, a.ground_z, p["FW_LND_AIRSPD"], dt, thr_force=0.0, pitch_force=math.radians(4.0))
+        return
+    to_go = ((a.bx - s.x) * dx + (a.by - s.y) * dy) / length
+    z_sp = a.ground_z + max(to_go, 0.0) * math.tan(math.radians(p["FW_LND_ANG"]))
+    rate = nav.line_course_rate(s, a.ax, a.ay, a.bx + dx / length * 500.0, a.by + dy / length * 500.0)
+    nav.fly(s, rate, z_sp, p["FW_LND_AIRSPD"], dt)
+
+
+class LandMode(NavigatorMode):
+    """NavMode.LAND: the approach straight ahead from where the mode was entered."""
+
+    def __init__(self, nav: Navigator) -> None:
+        super().__init__(nav)
+        self.approach: Approach | None = None
+        """Set when the mode is entered: the line straight ahead."""
+
+    def on_activation(self) -> None:
+        self.approach = approach_here(self.nav)
+
+    def on_active(self, s: State, dt: float) -> None:
+        fly_approach(self.nav, self.approach, s, dt)
+
+    def landing(self) -> bool:
+        return True

@@ -1,0 +1,39 @@
+"""Takeoff (PX4's takeoff.cpp for fixed-wing): after the launch, climb on the launch course to
+MIS_TAKEOFF_ALT above the ground (or the altitude NAV_TAKEOFF asked for), then hold there."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from harness.autopilot.control import State
+from harness.autopilot.modes import NavMode
+from harness.autopilot.navigation.base import SEV_INFO, NavigatorMode
+
+if TYPE_CHECKING:
+    from harness.autopilot.navigator import Navigator
+
+
+class TakeoffMode(NavigatorMode):
+    """NavMode.TAKEOFF: the climb after the launch, then Hold at the height reached."""
+
+    def __init__(self, nav: Navigator) -> None:
+        super().__init__(nav)
+        self.target_z: float | None = None
+        """Height to climb to (ENU m); None: MIS_TAKEOFF_ALT above the ground, fixed at the first step."""
+
+    def on_activation(self) -> None:
+        self.target_z = None
+
+    def on_active(self, s: State, dt: float) -> None:
+        nav, p = self.nav, self.nav.p
+        if self.target_z is None:
+            self.target_z = nav.ground_z + p["MIS_TAKEOFF_ALT"]
+        line = nav.launch.takeoff_line(s)
+        if s.z >= self.target_z - p["NAV_FW_ALT_RAD"]:
+            nav.notify(SEV_INFO, "Takeoff complete")
+            nav.set_mode(NavMode.HOLD)
+            nav.hold_at(s.x, s.y, self.target_z, p["NAV_LOITER_RAD"], True)
+            nav.modes[NavMode.HOLD].on_active(s, dt)
+            return
+        bx, by = line.ahead(1000.0)
+        nav.fly_line(s, line.x, line.y, bx, by, self.target_z, dt)
