@@ -10,16 +10,20 @@ clock so that ground stations still get heartbeats and answers, and HEARTBEAT is
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import select
 import socket
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import ClassVar
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from harness.autopilot import mission as mp
+from harness.autopilot.control import State
 from harness.autopilot.failsafe import Failsafe
 from harness.autopilot.modes import MainMode, NavMode, custom_mode, from_px4
 from harness.autopilot.navigator import Navigator
@@ -84,6 +88,39 @@ FORCE_MAGIC = 21196
 # Battery assumption (not measured): current = 0.5 A avionics + 25 A * throttle^1.5 for a 3S pack.
 BAT_IDLE_A = 0.5
 BAT_FULL_A = 25.0
+
+
+@dataclass(frozen=True)
+class CommandArgs:
+    """A command's parameters: param1..3, and where it points (COMMAND_INT's x, y, z or COMMAND_LONG's
+    param5..7) as lat_deg, lon_deg, alt_m."""
+
+    p1: float
+    p2: float
+    p3: float
+    lat: float
+    lon: float
+    alt: float
+
+
+def needs_state(build: Callable) -> Callable:
+    """A stream that says nothing before the first valid state from the simulator."""
+
+    @functools.wraps(build)
+    def built_if_valid(vehicle: Vehicle, t: float):
+        return build(vehicle, t) if vehicle.nav.state.valid else None
+
+    return built_if_valid
+
+
+def boot_ms(t: float) -> int:
+    """time_boot_ms of vehicle time t."""
+    return int(t * 1000) & 0xFFFFFFFF
+
+
+def heading_deg(s: State) -> float:
+    """Compass heading (0 = north, clockwise) of the ENU heading, 0..360."""
+    return math.degrees(0.5 * math.pi - s.heading) % 360.0
 
 
 class Vehicle:
@@ -297,152 +334,197 @@ class Vehicle:
                 self._last_hb_wall = self._wall()
 
     def _build(self, msg_id: int):
-        nav, s = self.nav, self.nav.state
-        t = self.now()
-        ms = int(t * 1000) & 0xFFFFFFFF
-        if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
-            base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-            if nav.mode != NavMode.MANUAL:
-                base |= (
-                    mavlink.MAV_MODE_FLAG_AUTO_ENABLED
-                    | mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
-                    | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
-                )
-            if nav.armed:
-                base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-            status = mavlink.MAV_STATE_ACTIVE if nav.armed else mavlink.MAV_STATE_STANDBY
-            if nav.terminated:
-                status = mavlink.MAV_STATE_FLIGHT_TERMINATION
-            return mavlink.MAVLink_heartbeat_message(
-                mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_PX4, base, custom_mode(nav.mode), status, 3
+        """The stream message msg_id as of now, or None (no builder, or no state yet for a state stream)."""
+        builder = self.BUILDERS.get(msg_id)
+        return builder(self, self.now()) if builder is not None else None
+
+    def _heartbeat(self, t: float):
+        nav = self.nav
+        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if nav.mode != NavMode.MANUAL:
+            base |= (
+                mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+                | mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
+                | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
             )
-        if msg_id == mavlink.MAVLINK_MSG_ID_SYS_STATUS:
-            sim_ok = s.valid and self._wall() - self._sim_wall <= SIM_IDLE_S
-            health = SENSORS if sim_ok else 0
-            if nav.prearm_ok(self.gcs_ok()) is None:
-                health |= PREARM
-            mv, ca, rem = self._battery_values()
-            return mavlink.MAVLink_sys_status_message(
-                SENSORS | PREARM, SENSORS | PREARM, health, 0, mv, ca, rem, 0, 0, 0, 0, 0, 0
-            )
-        if msg_id == mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
-            return mavlink.MAVLink_extended_sys_state_message(
-                mavlink.MAV_VTOL_STATE_UNDEFINED, self.nav.landed_state()
-            )
-        if msg_id == mavlink.MAVLINK_MSG_ID_MISSION_CURRENT:
-            total, prog = len(nav.mission), nav.mission_mode.progress
-            if total == 0:
-                state = mavlink.MISSION_STATE_NO_MISSION
-            elif prog.done or prog.last_item_reached:
-                state = mavlink.MISSION_STATE_COMPLETE
-            elif nav.mode == NavMode.MISSION and nav.armed:
-                state = mavlink.MISSION_STATE_ACTIVE
-            elif prog.cur > 0:
-                state = mavlink.MISSION_STATE_PAUSED
-            else:
-                state = mavlink.MISSION_STATE_NOT_STARTED
-            return mavlink.MAVLink_mission_current_message(
-                min(prog.cur, max(total - 1, 0)), total, state, 1 if nav.mode == NavMode.MISSION else 2
-            )
-        if msg_id == mavlink.MAVLINK_MSG_ID_HOME_POSITION:
-            if nav.home is None or nav.origin is None:
-                return None
-            hx, hy, hz = nav.home
-            lat, lon, alt = nav.origin.to_geodetic(hx, hy, hz)
-            return mavlink.MAVLink_home_position_message(
-                round(lat * 1e7),
-                round(lon * 1e7),
-                round(alt * 1000),
-                hy,
-                hx,
-                -hz,
-                [1.0, 0.0, 0.0, 0.0],
-                0.0,
-                0.0,
-                0.0,
-                int(t * 1e6),
-            )
-        if msg_id == mavlink.MAVLINK_MSG_ID_BATTERY_STATUS:
-            mv, ca, rem = self._battery_values()
-            cells = [mv] + [65535] * 9
-            return mavlink.MAVLink_battery_status_message(
-                0,
-                mavlink.MAV_BATTERY_FUNCTION_ALL,
-                mavlink.MAV_BATTERY_TYPE_LIPO,
-                32767,
-                cells,
-                ca,
-                int(self._bat_mah),
-                -1,
-                rem,
-            )
-        if not s.valid:
+        if nav.armed:
+            base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        status = mavlink.MAV_STATE_ACTIVE if nav.armed else mavlink.MAV_STATE_STANDBY
+        if nav.terminated:
+            status = mavlink.MAV_STATE_FLIGHT_TERMINATION
+        return mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_PX4, base, custom_mode(nav.mode), status, 3
+        )
+
+    def _sys_status(self, t: float):
+        sim_ok = self.nav.state.valid and self._wall() - self._sim_wall <= SIM_IDLE_S
+        health = SENSORS if sim_ok else 0
+        if self.nav.prearm_ok(self.gcs_ok()) is None:
+            health |= PREARM
+        mv, ca, rem = self._battery_values()
+        return mavlink.MAVLink_sys_status_message(
+            SENSORS | PREARM, SENSORS | PREARM, health, 0, mv, ca, rem, 0, 0, 0, 0, 0, 0
+        )
+
+    def _extended_sys_state(self, t: float):
+        return mavlink.MAVLink_extended_sys_state_message(mavlink.MAV_VTOL_STATE_UNDEFINED, self.nav.landed_state())
+
+    def _mission_current(self, t: float):
+        nav, prog = self.nav, self.nav.mission_mode.progress
+        total = len(nav.mission)
+        if total == 0:
+            state = mavlink.MISSION_STATE_NO_MISSION
+        elif prog.done or prog.last_item_reached:
+            state = mavlink.MISSION_STATE_COMPLETE
+        elif nav.mode == NavMode.MISSION and nav.armed:
+            state = mavlink.MISSION_STATE_ACTIVE
+        elif prog.cur > 0:
+            state = mavlink.MISSION_STATE_PAUSED
+        else:
+            state = mavlink.MISSION_STATE_NOT_STARTED
+        return mavlink.MAVLink_mission_current_message(
+            min(prog.cur, max(total - 1, 0)), total, state, 1 if nav.mode == NavMode.MISSION else 2
+        )
+
+    def _home_position(self, t: float):
+        nav = self.nav
+        if nav.home is None or nav.origin is None:
             return None
+        hx, hy, hz = nav.home
+        lat, lon, alt = nav.origin.to_geodetic(hx, hy, hz)
+        return mavlink.MAVLink_home_position_message(
+            round(lat * 1e7),
+            round(lon * 1e7),
+            round(alt * 1000),
+            hy,
+            hx,
+            -hz,
+            [1.0, 0.0, 0.0, 0.0],
+            0.0,
+            0.0,
+            0.0,
+            int(t * 1e6),
+        )
+
+    def _battery_status(self, t: float):
+        mv, ca, rem = self._battery_values()
+        cells = [mv] + [65535] * 9
+        return mavlink.MAVLink_battery_status_message(
+            0,
+            mavlink.MAV_BATTERY_FUNCTION_ALL,
+            mavlink.MAV_BATTERY_TYPE_LIPO,
+            32767,
+            cells,
+            ca,
+            int(self._bat_mah),
+            -1,
+            rem,
+        )
+
+    def _home_z(self) -> float:
+        nav = self.nav
+        return nav.home[2] if nav.home is not None else (nav.ground_z or nav.state.z)
+
+    @needs_state
+    def _global_position_int(self, t: float):
+        s = self.nav.state
+        return mavlink.MAVLink_global_position_int_message(
+            boot_ms(t),
+            round(s.lat_deg * 1e7),
+            round(s.lon_deg * 1e7),
+            round(s.alt_m * 1000),
+            round((s.z - self._home_z()) * 1000),
+            round(s.vn * 100),
+            round(s.ve * 100),
+            round(-s.vu * 100),
+            round(heading_deg(s) * 100) % 36000,
+        )
+
+    @needs_state
+    def _local_position_ned(self, t: float):
+        s = self.nav.state
+        return mavlink.MAVLink_local_position_ned_message(boot_ms(t), s.y, s.x, -s.z, s.vn, s.ve, -s.vu)
+
+    @needs_state
+    def _attitude(self, t: float):
+        s = self.nav.state
         yaw_ned = 0.5 * math.pi - s.heading
-        hdg_deg = math.degrees(yaw_ned) % 360.0
-        home_z = nav.home[2] if nav.home is not None else (nav.ground_z or s.z)
-        if msg_id == mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
-            return mavlink.MAVLink_global_position_int_message(
-                ms,
-                round(s.lat_deg * 1e7),
-                round(s.lon_deg * 1e7),
-                round(s.alt_m * 1000),
-                round((s.z - home_z) * 1000),
-                round(s.vn * 100),
-                round(s.ve * 100),
-                round(-s.vu * 100),
-                round(hdg_deg * 100) % 36000,
-            )
-        if msg_id == mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
-            return mavlink.MAVLink_local_position_ned_message(ms, s.y, s.x, -s.z, s.vn, s.ve, -s.vu)
-        if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE:
-            return mavlink.MAVLink_attitude_message(
-                ms, s.roll, s.pitch, (yaw_ned + math.pi) % (2 * math.pi) - math.pi, s.p, s.q, s.r
-            )
-        if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION:
-            w, x, y, z = self._q
-            return mavlink.MAVLink_attitude_quaternion_message(ms, w, x, y, z, s.p, s.q, s.r)
-        if msg_id == mavlink.MAVLINK_MSG_ID_VFR_HUD:
-            return mavlink.MAVLink_vfr_hud_message(
-                s.airspeed,
-                math.hypot(s.ve, s.vn),
-                round(hdg_deg) % 360,
-                round(nav.out.throttle * 100),
-                s.alt_m,
-                s.vu,
-            )
-        if msg_id == mavlink.MAVLINK_MSG_ID_GPS_RAW_INT:
-            g = self._gps
-            if g is not None:
-                return mavlink.MAVLink_gps_raw_int_message(
-                    g.time_usec,
-                    g.fix_type,
-                    g.lat,
-                    g.lon,
-                    g.alt,
-                    g.eph,
-                    g.epv,
-                    g.vel,
-                    g.cog,
-                    g.satellites_visible,
-                )
+        return mavlink.MAVLink_attitude_message(
+            boot_ms(t), s.roll, s.pitch, (yaw_ned + math.pi) % (2 * math.pi) - math.pi, s.p, s.q, s.r
+        )
+
+    @needs_state
+    def _attitude_quaternion(self, t: float):
+        s = self.nav.state
+        w, x, y, z = self._q
+        return mavlink.MAVLink_attitude_quaternion_message(boot_ms(t), w, x, y, z, s.p, s.q, s.r)
+
+    @needs_state
+    def _vfr_hud(self, t: float):
+        s = self.nav.state
+        return mavlink.MAVLink_vfr_hud_message(
+            s.airspeed,
+            math.hypot(s.ve, s.vn),
+            round(heading_deg(s)) % 360,
+            round(self.nav.out.throttle * 100),
+            s.alt_m,
+            s.vu,
+        )
+
+    @needs_state
+    def _gps_raw_int(self, t: float):
+        """The simulator's last HIL_GPS as it came, or a 3D fix at the state's position before the first."""
+        g = self._gps
+        if g is not None:
             return mavlink.MAVLink_gps_raw_int_message(
-                int(t * 1e6),
-                mavlink.GPS_FIX_TYPE_3D_FIX,
-                round(s.lat_deg * 1e7),
-                round(s.lon_deg * 1e7),
-                round(s.alt_m * 1000),
-                100,
-                100,
-                round(math.hypot(s.ve, s.vn) * 100),
-                65535,
-                10,
+                g.time_usec,
+                g.fix_type,
+                g.lat,
+                g.lon,
+                g.alt,
+                g.eph,
+                g.epv,
+                g.vel,
+                g.cog,
+                g.satellites_visible,
             )
-        if msg_id == mavlink.MAVLINK_MSG_ID_ALTITUDE:
-            return mavlink.MAVLink_altitude_message(
-                int(t * 1e6), s.alt_m, s.alt_m, s.z, s.z - home_z, math.nan, -1.0
-            )
-        return None
+        s = self.nav.state
+        return mavlink.MAVLink_gps_raw_int_message(
+            int(t * 1e6),
+            mavlink.GPS_FIX_TYPE_3D_FIX,
+            round(s.lat_deg * 1e7),
+            round(s.lon_deg * 1e7),
+            round(s.alt_m * 1000),
+            100,
+            100,
+            round(math.hypot(s.ve, s.vn) * 100),
+            65535,
+            10,
+        )
+
+    @needs_state
+    def _altitude(self, t: float):
+        s = self.nav.state
+        return mavlink.MAVLink_altitude_message(
+            int(t * 1e6), s.alt_m, s.alt_m, s.z, s.z - self._home_z(), math.nan, -1.0
+        )
+
+    BUILDERS: ClassVar[dict[int, Callable[[Vehicle, float], object]]] = {
+        mavlink.MAVLINK_MSG_ID_HEARTBEAT: _heartbeat,
+        mavlink.MAVLINK_MSG_ID_SYS_STATUS: _sys_status,
+        mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: _extended_sys_state,
+        mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: _mission_current,
+        mavlink.MAVLINK_MSG_ID_HOME_POSITION: _home_position,
+        mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: _battery_status,
+        mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: _global_position_int,
+        mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: _local_position_ned,
+        mavlink.MAVLINK_MSG_ID_ATTITUDE: _attitude,
+        mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: _attitude_quaternion,
+        mavlink.MAVLINK_MSG_ID_VFR_HUD: _vfr_hud,
+        mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: _gps_raw_int,
+        mavlink.MAVLINK_MSG_ID_ALTITUDE: _altitude,
+    }
+    """Telemetry: message id → builder (how often each is sent: DEFAULT_INTERVALS_S and SET_MESSAGE_INTERVAL)."""
 
     def _battery_fraction(self) -> float:
         cap = max(self.params["BAT1_CAPACITY"], 1.0)
@@ -550,106 +632,117 @@ class Vehicle:
         )
 
     def _command(self, msg) -> None:
-        c = msg.command
-        nav = self.nav
-        p1, p2, p3 = msg.param1, msg.param2, msg.param3
+        """COMMAND_LONG / COMMAND_INT through the table COMMANDS; every command is acked, unknown ones UNSUPPORTED."""
+        handler = self.COMMANDS.get(msg.command)
+        if handler is None:
+            self._ack(msg, mavlink.MAV_RESULT_UNSUPPORTED)
+            return
         if msg.get_type() == "COMMAND_INT":
             lat, lon, alt = msg.x * 1e-7, msg.y * 1e-7, msg.z
         else:
             lat, lon, alt = msg.param5, msg.param6, msg.param7
-        accepted, denied = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_DENIED
-        if c == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
-            if p1 >= 0.5:
-                reason = nav.arm(self.gcs_ok())
-                if reason is not None:
-                    self._statustext(mavlink.MAV_SEVERITY_CRITICAL, f"Arming denied: {reason}")
-            else:
-                reason = nav.disarm(force=round(p2) == FORCE_MAGIC)
-            self._ack(msg, accepted if reason is None else denied)
-        elif c == mavlink.MAV_CMD_DO_SET_MODE:
-            mode = (
-                from_px4(round(p2), round(p3))
-                if round(p1) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-                else None
-            )
-            if mode is None:
-                self._ack(msg, mavlink.MAV_RESULT_UNSUPPORTED if round(p2) != MainMode.AUTO else denied)
-                return
-            self._mode_ack(msg, nav.set_mode(mode))
-        elif c == mavlink.MAV_CMD_NAV_TAKEOFF:
-            reason = nav.set_mode(NavMode.TAKEOFF)
-            if reason is None and math.isfinite(alt) and nav.origin is not None:
-                nav.set_takeoff_altitude(alt - nav.origin.alt_m)
-            self._mode_ack(msg, reason)
-        elif c == mavlink.MAV_CMD_MISSION_START:
-            if 0 < p1 < len(nav.mission):
-                nav.set_current(round(p1))
-            self._mode_ack(msg, nav.set_mode(NavMode.MISSION))
-        elif c == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            self._mode_ack(msg, nav.set_mode(NavMode.RTL))
-        elif c == mavlink.MAV_CMD_NAV_LAND:
-            self._mode_ack(msg, nav.set_mode(NavMode.LAND))
-        elif c == mavlink.MAV_CMD_NAV_LOITER_UNLIM:
-            self._mode_ack(msg, nav.set_mode(NavMode.HOLD))
-        elif c == mavlink.MAV_CMD_DO_REPOSITION:
-            reason = nav.set_mode(NavMode.HOLD)
-            if reason is None and math.isfinite(lat) and math.isfinite(lon) and nav.origin is not None:
-                x, y, _ = nav.origin.to_enu(lat, lon, nav.origin.alt_m)
-                z = alt - nav.origin.alt_m if math.isfinite(alt) else nav.state.z
-                radius = abs(p3) if math.isfinite(p3) and p3 != 0 else self.params["NAV_LOITER_RAD"]
-                nav.hold_at(x, y, z, radius, clockwise=not (math.isfinite(p3) and p3 < 0))
-            self._mode_ack(msg, reason)
-        elif c == mavlink.MAV_CMD_DO_CHANGE_SPEED:
-            nav.change_speed(p2)
-            self._ack(msg, accepted)
-        elif c == mavlink.MAV_CMD_DO_SET_HOME:
-            if round(p1) == 1 and nav.state.valid:
-                nav.set_home_geodetic(nav.state.lat_deg, nav.state.lon_deg, nav.state.alt_m)
-            elif math.isfinite(lat) and math.isfinite(lon) and math.isfinite(alt):
-                nav.set_home_geodetic(lat, lon, alt)
-            else:
-                self._ack(msg, denied)
-                return
-            self._ack(msg, accepted)
-            self._send_stream(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
-        elif c == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
-            self._ack(msg, accepted if nav.set_current(round(p1)) else denied)
-        elif c == mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST:
-            nav.events.append((self.now(), f"camera trigger distance {p1:.1f} m"))
-            self._ack(msg, accepted)
-        elif c == mavlink.MAV_CMD_DO_FLIGHTTERMINATION:
-            if p1 >= 0.5:
-                nav.terminated = True
-                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, "Flight termination active")
-            self._ack(msg, accepted)
-        elif c == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
-            msg_id = round(p1)
-            if msg_id not in DEFAULT_INTERVALS_S:
-                self._ack(msg, denied)
-                return
-            if p2 < 0:
-                self.intervals[msg_id] = 0.0
-            elif p2 == 0:
-                self.intervals[msg_id] = DEFAULT_INTERVALS_S[msg_id]
-            else:
-                self.intervals[msg_id] = p2 * 1e-6
-            self._due.pop(msg_id, None)
-            self._next_stream_t = 0.0
-            self._ack(msg, accepted)
-        elif c == mavlink.MAV_CMD_REQUEST_MESSAGE:
-            self._request_message(msg, round(p1))
-        elif c == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
-            self._ack(msg, accepted)
-            self._send(self._autopilot_version())
-        else:
-            self._ack(msg, mavlink.MAV_RESULT_UNSUPPORTED)
+        handler(self, msg, CommandArgs(msg.param1, msg.param2, msg.param3, lat, lon, alt))
 
-    def _mode_ack(self, msg, reason: str | None) -> None:
-        if reason is not None:
-            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change denied: {reason}")
+    def _arm_disarm(self, msg, a: CommandArgs) -> None:
+        nav = self.nav
+        if a.p1 >= 0.5:
+            reason = nav.arm(self.gcs_ok())
+            if reason is not None:
+                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, f"Arming denied: {reason}")
+        else:
+            reason = nav.disarm(force=round(a.p2) == FORCE_MAGIC)
         self._ack(msg, mavlink.MAV_RESULT_ACCEPTED if reason is None else mavlink.MAV_RESULT_DENIED)
 
-    def _request_message(self, msg, msg_id: int) -> None:
+    def _do_set_mode(self, msg, a: CommandArgs) -> None:
+        mode = from_px4(round(a.p2), round(a.p3)) if round(a.p1) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED else None
+        if mode is None:
+            unsupported = round(a.p2) != MainMode.AUTO
+            self._ack(msg, mavlink.MAV_RESULT_UNSUPPORTED if unsupported else mavlink.MAV_RESULT_DENIED)
+            return
+        self._mode_ack(msg, self.nav.set_mode(mode))
+
+    def _nav_takeoff(self, msg, a: CommandArgs) -> None:
+        nav = self.nav
+        reason = nav.set_mode(NavMode.TAKEOFF)
+        if reason is None and math.isfinite(a.alt) and nav.origin is not None:
+            nav.set_takeoff_altitude(a.alt - nav.origin.alt_m)
+        self._mode_ack(msg, reason)
+
+    def _mission_start(self, msg, a: CommandArgs) -> None:
+        nav = self.nav
+        if 0 < a.p1 < len(nav.mission):
+            nav.set_current(round(a.p1))
+        self._mode_ack(msg, nav.set_mode(NavMode.MISSION))
+
+    def _nav_return_to_launch(self, msg, a: CommandArgs) -> None:
+        self._mode_ack(msg, self.nav.set_mode(NavMode.RTL))
+
+    def _nav_land(self, msg, a: CommandArgs) -> None:
+        self._mode_ack(msg, self.nav.set_mode(NavMode.LAND))
+
+    def _nav_loiter_unlim(self, msg, a: CommandArgs) -> None:
+        self._mode_ack(msg, self.nav.set_mode(NavMode.HOLD))
+
+    def _do_reposition(self, msg, a: CommandArgs) -> None:
+        """Hold at (lat, lon, alt) on a circle of radius |param3| (NAV_LOITER_RAD if 0), counter-clockwise if < 0."""
+        nav = self.nav
+        reason = nav.set_mode(NavMode.HOLD)
+        if reason is None and math.isfinite(a.lat) and math.isfinite(a.lon) and nav.origin is not None:
+            x, y, _ = nav.origin.to_enu(a.lat, a.lon, nav.origin.alt_m)
+            z = a.alt - nav.origin.alt_m if math.isfinite(a.alt) else nav.state.z
+            radius = abs(a.p3) if math.isfinite(a.p3) and a.p3 != 0 else self.params["NAV_LOITER_RAD"]
+            nav.hold_at(x, y, z, radius, clockwise=not (math.isfinite(a.p3) and a.p3 < 0))
+        self._mode_ack(msg, reason)
+
+    def _do_change_speed(self, msg, a: CommandArgs) -> None:
+        self.nav.change_speed(a.p2)
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
+
+    def _do_set_home(self, msg, a: CommandArgs) -> None:
+        """Home here (param1 = 1) or at (lat, lon, alt)."""
+        nav = self.nav
+        if round(a.p1) == 1 and nav.state.valid:
+            nav.set_home_geodetic(nav.state.lat_deg, nav.state.lon_deg, nav.state.alt_m)
+        elif math.isfinite(a.lat) and math.isfinite(a.lon) and math.isfinite(a.alt):
+            nav.set_home_geodetic(a.lat, a.lon, a.alt)
+        else:
+            self._ack(msg, mavlink.MAV_RESULT_DENIED)
+            return
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
+        self._send_stream(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+
+    def _do_set_mission_current(self, msg, a: CommandArgs) -> None:
+        ok = self.nav.set_current(round(a.p1))
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED)
+
+    def _do_set_cam_trigg_dist(self, msg, a: CommandArgs) -> None:
+        self.nav.events.append((self.now(), f"camera trigger distance {a.p1:.1f} m"))
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
+
+    def _do_flighttermination(self, msg, a: CommandArgs) -> None:
+        if a.p1 >= 0.5:
+            self.nav.terminated = True
+            self._statustext(mavlink.MAV_SEVERITY_CRITICAL, "Flight termination active")
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
+
+    def _set_message_interval(self, msg, a: CommandArgs) -> None:
+        """param2 < 0 stops the stream, 0 restores its default, else its interval in microseconds."""
+        msg_id = round(a.p1)
+        if msg_id not in DEFAULT_INTERVALS_S:
+            self._ack(msg, mavlink.MAV_RESULT_DENIED)
+            return
+        if a.p2 < 0:
+            self.intervals[msg_id] = 0.0
+        elif a.p2 == 0:
+            self.intervals[msg_id] = DEFAULT_INTERVALS_S[msg_id]
+        else:
+            self.intervals[msg_id] = a.p2 * 1e-6
+        self._due.pop(msg_id, None)
+        self._next_stream_t = 0.0
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
+
+    def _request_message(self, msg, a: CommandArgs) -> None:
+        msg_id = round(a.p1)
         if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
             self._send(self._autopilot_version())
@@ -660,6 +753,35 @@ class Vehicle:
             return
         self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
         self._send(built)
+
+    def _request_autopilot_capabilities(self, msg, a: CommandArgs) -> None:
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
+        self._send(self._autopilot_version())
+
+    COMMANDS: ClassVar[dict[int, Callable[[Vehicle, object, CommandArgs], None]]] = {
+        mavlink.MAV_CMD_COMPONENT_ARM_DISARM: _arm_disarm,
+        mavlink.MAV_CMD_DO_SET_MODE: _do_set_mode,
+        mavlink.MAV_CMD_NAV_TAKEOFF: _nav_takeoff,
+        mavlink.MAV_CMD_MISSION_START: _mission_start,
+        mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: _nav_return_to_launch,
+        mavlink.MAV_CMD_NAV_LAND: _nav_land,
+        mavlink.MAV_CMD_NAV_LOITER_UNLIM: _nav_loiter_unlim,
+        mavlink.MAV_CMD_DO_REPOSITION: _do_reposition,
+        mavlink.MAV_CMD_DO_CHANGE_SPEED: _do_change_speed,
+        mavlink.MAV_CMD_DO_SET_HOME: _do_set_home,
+        mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: _do_set_mission_current,
+        mavlink.MAV_CMD_DO_SET_CAM_TRIGG_DIST: _do_set_cam_trigg_dist,
+        mavlink.MAV_CMD_DO_FLIGHTTERMINATION: _do_flighttermination,
+        mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: _set_message_interval,
+        mavlink.MAV_CMD_REQUEST_MESSAGE: _request_message,
+        mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _request_autopilot_capabilities,
+    }
+    """COMMAND_LONG / COMMAND_INT: MAV_CMD → handler; a new command is a handler and its row."""
+
+    def _mode_ack(self, msg, reason: str | None) -> None:
+        if reason is not None:
+            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change denied: {reason}")
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED if reason is None else mavlink.MAV_RESULT_DENIED)
 
     def _autopilot_version(self):
         uid = 0x4D414A4100000000 + self.instance  # "MAJA" + instance
