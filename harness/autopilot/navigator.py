@@ -387,11 +387,14 @@ class Navigator:
         """Along the line from (ax, ay) to (bx, by) at height z_sp and the airspeed set-point."""
         self.fly(s, self.line_course_rate(s, ax, ay, bx, by), z_sp, self.airspeed_sp, dt)
 
+    def circle_course_rate(self, s: State, cx: float, cy: float, radius: float, cw: bool) -> float:
+        """NPFG's course rate onto the circle round (cx, cy), clockwise or not."""
+        return course_rate_circle(
+            s.x, s.y, s.ve, s.vn, cx, cy, radius, cw, self.p["NPFG_PERIOD"], self.p["NPFG_DAMPING"]
+        )
+
     def fly_circle(
         self, s: State, cx: float, cy: float, radius: float, cw: bool, z_sp: float, dt: float
     ) -> None:
         """Round the circle at (cx, cy) at height z_sp and the airspeed set-point."""
-        rate = course_rate_circle(
-            s.x, s.y, s.ve, s.vn, cx, cy, radius, cw, self.p["NPFG_PERIOD"], self.p["NPFG_DAMPING"]
-        )
-        self.fly(s, rate, z_sp, self.airspeed_sp, dt)
+        self.fly(s, self.circle_course_rate(s, cx, cy, radius, cw), z_sp, self.airspeed_sp, dt)

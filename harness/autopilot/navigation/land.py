@@ -35,6 +35,11 @@ def approach_here(nav: Navigator) -> Approach:
     return Approach(s.x, s.y, s.x + run * math.cos(course), s.y + run * math.sin(course), gz)
 
 
+def flare(nav: Navigator, s: State, ground_z: float, dt: float) -> None:
+    """Below FW_LND_FLALT: wings level, motor off, nose up, at FW_LND_AIRSPD."""
+    nav.fly(s, 0.0, ground_z, nav.p["FW_LND_AIRSPD"], dt, thr_force=0.0, pitch_force=math.radians(4.0))
+
+
 def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
     """One step down the glide slope, the flare or (landed) motor off; the line goes on 500 m past touchdown."""
     p = nav.p
@@ -44,7 +49,7 @@ def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
     dx, dy = a.bx - a.ax, a.by - a.ay
     length = max(math.hypot(dx, dy), 1e-3)
     if s.z - a.ground_z < p["FW_LND_FLALT"]:
-        nav.fly(s, 0.0, a.ground_z, p["FW_LND_AIRSPD"], dt, thr_force=0.0, pitch_force=math.radians(4.0))
+        flare(nav, s, a.ground_z, dt)
         return
     to_go = ((a.bx - s.x) * dx + (a.by - s.y) * dy) / length
     z_sp = a.ground_z + max(to_go, 0.0) * math.tan(math.radians(p["FW_LND_ANG"]))
