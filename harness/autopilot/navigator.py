@@ -28,7 +28,7 @@ from harness.autopilot.geofence import Geofence
 from harness.autopilot.modes import NAMES, NavMode
 from harness.autopilot.navigation.base import SEV_CRITICAL, SEV_INFO, SEV_WARNING, NavigatorMode, Orbit
 from harness.autopilot.navigation.hold import HoldMode
-from harness.autopilot.navigation.land import LandMode
+from harness.autopilot.navigation.land_circular import CircularLandMode
 from harness.autopilot.navigation.launch import Launch
 from harness.autopilot.navigation.mission_mode import MissionMode, NavItem
 from harness.autopilot.navigation.rtl import ReturnMode
@@ -105,7 +105,7 @@ class Navigator:
             NavMode.HOLD: self._hold,
             NavMode.MISSION: self.mission_mode,
             NavMode.RTL: ReturnMode(self),
-            NavMode.LAND: LandMode(self),
+            NavMode.LAND: CircularLandMode(self),
         }
         """The modes flown, one object each (MANUAL is refused, so it has none)."""
 

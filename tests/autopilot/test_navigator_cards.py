@@ -335,3 +335,25 @@ def test_card_flying_into_a_no_fly_zone_is_a_breach_and_gf_action_reacts(tmp_pat
     assert nav.mode == mode and nav.terminated == terminated
     assert nav.events[-1][1] == "geofence breach: inside exclusion zone"
     assert any("Geofence breached: inside exclusion zone" in text for text in texts)
+
+
+def test_card_land_mode_circles_down_round_where_it_was_entered_and_flares_below_fw_lnd_flalt(tmp_path):
+    """PX4's Land mode drops the previous setpoint, so its fixed-wing position controller lands in a circle: round
+    the point where Land was entered at NAV_LOITER_RAD (80 m), down at FW_LND_AIRSPD x sin FW_LND_ANG
+    (12 m/s x sin 5° = 1.05 m/s), flaring below FW_LND_FLALT (3 m) with the motor off, for good."""
+    nav, texts, _ = make_nav(tmp_path, 0)
+    assert nav.arm(gcs_ok=True) is None
+    fly_to(nav, 200.0, 100.0, 60.0, 1.0)
+    assert nav.set_mode(NavMode.LAND) is None
+    land = nav.modes[NavMode.LAND]
+    orbit = land.circle.orbit
+    assert (orbit.x, orbit.y, orbit.radius, orbit.clockwise) == (200.0, 100.0, 80.0, True)
+    assert land.height_setpoint(11.0) == pytest.approx(60.0 - 10.0 * 12.0 * math.sin(math.radians(5.0)))
+    assert land.height_setpoint(200.0) == 0.0  # never below the ground
+    fly_to(nav, 280.0, 100.0, 40.0, 2.0)  # on the circle, sinking
+    assert nav.landed_state() == m.MAV_LANDED_STATE_LANDING and nav.out.throttle > 0.0
+    assert "Landing, flaring" not in texts
+    fly_to(nav, 280.0, 100.0, 2.5, 3.0)  # below FW_LND_FLALT
+    assert "Landing, flaring" in texts and nav.out.throttle == 0.0
+    fly_to(nav, 280.0, 100.0, 6.0, 4.0)  # ballooning above it again does not end the flare
+    assert nav.out.throttle == 0.0 and texts.count("Landing, flaring") == 1

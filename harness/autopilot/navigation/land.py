@@ -1,6 +1,7 @@
-"""Land (PX4's land.cpp with FixedwingPositionControl's landing): glide at FW_LND_ANG along the approach line
-at FW_LND_AIRSPD, flare below FW_LND_FLALT (wings level, motor off, nose up) and roll out; the land detector
-and COM_DISARM_LAND do the rest. Return's last phase and a mission's NAV_LAND item fly the same approach."""
+"""The straight landing (FixedwingPositionControl's straight landing): glide at FW_LND_ANG along the approach
+line at FW_LND_AIRSPD, flare below FW_LND_FLALT (wings level, motor off, nose up) and roll out; the land
+detector and COM_DISARM_LAND do the rest. Return's last phase and a mission's NAV_LAND item fly it; the Land
+mode lands in a circle (`land_circular.py`)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from harness.autopilot.control import State
-from harness.autopilot.navigation.base import NavigatorMode, course_over_ground
+from harness.autopilot.navigation.base import course_over_ground
 
 if TYPE_CHECKING:
     from harness.autopilot.navigator import Navigator
@@ -55,21 +56,3 @@ def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
     z_sp = a.ground_z + max(to_go, 0.0) * math.tan(math.radians(p["FW_LND_ANG"]))
     rate = nav.line_course_rate(s, a.ax, a.ay, a.bx + dx / length * 500.0, a.by + dy / length * 500.0)
     nav.fly(s, rate, z_sp, p["FW_LND_AIRSPD"], dt)
-
-
-class LandMode(NavigatorMode):
-    """NavMode.LAND: the approach straight ahead from where the mode was entered."""
-
-    def __init__(self, nav: Navigator) -> None:
-        super().__init__(nav)
-        self.approach: Approach | None = None
-        """Set when the mode is entered: the line straight ahead."""
-
-    def on_activation(self) -> None:
-        self.approach = approach_here(self.nav)
-
-    def on_active(self, s: State, dt: float) -> None:
-        fly_approach(self.nav, self.approach, s, dt)
-
-    def landing(self) -> bool:
-        return True
