@@ -11,7 +11,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from harness.fly import Flight, FlightResult
+from harness.flight.orchestrator import Flight, FlightResult
 from harness.score import Score
 from planner.errors import InputError
 

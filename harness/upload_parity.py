@@ -23,7 +23,7 @@ os.environ.setdefault("MAVLINK20", "1")  # mavutil picks its dialect's protocol 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as m
 
-from harness.sitl import MAVSDK_BASE_PORT
+from harness.flight.sitl import MAVSDK_BASE_PORT
 
 MISSION, FENCE, RALLY = m.MAV_MISSION_TYPE_MISSION, m.MAV_MISSION_TYPE_FENCE, m.MAV_MISSION_TYPE_RALLY
 GLOBAL_REL = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT

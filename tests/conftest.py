@@ -8,7 +8,7 @@ session's flights are one group."""
 
 import pytest
 
-from harness.fly import Flight
+from harness.flight.orchestrator import Flight
 from harness.mission import mission_for_scenario
 from harness.sim.wind import WindSettings
 from planner.plan import plan_scenario

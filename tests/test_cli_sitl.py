@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from harness.gcs import ground_station
+from harness.flight.gcs import ground_station
 from tests.autopilot.sitl import GCS_BASE_PORT, free_instance, stop_process
 
 

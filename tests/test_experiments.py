@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from harness.cli import main
-from harness.experiments import heading_contour, sweep, two_squares
+from harness.experiments.chapter5 import heading_contour, sweep, two_squares
 from planner.search import Problem, SolverOptions
 
 

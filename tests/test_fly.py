@@ -10,7 +10,7 @@ import threading
 import pytest
 
 from harness.cli import main
-from harness.fly import Flight, check_wind
+from harness.flight.orchestrator import Flight, check_wind
 from harness.log import read_log
 from harness.mission import mission_for_scenario
 from harness.sim.wind import WindSettings

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from harness.cli import main
-from harness.plancache import PlanSettings, plan_cached, plan_key
+from harness.plan.cache import PlanSettings, plan_cached, plan_key
 from planner.scenario import load_scenario
 
 COARSE = PlanSettings(step_deg=30.0)

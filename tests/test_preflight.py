@@ -11,11 +11,11 @@ import pytest
 
 from harness.cli import main
 from harness.commands.fly import maja_params
+from harness.flight.sitl import MAJA_PARAMS
 from harness.mission import read_qgc_plan
 from harness.mission.source import load_qgc_mission, mission_kind
 from harness.preflight import load_limits
 from harness.preflight.checks import needed_bank_deg
-from harness.sitl import MAJA_PARAMS
 
 REPO = Path(__file__).resolve().parents[1]
 SURVEY_PLAN = REPO / "tests" / "data" / "preflight" / "qgc_survey.plan"

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from harness.cli import main
-from harness.sitl import MAJA_PARAMS, PX4_BUILD_ENV, AutopilotProcess, px4_build_from, px4_params_script
+from harness.flight.sitl import MAJA_PARAMS, PX4_BUILD_ENV, AutopilotProcess, px4_build_from, px4_params_script
 from planner.errors import InputError
 
 PX4_BUILD = os.environ.get(PX4_BUILD_ENV)
@@ -68,7 +68,7 @@ def test_px4_instance_above_9_is_refused_because_px4_shares_its_mavsdk_port_ther
 
 @pytest.mark.skipif(not PX4_BUILD, reason="needs a PX4 SITL build in HARNESS_PX4_BUILD")
 def test_card_real_px4_flies_scenario1_through_the_harness_and_keeps_its_ulog(tmp_path):
-    from harness.fly import Flight
+    from harness.flight.orchestrator import Flight
     from harness.log.ulog import read_ulog
     from harness.mission import mission_for_scenario
     from harness.score import score_ulog

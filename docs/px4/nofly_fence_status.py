@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.gcs import ground_station
+from harness.flight.gcs import ground_station
+from harness.flight.sitl import Sitl, SitlOptions
 from harness.mission import fence_items, mission_for_scenario
 from harness.mission.fence import with_no_fly
-from harness.sitl import Sitl, SitlOptions
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from shapely.geometry import LineString, Point
 
-from harness.fly import Flight
+from harness.flight.orchestrator import Flight
 from harness.mission import build_mission, home_from_scenario, mission_for_scenario
 from harness.mission.fence import with_no_fly
 from harness.sim.wind import WindSettings

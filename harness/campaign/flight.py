@@ -13,10 +13,10 @@ from harness.autopilot.params import check_override_names, param_values
 from harness.campaign.instances import claim_instance
 from harness.campaign.row import Row, flatten
 from harness.campaign.spec import FlightSpec
-from harness.fly import Flight, refuse_unflyable_wind
+from harness.flight.orchestrator import Flight, refuse_unflyable_wind
+from harness.flight.sitl import MAJA_PARAMS
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.sim.wind import WindSettings, parse_gust
-from harness.sitl import MAJA_PARAMS
 from planner.plan import CoveragePlan, plan_scenario
 from planner.scenario import Scenario, load_scenario
 

@@ -12,8 +12,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from harness.flight.sitl import MAVSDK_BASE_PORT, QGC_PORT, port_free
 from harness.sim.server import BASE_PORT as SIM_BASE_PORT
-from harness.sitl import MAVSDK_BASE_PORT, QGC_PORT, port_free
 
 EMBEDDED_INSTANCES = range(100, 40, -1)
 """Counted down from the embedded autopilot's highest instance, away from the tests' (20 + pid % 40 upwards)."""

@@ -93,8 +93,8 @@ def run_loop(args: argparse.Namespace) -> int:
     real-time factor), which adds guidance, logging and scoring."""
     import asyncio
 
-    from harness.gcs import ground_station, route_mavsdk_logs
-    from harness.sitl import Sitl, SitlOptions
+    from harness.flight.gcs import ground_station, route_mavsdk_logs
+    from harness.flight.sitl import Sitl, SitlOptions
 
     async def attached(sitl: Sitl, until_s: float) -> None:
         from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
@@ -324,7 +324,7 @@ def _lkh_instances(args: argparse.Namespace) -> tuple[str, list[tuple[Problem, t
     """The (problem, headings) pairs `bench lkh` solves: a heading grid, or the experiments' sweep points."""
     from dataclasses import replace
 
-    from harness.experiments import two_squares
+    from harness.experiments.chapter5 import two_squares
 
     options = SolverOptions()
     if args.scenario in ("distance-sweep", "radius-sweep"):

@@ -22,9 +22,9 @@ from harness.campaign.report import write_json
 from harness.commands.fly import DEFAULT_OUT
 from harness.commands.plan import add_planning_arguments, plan_from_args
 from harness.commands.sitl import add_param_argument, add_px4_build_argument, param_overrides_from_args
-from harness.progress import progress_bar
+from harness.console import progress_bar
+from harness.flight.sitl import EXCHANGE_RATE_HZ, MAJA_PARAMS, px4_build_from
 from harness.sim.wind import TURBULENCE_LEVELS
-from harness.sitl import EXCHANGE_RATE_HZ, MAJA_PARAMS, px4_build_from
 from planner.errors import InputError
 from planner.scenario import load_scenario
 

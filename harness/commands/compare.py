@@ -15,7 +15,7 @@ from harness.commands.replay import live_observers
 from harness.commands.score import format_value
 from harness.commands.sitl import add_param_argument, add_px4_arguments, autopilot_from_args, param_overrides_from_args
 from harness.compare import AUTOPILOTS, FIDELITY_GOAL, FIDELITY_METRICS, compare_flights, fidelity
-from harness.fly import Flight
+from harness.flight.orchestrator import Flight
 from harness.score import Score
 
 ROWS = (

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 from rich.console import Console
 
-from harness import experiments as ex
-from harness.fly import output_folder
-from harness.progress import progress_bar
+from harness.console import progress_bar
+from harness.experiments import chapter5 as ex
+from harness.flight.orchestrator import output_folder
 from planner.errors import InputError
 from planner.geometry import coverage_heading_to_compass_deg as compass
 from planner.scenario import Scenario

@@ -21,12 +21,12 @@ from harness.commands.sitl import (
     param_overrides_from_args,
     wind_from_args,
 )
-from harness.faults import KINDS, parse_fault
-from harness.fly import Flight, FlightResult, FlightStatus, check_wind, flight_faults, output_folder
+from harness.flight.faults import KINDS, parse_fault
+from harness.flight.orchestrator import Flight, FlightResult, FlightStatus, check_wind, flight_faults, output_folder
+from harness.flight.sitl import MAJA_PARAMS
 from harness.mission import Fence, Mission, mission_for_scenario
 from harness.mission.source import FlyableMission, load_plan_json, load_qgc_mission, mission_kind
 from harness.sim.wind import WindSettings
-from harness.sitl import MAJA_PARAMS
 from planner.errors import InputError
 from planner.plan import CoveragePlan
 from planner.scenario import Scenario

@@ -10,8 +10,8 @@ import os
 from rich.console import Console
 from rich.table import Table
 
-from harness.plancache import PlanSettings, plan_cached
-from harness.progress import progress_bar
+from harness.console import progress_bar
+from harness.plan.cache import PlanSettings, plan_cached
 from planner.errors import InputError
 from planner.gtsp import AUTO_EXACT_MAX_CLUSTERS, FORMULATIONS
 from planner.plan import SEARCHES, CoveragePlan
@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
             plan.save(args.out)
             console.print(f"plan written to {args.out}")
         if args.plot:
-            from harness.plot import plot_plan
+            from harness.plan.plot import plot_plan
 
             plot_plan(plan, args.plot)
             console.print(f"plot written to {args.plot}")

@@ -18,13 +18,13 @@ from rich.console import Console
 from harness.commands.fly import DEFAULT_OUT, add_mission_argument, maja_params, mission_from_args
 from harness.commands.plan import add_planning_arguments
 from harness.commands.sitl import add_autopilot_arguments, autopilot_from_args
+from harness.console import progress_bar
+from harness.flight.sitl import MAJA_PARAMS
 from harness.mission.source import mission_kind
 from harness.preflight import DEFAULT_LIMITS, Conditions, PreflightRequest, load_limits, run_preflight, write_report
 from harness.preflight.checks import CAUTION, NO_GO
 from harness.preflight.report import ordered, verdict_line
-from harness.progress import progress_bar
 from harness.sim.wind import TURBULENCE_LEVELS
-from harness.sitl import MAJA_PARAMS
 from planner.errors import InputError
 
 

@@ -11,8 +11,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.sim.wind import TURBULENCE_LEVELS, WindSettings, parse_gust
-from harness.sitl import (
+from harness.flight.sitl import (
     EXCHANGE_RATE_HZ,
     MAVSDK_BASE_PORT,
     PX4_BUILD_ENV,
@@ -21,6 +20,7 @@ from harness.sitl import (
     SitlOptions,
     px4_build_from,
 )
+from harness.sim.wind import TURBULENCE_LEVELS, WindSettings, parse_gust
 from planner.errors import InputError
 
 

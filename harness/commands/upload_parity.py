@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.sitl import PX4_BUILD_ENV, Sitl, SitlOptions
+from harness.flight.sitl import PX4_BUILD_ENV, Sitl, SitlOptions
 from harness.upload_parity import PX4_ANSWERS, RawGcs, corpus, load_answers, markdown_table, run_corpus, save_answers
 from planner.errors import InputError
 

@@ -33,8 +33,8 @@ from typing import Protocol
 import numpy as np
 
 from harness.autopilot.params import ParamStore, write_with_overrides
-from harness.faults import BATTERY_KINDS, Fault, resolve_faults
-from harness.gcs import (
+from harness.flight.faults import BATTERY_KINDS, Fault, resolve_faults
+from harness.flight.gcs import (
     again_on_timeout,
     ground_station,
     route_mavsdk_logs,
@@ -42,7 +42,8 @@ from harness.gcs import (
     sync_with_autopilot,
     wait_armable,
 )
-from harness.linkproxy import GcsLinkProxy
+from harness.flight.linkproxy import GcsLinkProxy
+from harness.flight.sitl import MAJA_PARAMS, MAVSDK_BASE_PORT, Sitl, SitlOptions
 from harness.log import FlightLogWriter, Track, read_log
 from harness.log.writer import Telemetry
 from harness.mission import Fence, Mission, fence_items, home_from_scenario
@@ -51,7 +52,6 @@ from harness.score.failsafe import failsafe_section, px4_mode_name
 from harness.score.match import ProgressMatcher
 from harness.sim.server import FenceSpec, TruthSample
 from harness.sim.wind import WindSettings
-from harness.sitl import MAJA_PARAMS, MAVSDK_BASE_PORT, Sitl, SitlOptions
 from planner.errors import InputError
 from planner.geometry import enu_rad_to_compass_deg
 from planner.plan import CoveragePlan

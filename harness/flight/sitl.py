@@ -27,7 +27,7 @@ from harness.sim.server import THESIS_HOME, FenceSpec, SimConfig, Simulator
 from harness.sim.wind import WindSettings
 from planner.errors import InputError
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parent.parent.parent
 MAJA_PARAMS = REPO / "aircraft" / "maja" / "maja.params"
 MAVSDK_BASE_PORT = 14540
 QGC_PORT = 14550

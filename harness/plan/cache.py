@@ -25,7 +25,7 @@ from planner.plan import CoveragePlan, plan_scenario
 from planner.scenario import Scenario
 from planner.search import Progress, SolverOptions
 
-PLANNER_DIR = Path(__file__).resolve().parent.parent / "planner"
+PLANNER_DIR = Path(__file__).resolve().parent.parent.parent / "planner"
 CACHE_ENV = "HARNESS_PLAN_CACHE"
 
 

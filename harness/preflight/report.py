@@ -19,7 +19,7 @@ import numpy as np
 from matplotlib.patches import Polygon as PolygonPatch
 
 from harness.mission.qgc import write_qgc_plan
-from harness.plot import draw_plan
+from harness.plan.plot import draw_plan
 from harness.preflight.checks import CAUTION, GO, NA, NO_GO, Check, home_enu
 from harness.preflight.run import PreflightReport
 

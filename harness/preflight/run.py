@@ -87,7 +87,7 @@ def run_preflight(req: PreflightRequest, progress: Callable[[int, int], None] | 
 def _overrides(params_path: Path) -> dict[str, float]:
     """The user's parameter file as overrides over aircraft/maja/maja.params (what the flights are configured
     from): every value that differs."""
-    from harness.sitl import MAJA_PARAMS
+    from harness.flight.sitl import MAJA_PARAMS
 
     base = parse_param_file(MAJA_PARAMS)
     return {name: value for name, (value, _) in parse_param_file(params_path).items()

@@ -49,8 +49,8 @@ class LiveRerun:
         self._start_after: float | None = None
 
     def start(self, flight: Any) -> None:
-        """`flight` has plan, mission, fence, samples (TruthSample list) and events (dicts with t) — a harness.fly
-        Flight."""
+        """`flight` has plan, mission, fence, samples (TruthSample list) and events (dicts with t) — a
+        harness.flight.orchestrator Flight."""
         self._flight = flight
         self._matcher = ProgressMatcher.for_plan(flight.plan)
         self.recorder.static_scene(flight)

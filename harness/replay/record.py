@@ -20,10 +20,10 @@ import numpy as np
 import rerun as rr
 
 from harness.autopilot.params import param_values
+from harness.flight.sitl import MAJA_PARAMS
 from harness.replay.flight import FlightData
 from harness.score import Match, footprints, half_angle_tangents
 from harness.score.footprint import spaced
-from harness.sitl import MAJA_PARAMS
 
 TIMELINE = "sim_time"
 XTE_COLOUR_SCALE_M = 5.0

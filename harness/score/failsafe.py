@@ -2,7 +2,7 @@
 went through and when), whether it came home or landed, fence breaches after the fault and the battery left.
 
 The modes come from what the vehicle transmitted (heard on the aircraft's side of the ground-station link,
-`harness.linkproxy`), so a reaction is recorded also while the ground station hears nothing.
+`harness.flight.linkproxy`), so a reaction is recorded also while the ground station hears nothing.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""PNG of planned vs flown over the regions (the thesis's Fig. 6.3b), on top of harness.plot.draw_plan."""
+"""PNG of planned vs flown over the regions (the thesis's Fig. 6.3b), on top of harness.plan.plot.draw_plan."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from harness.log.reader import Track
-from harness.plot import draw_plan
+from harness.plan.plot import draw_plan
 from harness.score.score import Score
 from planner.plan import CoveragePlan
 

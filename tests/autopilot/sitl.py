@@ -13,7 +13,7 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
 
-from harness.sitl import port_free
+from harness.flight.sitl import port_free
 
 REPO = Path(__file__).resolve().parents[2]
 GCS_BASE_PORT = 14540

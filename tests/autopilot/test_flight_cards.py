@@ -23,8 +23,8 @@ from pathlib import Path
 import pymap3d
 import pytest
 
-from harness.gcs import ground_station
-from harness.sitl import AutopilotProcess
+from harness.flight.gcs import ground_station
+from harness.flight.sitl import AutopilotProcess
 from tests.autopilot.sitl import GCS_BASE_PORT, REPO, free_instance, start_autopilot, stop_process
 
 CHECKOUT = os.environ.get("HARNESS_SIM_CHECKOUT") or str(REPO)

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from harness.gcs import ground_station
+from harness.flight.gcs import ground_station
 from tests.autopilot.sitl import GCS_BASE_PORT
 
 

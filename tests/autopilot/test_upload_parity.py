@@ -3,7 +3,7 @@ PX4 answered it. PX4's answers are the ones it gave, recorded from a PX4 SITL bu
 `harness upload-parity --autopilot px4 --record` into docs/px4-upload-parity.json; re-record after changing the
 corpus."""
 
-from harness.sitl import Sitl, SitlOptions
+from harness.flight.sitl import Sitl, SitlOptions
 from harness.upload_parity import PX4_ANSWERS, RawGcs, corpus, load_answers, run_corpus
 from tests.autopilot.sitl import free_instance
 

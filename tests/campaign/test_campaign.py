@@ -15,7 +15,7 @@ from harness.autopilot.params import ParamStore, write_with_overrides
 from harness.campaign import FlightSpec, matrix, parse_values, plan_once, run_campaign
 from harness.campaign.campaign import row_path
 from harness.cli import main
-from harness.sitl import MAJA_PARAMS
+from harness.flight.sitl import MAJA_PARAMS
 from planner.errors import InputError
 
 

@@ -8,12 +8,12 @@ import pytest
 
 from harness.autopilot.params import ParamStore, param_values
 from harness.cli import main
-from harness.faults import parse_fault
-from harness.fly import Flight, flight_faults
+from harness.flight.faults import parse_fault
+from harness.flight.orchestrator import Flight, flight_faults
+from harness.flight.sitl import MAJA_PARAMS
 from harness.log import read_log
 from harness.mission import mission_for_scenario
 from harness.sim.wind import WindSettings
-from harness.sitl import MAJA_PARAMS
 from planner.errors import InputError
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario

@@ -1,0 +1,1 @@
+"""The thesis's experiments, rerunnable: chapter 5's study on two square regions is `chapter5`."""
