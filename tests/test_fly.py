@@ -84,7 +84,7 @@ def test_score_json_beside_the_log_has_the_agreed_keys(scenario3_wind5):
 
 def test_gusts_from_the_command_line_blow_from_the_wind_direction():
     from harness.cli import build_parser
-    from harness.commands.sitl import wind_from_args
+    from harness.commands.args import wind_from_args
 
     args = build_parser().parse_args(["fly", "scenario1", "--wind", "5", "--wind-dir", "90", "--gust", "4@120",
                                       "--gust", "6@300+9"])

@@ -10,8 +10,7 @@ from pathlib import Path
 import pytest
 
 from harness.cli import main
-from harness.commands.fly import maja_params
-from harness.flight.sitl import MAJA_PARAMS
+from harness.flight.sitl import MAJA_PARAMS, maja_params
 from harness.mission import read_qgc_plan
 from harness.mission.source import load_qgc_mission, mission_kind
 from harness.preflight import load_limits

@@ -4,13 +4,18 @@ row per flight in `out_dir` (`flights/<key>.row.json`, gathered into campaign.cs
 from __future__ import annotations
 
 import json
+import signal
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+
+from rich.console import Console
 
 from harness.campaign.flight import FLIGHTS_DIR, Planned, check_flyable, plan_once
 from harness.campaign.report import write_csv
 from harness.campaign.row import Row
 from harness.campaign.spec import FlightSpec
+from harness.console import progress_bar
 from planner.errors import InputError
 
 ENGINES = ("local", "ray")
@@ -95,3 +100,30 @@ def run_campaign(specs: Sequence[FlightSpec], *, out_dir: Path, workers: int | N
     ordered = [rows[s] for s in specs if s in rows]
     write_csv(ordered, out_dir / CSV_NAME)
     return ordered
+
+
+def _interrupt(*_) -> None:
+    raise KeyboardInterrupt
+
+
+def fly_campaign(options: dict, specs: list[FlightSpec], plans: dict[str, Planned], out: Path,
+                 err: Console, resume: bool = True) -> tuple[list[Row], dict]:
+    """Run the campaign with a progress bar over flights on `err`, with the engine `options` of
+    `harness.commands.args.engine_from_args`; the rows and how it ran (engine, flights/minute)."""
+    t0 = time.time()
+    interrupted = False
+    previous = signal.signal(signal.SIGTERM, _interrupt)  # a CI cancel stops the flights as Ctrl-C does
+    try:
+        with progress_bar(err, f"campaign: {len(specs)} flights ({options['engine']})", "flights") as update:
+            rows = run_campaign(specs, out_dir=out, plans=plans, resume=resume, progress=update, **options)
+    except KeyboardInterrupt:  # the finished flights' rows are kept: report them, then stop
+        interrupted = True
+        rows = [r for s in specs if (r := done_row(out, s, plans[s.scenario])) is not None]
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    wall = time.time() - t0
+    flown = sum(1 for r in rows if row_path(out, r.spec).stat().st_mtime >= t0)
+    run = {"engine": options["engine"], "address": options["address"], "workers": options["workers"],
+           "flown": flown, "resumed": len(rows) - flown, "wall_time_s": round(wall, 1),
+           "flights_per_minute": round(60.0 * flown / wall, 2) if flown else None, "interrupted": interrupted}
+    return rows, run

@@ -6,39 +6,34 @@ MCAP under DIR/flights/ and the plots; running the same command again flies only
 from __future__ import annotations
 
 import argparse
-import signal
-import sys
-import time
 from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
 
 from harness.autopilot.params import check_override_names
-from harness.campaign import ENGINES, FlightSpec, Planned, Row, matrix, parse_values, plot_campaign, run_campaign
-from harness.campaign.campaign import DEFAULT_WALL_TIMEOUT_S, done_row, row_path
+from harness.campaign import FlightSpec, Planned, Row, matrix, parse_values, plot_campaign
+from harness.campaign.campaign import fly_campaign
 from harness.campaign.flight import check_flyable
 from harness.campaign.report import write_json
-from harness.commands.fly import DEFAULT_OUT
-from harness.commands.plan import add_planning_arguments, plan_from_args
-from harness.commands.sitl import add_param_argument, add_px4_build_argument, param_overrides_from_args
-from harness.console import progress_bar
-from harness.flight.sitl import EXCHANGE_RATE_HZ, MAJA_PARAMS, px4_build_from
+from harness.commands.args import (
+    DEFAULT_OUT,
+    add_engine_arguments,
+    add_param_argument,
+    add_planning_arguments,
+    add_px4_build_argument,
+    engine_from_args,
+    param_overrides_from_args,
+    plan_from_args,
+)
+from harness.console import report_console
+from harness.flight.sitl import EXCHANGE_RATE_HZ, MAJA_PARAMS
 from harness.sim.wind import TURBULENCE_LEVELS
-from planner.errors import InputError
 from planner.scenario import load_scenario
 
 SUMMARY_COLUMNS = (("xte_segments_rms_m", "XTE seg RMS m"), ("xte_segments_p95_m", "XTE seg p95 m"),
                    ("xte_turns_p95_m", "XTE turn p95 m"), ("coverage_ratio.overall", "coverage"),
                    ("flight_time_s", "flight time s"), ("energy_wh", "energy Wh"))
-
-
-REPORT_WIDTH = 180
-"""Console width when stdout is not a terminal (CI logs, files): wide enough that no name or number wraps."""
-
-
-def report_console() -> Console:
-    return Console(width=None if sys.stdout.isatty() else REPORT_WIDTH)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -72,18 +67,6 @@ def add_matrix_arguments(p: argparse.ArgumentParser) -> None:
     add_param_argument(a)
 
 
-def add_engine_arguments(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("engine (--workers: flights at a time, and planning processes)")
-    g.add_argument("--engine", choices=ENGINES, default="local",
-                   help="local: one process per flight (default); ray: Ray tasks of one CPU each "
-                        "(pip install -e '.[ray]')")
-    g.add_argument("--address", default=None, metavar="RAY_ADDRESS",
-                   help="an existing Ray cluster (e.g. ray://head:10001 or auto); default: a local Ray instance")
-    g.add_argument("--flight-timeout", type=float, default=DEFAULT_WALL_TIMEOUT_S, metavar="S",
-                   help=f"wall-time guard per flight (default {DEFAULT_WALL_TIMEOUT_S:g} s); beyond it the flight "
-                        "is stopped and is a failed row")
-
-
 def specs_from_args(args: argparse.Namespace, scenarios: list[str]) -> list[FlightSpec]:
     if args.autopilot == "embedded":
         check_override_names(MAJA_PARAMS, param_overrides_from_args(args))
@@ -103,55 +86,14 @@ def plan_all(args: argparse.Namespace, names: list[str], err: Console) -> dict[s
     return plans
 
 
-def engine_from_args(args: argparse.Namespace) -> dict:
-    if args.address and args.engine != "ray":
-        raise InputError("--address is a Ray cluster's address: it needs --engine ray")
-    if not args.flight_timeout > 0:
-        raise InputError(f"--flight-timeout must be > 0 s, got {args.flight_timeout:g}")
-    build = px4_build_from(args.px4_build) if args.autopilot == "px4" else None
-    if args.engine == "ray":
-        from harness.campaign.ray_engine import import_ray
-
-        import_ray()
-    return {"engine": args.engine, "address": args.address, "workers": args.workers,
-            "wall_timeout_s": args.flight_timeout, "px4_build": build}
-
-
-def _interrupt(*_) -> None:
-    raise KeyboardInterrupt
-
-
-def fly_campaign(args: argparse.Namespace, specs: list[FlightSpec], plans: dict[str, Planned], out: Path,
-                 err: Console, resume: bool = True) -> tuple[list[Row], dict]:
-    """Run the campaign with a progress bar over flights; the rows and how it ran (engine, flights/minute)."""
-    options = engine_from_args(args)
-    t0 = time.time()
-    interrupted = False
-    previous = signal.signal(signal.SIGTERM, _interrupt)  # a CI cancel stops the flights as Ctrl-C does
-    try:
-        with progress_bar(err, f"campaign: {len(specs)} flights ({options['engine']})", "flights") as update:
-            rows = run_campaign(specs, out_dir=out, plans=plans, resume=resume, progress=update, **options)
-    except KeyboardInterrupt:  # the finished flights' rows are kept: report them, then stop
-        interrupted = True
-        rows = [r for s in specs if (r := done_row(out, s, plans[s.scenario])) is not None]
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    wall = time.time() - t0
-    flown = sum(1 for r in rows if row_path(out, r.spec).stat().st_mtime >= t0)
-    run = {"engine": options["engine"], "address": options["address"], "workers": options["workers"],
-           "flown": flown, "resumed": len(rows) - flown, "wall_time_s": round(wall, 1),
-           "flights_per_minute": round(60.0 * flown / wall, 2) if flown else None, "interrupted": interrupted}
-    return rows, run
-
-
 def run(args: argparse.Namespace) -> int:
     console, err = report_console(), Console(stderr=True)
     for spec in specs_from_args(args, [load_scenario(name).name for name in args.scenarios]):
         check_flyable(spec)  # before anything is planned
-    engine_from_args(args)
+    options = engine_from_args(args)
     plans = plan_all(args, args.scenarios, err)
     specs = specs_from_args(args, list(plans))
-    rows, run_info = fly_campaign(args, specs, plans, args.out, err)
+    rows, run_info = fly_campaign(options, specs, plans, args.out, err)
     settings = {"scenarios": list(plans), "wind_m_s": args.wind, "wind_dir_deg": args.wind_dir,
                 "turbulence": args.turbulence, "gust": args.gust, "seeds": args.seeds, "autopilot": args.autopilot,
                 "params": param_overrides_from_args(args), "flights": len(specs),

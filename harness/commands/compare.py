@@ -10,13 +10,20 @@ import math
 from rich.console import Console
 from rich.table import Table
 
-from harness.commands.fly import add_flight_arguments, fly_with_progress, prepare
-from harness.commands.replay import live_observers
-from harness.commands.score import format_value
-from harness.commands.sitl import add_param_argument, add_px4_arguments, autopilot_from_args, param_overrides_from_args
+from harness.commands.args import (
+    add_flight_arguments,
+    add_param_argument,
+    add_px4_arguments,
+    autopilot_from_args,
+    live_observers,
+    param_overrides_from_args,
+    prepare,
+)
 from harness.compare import AUTOPILOTS, FIDELITY_GOAL, FIDELITY_METRICS, compare_flights, fidelity
+from harness.console import fly_with_progress
 from harness.flight.orchestrator import Flight
 from harness.score import Score
+from harness.score.console import format_value
 
 ROWS = (
     ("xte_segments_rms_m", "XTE segments RMS", "m"),

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.commands.plan import add_planning_arguments, add_scenario_argument, plan_from_args
+from harness.commands.args import add_planning_arguments, add_scenario_argument, plan_from_args
 from harness.mission import MissionOptions, mission_for_scenario, to_geojson, write_qgc_plan
 from harness.mission.build import FINISHES
 

@@ -15,11 +15,16 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.commands.fly import DEFAULT_OUT, add_mission_argument, maja_params, mission_from_args
-from harness.commands.plan import add_planning_arguments
-from harness.commands.sitl import add_autopilot_arguments, autopilot_from_args
+from harness.commands.args import (
+    DEFAULT_OUT,
+    add_autopilot_arguments,
+    add_mission_argument,
+    add_planning_arguments,
+    autopilot_from_args,
+    mission_from_args,
+)
 from harness.console import progress_bar
-from harness.flight.sitl import MAJA_PARAMS
+from harness.flight.sitl import MAJA_PARAMS, maja_params
 from harness.mission.source import mission_kind
 from harness.preflight import DEFAULT_LIMITS, Conditions, PreflightRequest, load_limits, run_preflight, write_report
 from harness.preflight.checks import CAUTION, NO_GO

@@ -12,10 +12,16 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from harness.campaign.campaign import fly_campaign
 from harness.campaign.flight import plan_once
-from harness.commands.campaign import add_engine_arguments, fly_campaign, report_console
-from harness.commands.fly import DEFAULT_OUT
-from harness.commands.sitl import add_param_argument, param_overrides_from_args
+from harness.commands.args import (
+    DEFAULT_OUT,
+    add_engine_arguments,
+    add_param_argument,
+    engine_from_args,
+    param_overrides_from_args,
+)
+from harness.console import report_console
 from harness.regress import (
     DEFAULT_MATRIX,
     compare,
@@ -57,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     old = load_baselines(baselines_path)
     args.autopilot = m.specs[0].autopilot
     plans = {name: plan_once(name) for name in dict.fromkeys(s.scenario for s in m.specs)}
-    rows, run_info = fly_campaign(args, m.specs, plans, args.out, err, resume=False)
+    rows, run_info = fly_campaign(engine_from_args(args), m.specs, plans, args.out, err, resume=False)
     if run_info["interrupted"]:
         raise KeyboardInterrupt
     if args.update:

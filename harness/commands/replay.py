@@ -62,26 +62,3 @@ def run(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             pass
     return 0
-
-
-def add_live_arguments(p: argparse.ArgumentParser) -> None:
-    """`--rerun` / `--rerun-save`: what every command that flies takes to stream the flight to rerun."""
-    g = p.add_argument_group("live replay (rerun)")
-    g.add_argument("--rerun", action="store_true",
-                   help="stream the flight to a rerun viewer while flying (spawns the native viewer)")
-    g.add_argument("--rerun-save", type=Path, metavar="OUT.rrd",
-                   help="stream the flight to this .rrd while flying (no viewer needed)")
-
-
-def live_observers(args: argparse.Namespace, names: list[str]) -> dict:
-    """One live observer per flight name on one recording (empty without --rerun / --rerun-save)."""
-    if not (args.rerun or args.rerun_save):
-        return {}
-    from harness.replay.live import LiveRerun
-    from harness.replay.record import colour
-    from harness.replay.replay import open_recording
-
-    if args.rerun_save is not None and args.rerun_save.suffix.lower() != ".rrd":
-        raise InputError(f"--rerun-save takes an .rrd file name, not {args.rerun_save}")
-    rec = open_recording(names, save=args.rerun_save, spawn=args.rerun)
-    return {name: LiveRerun(rec, name, colour(i)) for i, name in enumerate(names)}

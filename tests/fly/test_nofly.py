@@ -11,11 +11,11 @@ import numpy as np
 from fly_plans import two_strip_plan
 from rich.console import Console
 
-from harness.commands.score import print_score
 from harness.log import FlightLogWriter, read_log
 from harness.mission import Home, build_mission, default_fence
 from harness.mission.fence import with_no_fly
 from harness.score import score_track
+from harness.score.console import print_score
 
 HALF_M = 20.0
 
