@@ -8,10 +8,10 @@ session's flights are one group."""
 
 import pytest
 
-from harness.fly import Flight, FlightOptions
+from harness.flight.orchestrator import Flight, FlightOptions
+from harness.flight.sitl import AutopilotChoice
 from harness.mission import mission_for_scenario
 from harness.sim.wind import WindSettings
-from harness.sitl import AutopilotChoice
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
 from tests.autopilot.sitl import free_instance

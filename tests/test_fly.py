@@ -10,11 +10,11 @@ import threading
 import pytest
 
 from harness.cli import main
-from harness.fly import Flight, FlightOptions, check_wind
+from harness.flight.orchestrator import Flight, FlightOptions, check_wind
+from harness.flight.sitl import AutopilotChoice
 from harness.log import read_log
 from harness.mission import mission_for_scenario
 from harness.sim.wind import WindSettings
-from harness.sitl import AutopilotChoice
 from planner.errors import InputError
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
@@ -85,7 +85,7 @@ def test_score_json_beside_the_log_has_the_agreed_keys(scenario3_wind5):
 
 def test_gusts_from_the_command_line_blow_from_the_wind_direction():
     from harness.cli import build_parser
-    from harness.commands.sitl import wind_from_args
+    from harness.commands.args import wind_from_args
 
     args = build_parser().parse_args(["fly", "scenario1", "--wind", "5", "--wind-dir", "90", "--gust", "4@120",
                                       "--gust", "6@300+9"])

@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 from shapely.geometry import LineString, Point
 
-from harness.fly import Flight, FlightOptions
+from harness.flight.orchestrator import Flight, FlightOptions
+from harness.flight.sitl import AutopilotChoice
 from harness.mission import build_mission, home_from_scenario, mission_for_scenario
 from harness.mission.fence import with_no_fly
 from harness.sim.wind import WindSettings
-from harness.sitl import AutopilotChoice
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
 

@@ -8,8 +8,8 @@ from pathlib import Path
 
 from rich.console import Console
 
+from harness.flight.sitl import MAVSDK_BASE_PORT, PX4_BUILD_ENV, Sitl, SitlOptions
 from harness.sim.server import SimConfig
-from harness.sitl import MAVSDK_BASE_PORT, PX4_BUILD_ENV, Sitl, SitlOptions
 from harness.upload_parity import PX4_ANSWERS, RawGcs, corpus, load_answers, markdown_table, run_corpus, save_answers
 from planner.errors import InputError
 

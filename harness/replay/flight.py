@@ -40,7 +40,7 @@ class Site:
 
 def site_of(flight: Any) -> Site:
     """The frame and regions a flight is drawn in: its plan's or, without a plan, its site's (a FlightData,
-    a harness.fly Flight or a SitlSession)."""
+    a harness.flight Flight or a SitlSession)."""
     plan = flight.plan
     return Site(plan.origin, plan.regions) if plan is not None else flight.site
 

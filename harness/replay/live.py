@@ -75,8 +75,8 @@ class LiveRerun:
         self._start_after: float | None = None
 
     def start(self, flight: Any) -> None:
-        """`flight` has plan, mission, fence, samples (TruthSample list) and events (dicts with t) — a harness.fly
-        Flight, or a SitlSession (no plan: nothing matched)."""
+        """`flight` has plan, mission, fence, samples (TruthSample list) and events (dicts with t) — a
+        harness.flight.orchestrator Flight, or a SitlSession (no plan: nothing matched)."""
         self._flight = flight
         self._matcher = ProgressMatcher.for_plan(flight.plan) if flight.plan is not None else None
         self.recorder.static_scene(flight)

@@ -8,11 +8,11 @@ import pytest
 
 from harness.autopilot.params import ParamStore, param_values
 from harness.cli import main
-from harness.faults import parse_fault
-from harness.fly import Flight, FlightOptions, flight_faults
+from harness.flight.faults import parse_fault
+from harness.flight.orchestrator import Flight, FlightOptions, flight_faults
+from harness.flight.sitl import MAJA_PARAMS, AutopilotChoice
 from harness.log import read_log
 from harness.mission import mission_for_scenario
-from harness.sitl import MAJA_PARAMS, AutopilotChoice
 from planner.errors import InputError
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario

@@ -22,12 +22,12 @@ import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from harness.autopilot.params import MAV_PARAM_TYPE_INT32, parse_param_file
+from harness.autopilot.params import MAV_PARAM_TYPE_INT32, param_values, parse_param_file
 from harness.sim.server import SimConfig, Simulator
 from planner.errors import InputError
 from planner.geodesy import THESIS_AIRFIELD, GeodeticOrigin
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parent.parent.parent
 MAJA_PARAMS = REPO / "aircraft" / "maja" / "maja.params"
 MAVSDK_BASE_PORT = 14540
 """The ground station's side of the autopilot's MAVLink link: MAVSDK listens on UDP 14540+N."""
@@ -258,3 +258,8 @@ class Sitl:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
+
+
+def maja_params(path: Path = MAJA_PARAMS) -> dict[str, float]:
+    """A PX4 parameter file's values by name."""
+    return param_values(path)
