@@ -180,7 +180,10 @@ def polish_offsets(problem: Problem, headings: tuple[float, ...], length: float,
         if not improved:
             break
     if changed:
-        length, tour, _ = best_problem.final((length, tour, headings))
+        from planner.search import Incumbent  # search imports this module
+
+        winner = best_problem.final(Incumbent(length, tour, headings))
+        length, tour = winner.length_m, winner.tour
     return best_problem, length, tour, solved
 
 

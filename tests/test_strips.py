@@ -19,7 +19,7 @@ from harness.cli import main
 from harness.mission.build import ACCEPTANCE_RADIUS_M
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
-from planner.search import Problem, SolverOptions
+from planner.search import Incumbent, Problem, SolverOptions
 from planner.segments import region_segments
 from planner.strips import StripSettings, coverage, layout, optimized_segments, polish_offsets
 from tests.thesis import thesis_text
@@ -155,7 +155,7 @@ def test_appendix_a_optimised_is_no_longer_than_the_thesis_and_images_every_regi
 def test_appendix_a_optimised_is_never_longer_than_the_thesis_strips_at_its_headings(optimised_plans, key):
     plan = optimised_plans[key]
     thesis = Problem.from_scenario(load_scenario(key[0]), key[1], SolverOptions())
-    thesis_length = thesis.final((*thesis.solve(plan.headings), plan.headings))[0]
+    thesis_length = thesis.final(Incumbent(*thesis.solve(plan.headings), plan.headings)).length_m
     assert plan.total_length_m <= thesis_length + 1e-6
 
 
