@@ -35,7 +35,7 @@ def square_fence(nav: Navigator, half_m: float) -> list[Item]:
     corners = [(-half_m, -half_m), (half_m, -half_m), (half_m, half_m), (-half_m, half_m)]
     items = []
     for k, (e, n) in enumerate(corners):
-        lat, lon, _ = nav.origin.to_geodetic(e, n, 0.0)
+        lat, lon, _ = nav.origin.point_to_geodetic(e, n, 0.0)
         items.append(
             Item(
                 k,
@@ -101,7 +101,7 @@ def test_card_arming_is_refused_outside_the_fence_and_without_a_gcs(tmp_path):
 
 def test_card_mission_do_items_run_at_once_and_are_reported_reached(tmp_path):
     nav, texts, reached = make_nav(tmp_path, 0)
-    lat, lon, _ = nav.origin.to_geodetic(500.0, 0.0, 0.0)
+    lat, lon, _ = nav.origin.point_to_geodetic(500.0, 0.0, 0.0)
     wp = Item(
         2,
         m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
@@ -133,7 +133,7 @@ def test_card_waypoint_switches_at_px4s_npfg_switch_distance(tmp_path):
     nav, _, reached = make_nav(tmp_path, 0)
     items = []
     for k, (e, n) in enumerate([(500.0, 0.0), (500.0, 500.0)]):
-        lat, lon, _ = nav.origin.to_geodetic(e, n, 0.0)
+        lat, lon, _ = nav.origin.point_to_geodetic(e, n, 0.0)
         items.append(
             Item(
                 k,
@@ -195,7 +195,7 @@ def test_card_rtl_goes_to_the_closest_of_home_and_the_rally_points(tmp_path):
 
     nav, _, _ = make_nav(tmp_path, 0)
     assert nav.arm(gcs_ok=True) is None
-    lat, lon, _ = nav.origin.to_geodetic(900.0, 0.0, 0.0)
+    lat, lon, _ = nav.origin.point_to_geodetic(900.0, 0.0, 0.0)
     rally = Item(
         0,
         m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
@@ -222,7 +222,7 @@ def test_card_rtl_goes_to_the_closest_of_home_and_the_rally_points(tmp_path):
 
 def test_card_a_home_given_from_outside_is_kept_at_arming(tmp_path):
     nav, _, _ = make_nav(tmp_path, 0)
-    lat, lon, _ = nav.origin.to_geodetic(100.0, 50.0, 0.0)
+    lat, lon, _ = nav.origin.point_to_geodetic(100.0, 50.0, 0.0)
     nav.set_home_geodetic(lat, lon, ALT + 10.0)  # --home / DO_SET_HOME
     fly_to(nav, 0.0, 0.0, 0.0, 1.0)
     assert nav.arm(gcs_ok=True) is None
@@ -249,7 +249,7 @@ def test_card_armed_on_the_runway_with_gps_altitude_wander_stays_landed_and_stil
         nav.step(s)
     assert nav.armed and nav.landed
     assert "Landing detected" not in texts and "Disarmed by landing" not in texts
-    lat, lon, _ = nav.origin.to_geodetic(800.0, 0.0, 0.0)
+    lat, lon, _ = nav.origin.point_to_geodetic(800.0, 0.0, 0.0)
     wp = Item(0, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, math.nan,
               round(lat * 1e7), round(lon * 1e7), 100.0, MISSION)
     nav.set_plan(MISSION, [wp])
@@ -260,7 +260,7 @@ def test_card_armed_on_the_runway_with_gps_altitude_wander_stays_landed_and_stil
 
 
 def waypoint(nav: Navigator, seq: int, east_m: float, north_m: float) -> Item:
-    lat, lon, _ = nav.origin.to_geodetic(east_m, north_m, 0.0)
+    lat, lon, _ = nav.origin.point_to_geodetic(east_m, north_m, 0.0)
     return Item(seq, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, math.nan,
                 round(lat * 1e7), round(lon * 1e7), 100.0, MISSION)
 
