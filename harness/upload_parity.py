@@ -182,20 +182,44 @@ def corpus() -> tuple[Variant, ...]:
     return (*single, *missions, *fences, *rally)
 
 
+@dataclass(frozen=True)
+class Transfer:
+    """One upload as it went: the autopilot's MISSION_ACK for this plan (None: none within the request timeout)
+    and every item request it sent meanwhile (MISSION_REQUEST_INT or the legacy MISSION_REQUEST, of any plan)."""
+
+    mission_type: int
+    ack: m.MAVLink_mission_ack_message | None
+    requests: tuple[m.MAVLink_message, ...]
+
+    @property
+    def last_request(self) -> int | None:
+        """The last item of this plan asked for (None when none was)."""
+        own = [r.seq for r in self.requests if r.mission_type == self.mission_type]
+        return own[-1] if own else None
+
+
 class RawGcs:
-    """A raw pymavlink ground station on the MAVSDK port 14540+N: what `upload` needs, nothing more."""
+    """A raw pymavlink ground station on the MAVSDK port 14540+N (sysid 245, compid 190)."""
 
     def __init__(self, instance: int, home: tuple[float, float, float]):
         self.target = 1 + instance
         self.home = home
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{MAVSDK_BASE_PORT + instance}",
                                                source_system=245, source_component=190, dialect="common")
+        self.mav = self.conn.mav
 
     def wait_heartbeat(self, timeout_s: float) -> bool:
         return self.conn.wait_heartbeat(timeout=timeout_s) is not None
 
-    def recv(self, kinds: list[str], timeout_s: float = _REQUEST_TIMEOUT_S):
-        return self.conn.recv_match(type=kinds, blocking=True, timeout=timeout_s)
+    def recv(self, kinds: str | list[str], timeout_s: float = _REQUEST_TIMEOUT_S,
+             cond: Callable[[m.MAVLink_message], bool] | None = None) -> m.MAVLink_message | None:
+        """The next message of these types (and meeting `cond`) within `timeout_s` wall seconds, else None."""
+        deadline = time.monotonic() + timeout_s
+        while (left := deadline - time.monotonic()) > 0:
+            msg = self.conn.recv_match(type=kinds, blocking=True, timeout=left)
+            if msg is not None and (cond is None or cond(msg)):
+                return msg
+        return None
 
     def drain(self) -> None:
         while self.conn.recv_match(blocking=False) is not None:
@@ -209,22 +233,31 @@ class RawGcs:
         return m.MAVLink_mission_item_int_message(self.target, 1, seq, item.frame, item.command, 0, 1, *item.params,
                                                   round(lat * 1e7), round(lon * 1e7), alt, mission_type)
 
-    def upload(self, variant: Variant) -> Answer:
-        """Upload as a ground station does, answering each request, until the autopilot's MISSION_ACK."""
+    def send_plan(self, items: Sequence[m.MAVLink_message], mission_type: int) -> Transfer:
+        """Upload as a ground station does: MISSION_COUNT, then each item of this plan the autopilot asks for,
+        until its MISSION_ACK."""
         self.drain()
-        self.conn.mav.mission_count_send(self.target, 1, len(variant.items), variant.mission_type)
-        last: int | None = None
+        self.mav.mission_count_send(self.target, 1, len(items), mission_type)
+        requests: list[m.MAVLink_message] = []
         while True:
             msg = self.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"])
             if msg is None:
-                return Answer("no answer", last)
-            if msg.mission_type != variant.mission_type:
+                return Transfer(mission_type, None, tuple(requests))
+            if msg.get_type() != "MISSION_ACK":
+                requests.append(msg)
+            if msg.mission_type != mission_type:
                 continue
             if msg.get_type() == "MISSION_ACK":
-                return Answer(m.enums["MAV_MISSION_RESULT"][msg.type].name, last)
-            last = msg.seq
-            if 0 <= msg.seq < len(variant.items):
-                self.conn.mav.send(self.message(msg.seq, variant.items[msg.seq], variant.mission_type))
+                return Transfer(mission_type, msg, tuple(requests))
+            if 0 <= msg.seq < len(items):
+                self.mav.send(items[msg.seq])
+
+    def upload(self, variant: Variant) -> Answer:
+        """The variant uploaded (`send_plan`) and the autopilot's answer."""
+        sent = self.send_plan([self.message(seq, item, variant.mission_type) for seq, item in enumerate(variant.items)],
+                              variant.mission_type)
+        result = "no answer" if sent.ack is None else m.enums["MAV_MISSION_RESULT"][sent.ack.type].name
+        return Answer(result, sent.last_request)
 
     def close(self) -> None:
         self.conn.close()

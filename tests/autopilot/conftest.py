@@ -23,6 +23,6 @@ def autopilot(instance):
 @pytest.fixture
 def gcs(instance, autopilot):
     g = Gcs(instance)
-    g.wait_heartbeat()
+    assert g.wait_heartbeat(10.0), "no HEARTBEAT from the autopilot"
     yield g
     g.close()

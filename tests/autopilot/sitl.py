@@ -6,14 +6,15 @@ import os
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
 
+from harness.sim.server import THESIS_HOME
 from harness.sitl import port_free
+from harness.upload_parity import RawGcs
 
 REPO = Path(__file__).resolve().parents[2]
 GCS_BASE_PORT = 14540
@@ -58,41 +59,11 @@ def start_autopilot(instance: int, *extra: str) -> subprocess.Popen:
     )
 
 
-class Gcs:
-    """A raw pymavlink ground station on the MAVSDK port 14540+N (sysid 245, compid 190)."""
+class Gcs(RawGcs):
+    """The harness's raw ground station (home at the thesis airfield) with a ground-station heartbeat of its own."""
 
     def __init__(self, instance: int) -> None:
-        self.target = 1 + instance
-        self.conn = mavutil.mavlink_connection(
-            f"udpin:127.0.0.1:{GCS_BASE_PORT + instance}",
-            source_system=245,
-            source_component=190,
-            dialect="common",
-        )
-        self.mav = self.conn.mav
-
-    def wait_heartbeat(self, timeout_s: float = 10.0):
-        hb = self.conn.wait_heartbeat(timeout=timeout_s)
-        assert hb is not None, "no HEARTBEAT from the autopilot"
-        return hb
+        super().__init__(instance, THESIS_HOME)
 
     def heartbeat(self) -> None:
         self.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-
-    def recv(self, kind: str | list[str], timeout_s: float = 3.0, cond=None):
-        """Next message of that type (and condition) within timeout_s wall seconds, else None."""
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            msg = self.conn.recv_match(
-                type=kind, blocking=True, timeout=max(deadline - time.monotonic(), 0.01)
-            )
-            if msg is not None and (cond is None or cond(msg)):
-                return msg
-        return None
-
-    def drain(self) -> None:
-        while self.conn.recv_match(blocking=False) is not None:
-            pass
-
-    def close(self) -> None:
-        self.conn.close()

@@ -61,17 +61,12 @@ def command(g, cmd: int, *params: float):
 
 
 def upload(g, items, mission_type: int = m.MAV_MISSION_TYPE_MISSION):
-    """Upload by answering the vehicle's requests; returns the final MISSION_ACK."""
-    g.drain()
-    g.mav.mission_count_send(g.target, 1, len(items), mission_type)
-    while True:
-        msg = g.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"])
-        assert msg is not None, "upload stalled"
-        if msg.get_type() == "MISSION_ACK":
-            return msg
-        assert msg.get_type() == "MISSION_REQUEST_INT", "vehicle used the legacy MISSION_REQUEST"
-        assert msg.mission_type == mission_type
-        g.mav.send(items[msg.seq])
+    """Upload by answering the vehicle's requests (`RawGcs.send_plan`); returns the final MISSION_ACK."""
+    sent = g.send_plan(items, mission_type)
+    assert sent.ack is not None, "upload stalled"
+    assert all(r.get_type() == "MISSION_REQUEST_INT" for r in sent.requests), "vehicle used the legacy MISSION_REQUEST"
+    assert all(r.mission_type == mission_type for r in sent.requests)
+    return sent.ack
 
 
 def download(g, mission_type: int = m.MAV_MISSION_TYPE_MISSION):

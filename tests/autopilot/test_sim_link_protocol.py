@@ -103,7 +103,7 @@ def test_card_with_the_simulator_stepping_the_vehicle_is_armable_and_telemetry_r
     sim = SimSide(sim_server)
     gcs = Gcs(instance)
     try:
-        gcs.wait_heartbeat()
+        assert gcs.wait_heartbeat(10.0), "no HEARTBEAT from the autopilot"
         t_us = 0
         deadline = time.monotonic() + 10.0
         status = None
@@ -172,7 +172,7 @@ def test_card_sigterm_and_sigint_stop_the_autopilot_cleanly(instance):
         proc = start_autopilot(instance)
         try:
             gcs = Gcs(instance)
-            gcs.wait_heartbeat()
+            assert gcs.wait_heartbeat(10.0), "no HEARTBEAT from the autopilot"
             gcs.close()
             proc.send_signal(sig)
             out, _ = proc.communicate(timeout=5.0)
