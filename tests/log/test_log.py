@@ -13,8 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fly_plans import two_strip_plan
-from fly_truth import truth_samples
 from mcap.reader import make_reader
 
 from harness.log import CHANNELS, FlightLogWriter, Telemetry, read_log
@@ -22,10 +20,12 @@ from harness.log.writer import DECIMATION, quat_frd_ned_to_flu_enu
 from harness.mission import Home, build_mission, default_fence
 from harness.score import score_log
 from planner.errors import InputError
+from tests.handmade_plans import two_strip_plan
+from tests.synthetic_truth import truth_samples
 
 RATE_HZ = 250
 DURATION_S = 20.0
-HERE = Path(__file__).resolve().parent
+REPO = Path(__file__).resolve().parents[2]
 
 
 def straight_track(duration_s: float = DURATION_S, rate_hz: int = RATE_HZ):
@@ -146,10 +146,10 @@ def test_pose_quaternion_is_flu_in_enu():
 
 WRITER = """
 import sys
-sys.path.insert(0, {here!r})
+sys.path.insert(0, {repo!r})
 import numpy as np
-from fly_plans import two_strip_plan
-from fly_truth import truth_samples
+from tests.handmade_plans import two_strip_plan
+from tests.synthetic_truth import truth_samples
 from harness.log import FlightLogWriter
 plan = two_strip_plan()
 t = np.arange(250 * 600) / 250.0
@@ -165,7 +165,7 @@ for i, s in enumerate(truth_samples(plan.origin, t, enu)):
 
 def test_a_writer_killed_mid_flight_leaves_a_readable_log(tmp_path):
     path = tmp_path / "killed.mcap"
-    proc = subprocess.Popen([sys.executable, "-c", WRITER.format(here=str(HERE), path=str(path))],
+    proc = subprocess.Popen([sys.executable, "-c", WRITER.format(repo=str(REPO), path=str(path))],
                             stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
     try:
         deadline = time.monotonic() + 120

@@ -9,7 +9,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import shapely
-from fly_plans import two_strip_plan
 from shapely.geometry import LineString, Point
 
 from harness.cli import main
@@ -42,6 +41,7 @@ from harness.mission.items import (
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
 from planner.scenario import NoFlyZone, scenario_from_dict
+from tests.handmade_plans import two_strip_plan
 
 ORIGIN = GeodeticOrigin(50.4314, 13.8013, 300.0)
 

@@ -4,11 +4,11 @@ independently, and the fast heading search against the exhaustive grid."""
 import json
 
 import pytest
-from plancheck import check_plan
 
 from planner.plan import CoveragePlan, plan_scenario
 from planner.scenario import load_scenario
 from planner.search import Problem, SolverOptions, bounded, exhaustive
+from tests.plancheck import check_plan
 
 
 @pytest.fixture(scope="module")

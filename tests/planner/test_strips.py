@@ -13,7 +13,6 @@ import pytest
 import shapely
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
-from plancheck import check_plan
 
 from harness.cli import main
 from harness.mission.build import ACCEPTANCE_RADIUS_M
@@ -22,6 +21,7 @@ from planner.scenario import load_scenario
 from planner.search import Problem, SolverOptions
 from planner.segments import region_segments
 from planner.strips import StripSettings, coverage, layout, optimized_segments, polish_offsets
+from tests.plancheck import check_plan
 from tests.thesis import thesis_text
 
 F = 75.0

@@ -17,7 +17,7 @@ from harness.preflight import load_limits
 from harness.preflight.checks import needed_bank_deg
 from harness.sitl import MAJA_PARAMS
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 SURVEY_PLAN = REPO / "tests" / "data" / "preflight" / "qgc_survey.plan"
 FAST_PLANNING = ["--heading-step", "15"]
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 import io
 
 import numpy as np
-from fly_plans import two_strip_plan
 from rich.console import Console
 
 from harness.commands.score import print_score
@@ -16,6 +15,7 @@ from harness.log import FlightLogWriter, read_log
 from harness.mission import Home, build_mission, default_fence
 from harness.mission.fence import with_no_fly
 from harness.score import score_track
+from tests.handmade_plans import two_strip_plan
 
 HALF_M = 20.0
 

@@ -7,8 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from fly_plans import crossing_plan, make_plan, two_strip_plan
-from fly_truth import truth_samples
 from shapely.geometry import LineString
 
 from harness.cli import main
@@ -20,6 +18,8 @@ from harness.score.footprint import coverage, imaged_area
 from harness.score.match import CAPTURE_M, END_M
 from harness.score.score import match_track
 from planner.geometry import Pose
+from tests.handmade_plans import crossing_plan, make_plan, two_strip_plan
+from tests.synthetic_truth import truth_samples
 
 SPEED = 15.0
 ALT = 100.0
