@@ -62,15 +62,15 @@ def fly(tmp_path_factory, flight: Callable[[AutopilotTester], Awaitable[R]]) -> 
     instance = free_instance(px4=bool(PX4_BUILD))
     rundir = tmp_path_factory.mktemp("flight")
     truth = PeerTruth(rundir / "truth.jsonl")
-    py = os.environ.get("HARNESS_SIM_PYTHON") or sys.executable
-    sim = subprocess.Popen([py, str(REPO / "tests" / "autopilot" / "sim_peer.py"), str(CHECKOUT), str(instance),
-                            str(EXCHANGE_HZ), str(truth.path), *WIND],
-                           cwd=CHECKOUT, env={**os.environ, "PYTHONPATH": str(CHECKOUT)})
     params = CHECKOUT / "aircraft" / "maja" / "maja.params"
     autopilot = AutopilotProcess("px4" if PX4_BUILD else "embedded", instance,
                                  params if params.exists() else MAJA_PARAMS,
                                  px4_build=Path(PX4_BUILD) if PX4_BUILD else None,
                                  console_log=rundir / "autopilot.log", ulog_path=rundir / "flight.ulg")
+    py = os.environ.get("HARNESS_SIM_PYTHON") or sys.executable
+    sim = subprocess.Popen([py, str(REPO / "tests" / "autopilot" / "sim_peer.py"), str(CHECKOUT), str(instance),
+                            str(EXCHANGE_HZ), str(truth.path), *WIND],
+                           cwd=CHECKOUT, env={**os.environ, "PYTHONPATH": str(CHECKOUT)})
     try:
         time.sleep(1.0)
         autopilot.start()

@@ -47,6 +47,10 @@ def inclusion_fence(corners: list[tuple[float, float]]) -> tuple[MissionItem, ..
     return fence_items(Fence(np.array(corners, dtype=float), math.inf, "card"), HOME)
 
 
+def command_and_position(item: MissionItem) -> tuple[int, int, int, float]:
+    return item.command, item.x, item.y, item.z
+
+
 @dataclass(frozen=True)
 class Sortie:
     tester: AutopilotTester
@@ -97,10 +101,7 @@ def sortie(tmp_path_factory) -> Sortie:
 
 def test_card_mavsdk_sees_a_px4_fixed_wing_and_round_trips_mission_and_fence(sortie):
     assert (sortie.autopilot, sortie.vehicle) == ("PX4", "FIXED_WING")
-    def sent(items):
-        return [(i.command, i.x, i.y, i.z) for i in items]
-
-    assert sent(sortie.mission_back) == sent(sortie.mission)
+    assert [command_and_position(i) for i in sortie.mission_back] == [command_and_position(i) for i in sortie.mission]
     assert [(i.x, i.y) for i in sortie.fence_back] == [(i.x, i.y) for i in sortie.fence]
     assert sortie.limits["FW_R_LIM"] == 30.0 and sortie.gf_action == 3
 
