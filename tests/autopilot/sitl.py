@@ -12,13 +12,13 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
 
+from harness.flight.sitl import MAVSDK_BASE_PORT as GCS_BASE_PORT
 from harness.flight.sitl import port_free
+from harness.sim.server import BASE_PORT as SIM_BASE_PORT
 from harness.upload_parity import RawGcs
 from planner.geodesy import THESIS_AIRFIELD
 
 REPO = Path(__file__).resolve().parents[2]
-GCS_BASE_PORT = 14540
-SIM_BASE_PORT = 4560
 _used: set[int] = set()
 
 

@@ -325,28 +325,34 @@ asyncio.run(main(sys.argv[1], int(sys.argv[2])))
 """
 
 
-def test_mavsdk_imports_the_exported_plan_as_the_same_items(plan, mission, tmp_path):
-    """MAVSDK's own `.plan` importer (it needs a System: a pymavlink heartbeat plays the vehicle, nothing is
-    uploaded) gives exactly our items. In a subprocess: MAVSDK 4.1's C++ core was seen to crash the
-    interpreter once (SIGSEGV) in a dozen runs, and it must not take the test session with it."""
+def _mavsdk_import(path) -> dict[str, tuple]:
+    """MAVSDK's `.plan` importer run on `path` in a subprocess (IMPORTER): its mission, geofence and rally items
+    as our MissionItems."""
     import subprocess
     import sys
     import warnings
 
     from harness.mission import MissionItem
 
-    path = tmp_path / "m.plan"
-    write_qgc_plan(mission, path)
     proc = subprocess.run([sys.executable, "-c", IMPORTER, str(path), str(_free_udp_port())], capture_output=True,
                           text=True, timeout=60)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
     assert lines, f"MAVSDK import produced nothing (exit {proc.returncode}): {proc.stderr[-500:]}"
-    data = json.loads(lines[-1])
-    assert tuple(MissionItem(**d) for d in data["mission_items"]) == mission.items
-    assert tuple(MissionItem(**d) for d in data["geofence_items"]) == mission.fence_items
-    assert data["rally_items"] == []
     if proc.returncode != 0:
-        warnings.warn(f"MAVSDK importer process exited {proc.returncode} after importing", stacklevel=1)
+        warnings.warn(f"MAVSDK importer process exited {proc.returncode} after importing", stacklevel=2)
+    return {k: tuple(MissionItem(**d) for d in v) for k, v in json.loads(lines[-1]).items()}
+
+
+def test_mavsdk_imports_the_exported_plan_as_the_same_items(plan, mission, tmp_path):
+    """MAVSDK's own `.plan` importer (it needs a System: a pymavlink heartbeat plays the vehicle, nothing is
+    uploaded) gives exactly our items. In a subprocess: MAVSDK 4.1's C++ core was seen to crash the
+    interpreter once (SIGSEGV) in a dozen runs, and it must not take the test session with it."""
+    path = tmp_path / "m.plan"
+    write_qgc_plan(mission, path)
+    data = _mavsdk_import(path)
+    assert data["mission_items"] == mission.items
+    assert data["geofence_items"] == mission.fence_items
+    assert data["rally_items"] == ()
 
 
 def test_mavsdk_items_convert_both_ways_unchanged(mission):
@@ -420,19 +426,10 @@ def test_qgc_plan_round_trip_keeps_the_no_fly_zone_as_an_exclusion_polygon(plan,
 
 
 def test_mavsdk_imports_the_exclusion_polygon_of_an_exported_plan_as_the_same_items(plan, tmp_path):
-    import subprocess
-    import sys
-
-    from harness.mission import MissionItem
-
     m = build_mission(plan, Home(plan.end.x, plan.end.y, plan.end.heading), fence_with_a_zone(plan))
     path = tmp_path / "zone.plan"
     write_qgc_plan(m, path)
-    proc = subprocess.run([sys.executable, "-c", IMPORTER, str(path), str(_free_udp_port())], capture_output=True,
-                          text=True, timeout=60)
-    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-    assert lines, f"MAVSDK import produced nothing (exit {proc.returncode}): {proc.stderr[-500:]}"
-    assert tuple(MissionItem(**d) for d in json.loads(lines[-1])["geofence_items"]) == m.fence_items
+    assert _mavsdk_import(path)["geofence_items"] == m.fence_items
 
 
 def test_a_waypoint_inside_a_no_fly_zone_is_refused_naming_the_zone(plan):
