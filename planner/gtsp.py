@@ -20,9 +20,9 @@ import itertools
 import math
 from dataclasses import dataclass
 
+import lap
 import numpy as np
 from elkai import _elkai
-from scipy.optimize import linear_sum_assignment
 
 from planner.dubins import length_matrix
 from planner.errors import InputError
@@ -196,8 +196,8 @@ def matching_bound(d: np.ndarray) -> float:
     free = _endpoint_costs(np.where(np.isfinite(d), d, 0.0))
     free = np.minimum(free, free.T)
     free[_forced(n)] = 1e12
-    rows, cols = linear_sum_assignment(free)
-    return float(free[rows, cols].sum() / 2.0)
+    _, cols, _ = lap.lapjv(free, extend_cost=False)
+    return float(free[np.arange(n + 2), cols].sum() / 2.0)
 
 
 def _twin(size: int) -> np.ndarray:
