@@ -1,5 +1,6 @@
 """PX4's custom flight modes as MAVLink carries them (px4_custom_mode.h): main mode in bits 16-23,
-AUTO sub mode in bits 24-31 of HEARTBEAT.custom_mode."""
+AUTO sub mode in bits 24-31 of HEARTBEAT.custom_mode. The one table of PX4's mode numbers, for the embedded
+autopilot that sends them and for the flight that names what a vehicle (embedded or PX4) transmitted."""
 
 from __future__ import annotations
 
@@ -55,9 +56,30 @@ NAMES = {
 }
 
 
+MAVSDK_NAMES = {
+    (MainMode.AUTO, AutoMode.TAKEOFF): "TAKEOFF", (MainMode.AUTO, AutoMode.LOITER): "HOLD",
+    (MainMode.AUTO, AutoMode.MISSION): "MISSION", (MainMode.AUTO, AutoMode.RTL): "RETURN_TO_LAUNCH",
+    (MainMode.AUTO, AutoMode.LAND): "LAND", (MainMode.MANUAL, 0): "MANUAL", (MainMode.ALTCTL, 0): "ALTCTL",
+    (MainMode.POSCTL, 0): "POSCTL", (MainMode.ACRO, 0): "ACRO", (MainMode.OFFBOARD, 0): "OFFBOARD",
+    (MainMode.STABILIZED, 0): "STABILIZED",
+}
+"""PX4 custom modes (main, sub) by the names MAVSDK's telemetry gives them."""
+
+
 def custom_mode(mode: NavMode) -> int:
     main, sub = _PX4[mode]
     return (int(main) << 16) | (int(sub) << 24)
+
+
+def split_custom_mode(custom_mode: int) -> tuple[int, int]:
+    """(main, sub) of a HEARTBEAT's or SET_MODE's custom_mode."""
+    return (custom_mode >> 16) & 0xFF, custom_mode >> 24
+
+
+def mavsdk_name(custom_mode: int) -> str:
+    """The name MAVSDK gives a transmitted custom mode (the sub mode counts only under AUTO)."""
+    main, sub = split_custom_mode(custom_mode)
+    return MAVSDK_NAMES.get((main, sub if main == MainMode.AUTO else 0), f"PX4 mode {main}/{sub}")
 
 
 def from_px4(main: int, sub: int) -> NavMode | None:

@@ -25,7 +25,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from harness.autopilot import mission as mp
 from harness.autopilot.control import State
 from harness.autopilot.failsafe import Failsafe
-from harness.autopilot.modes import MainMode, NavMode, custom_mode, from_px4
+from harness.autopilot.modes import MainMode, NavMode, custom_mode, from_px4, split_custom_mode
 from harness.autopilot.navigator import Navigator
 from harness.autopilot.params import (
     MAV_PARAM_TYPE_INT32,
@@ -585,7 +585,7 @@ class Vehicle:
         elif kind in ("COMMAND_LONG", "COMMAND_INT"):
             self._command(msg)
         elif kind == "SET_MODE":
-            mode = from_px4((msg.custom_mode >> 16) & 0xFF, msg.custom_mode >> 24)
+            mode = from_px4(*split_custom_mode(msg.custom_mode))
             reason = self.nav.set_mode(mode) if mode is not None else "mode not supported"
             if reason is not None:
                 self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change denied: {reason}")

@@ -32,6 +32,7 @@ from typing import Protocol
 
 import numpy as np
 
+from harness.autopilot.modes import mavsdk_name
 from harness.autopilot.params import ParamStore, write_with_overrides
 from harness.flight.faults import BATTERY_KINDS, Fault, resolve_faults
 from harness.flight.gcs import (
@@ -48,7 +49,7 @@ from harness.log import FlightLogWriter, Track, read_log
 from harness.log.writer import Telemetry
 from harness.mission import Fence, Mission, fence_items, home_from_scenario
 from harness.score import Score, score_track
-from harness.score.failsafe import failsafe_section, px4_mode_name
+from harness.score.failsafe import failsafe_section
 from harness.score.match import ProgressMatcher
 from harness.sim.server import FenceSpec, SimConfig, TruthSample
 from harness.sim.wind import WindSettings
@@ -508,7 +509,7 @@ class Flight:
             return
         for h in self.proxy.heard[self._heard_seen:]:
             if h.kind == "mode":
-                name = px4_mode_name(int(h.value))
+                name = mavsdk_name(int(h.value))
                 self.vehicle_modes.append((h.t_s, name))
                 writer.write_event(h.t_s, "vehicle_mode", f"the vehicle transmitted mode {name}", "info", mode=name)
             else:

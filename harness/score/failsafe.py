@@ -16,19 +16,10 @@ from harness.log.reader import Track
 from harness.mission.fence import Fence
 from harness.score.score import fence_breaches
 
-PX4_MODE_NAMES = {(4, 2): "TAKEOFF", (4, 3): "HOLD", (4, 4): "MISSION", (4, 5): "RETURN_TO_LAUNCH", (4, 6): "LAND",
-                  (1, 0): "MANUAL", (2, 0): "ALTCTL", (3, 0): "POSCTL", (5, 0): "ACRO", (6, 0): "OFFBOARD",
-                  (7, 0): "STABILIZED"}
-"""PX4 custom modes (main, sub) by the names MAVSDK's telemetry gives them."""
 HOME_MARGIN_M = 30.0
 """Beyond the loiter radius, how close to home counts as home."""
 LANDED_AGL_M = 1.0
 LANDED_SPEED_M_S = 1.0
-
-
-def px4_mode_name(custom_mode: int) -> str:
-    main, sub = (custom_mode >> 16) & 0xFF, custom_mode >> 24
-    return PX4_MODE_NAMES.get((main, sub if main == 4 else 0), f"PX4 mode {main}/{sub}")
 
 
 def _slice(track: Track, t0: float) -> Track:
