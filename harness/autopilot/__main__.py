@@ -9,7 +9,7 @@ from pathlib import Path
 
 from harness.autopilot.params import ParamStore
 from harness.autopilot.simlink import BASE_PORT
-from harness.autopilot.vehicle import GCS_BASE_PORT, QGC_PORT, Vehicle
+from harness.autopilot.vehicle import GCS_BASE_PORT, MAX_INSTANCE, QGC_PORT, Vehicle
 from planner.errors import InputError
 
 
@@ -50,8 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        if not 0 <= args.instance <= 100:
-            raise InputError(f"--instance must be 0..100, got {args.instance}")
+        if not 0 <= args.instance <= MAX_INSTANCE:
+            raise InputError(f"--instance must be 0..{MAX_INSTANCE}, got {args.instance}")
         params = ParamStore(args.params)
         home = parse_home(args.home) if args.home is not None else None
         vehicle = Vehicle(args.instance, params, home, verbose=args.verbose)

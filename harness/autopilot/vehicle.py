@@ -38,6 +38,8 @@ from harness.autopilot.simlink import SimLink, state_from_hil
 
 GCS_BASE_PORT = 14540
 QGC_PORT = 14550
+MAX_INSTANCE = 100
+"""The highest instance N the embedded autopilot takes (`--instance`); campaigns count down from it."""
 FLIGHT_SW_VERSION = (1 << 24) | (14 << 16) | (0 << 8) | 255  # reports as PX4 v1.14.0 (release)
 CAPABILITIES = (
     mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT

@@ -12,10 +12,11 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from harness.autopilot.vehicle import MAX_INSTANCE as EMBEDDED_MAX_INSTANCE
 from harness.flight.sitl import MAVSDK_BASE_PORT, PX4_MAX_INSTANCE, QGC_PORT, port_free
 from harness.sim.server import BASE_PORT as SIM_BASE_PORT
 
-EMBEDDED_INSTANCES = range(100, 40, -1)
+EMBEDDED_INSTANCES = range(EMBEDDED_MAX_INSTANCE, 40, -1)
 """Counted down from the embedded autopilot's highest instance, away from the tests' (20 + pid % 40 upwards)."""
 PX4_INSTANCES = range(PX4_MAX_INSTANCE, 0, -1)
 LOCK_DIR = Path(tempfile.gettempdir()) / "coverage-harness-instances"
