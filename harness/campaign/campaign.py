@@ -11,11 +11,12 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.campaign.flight import FLIGHTS_DIR, Planned, check_flyable, plan_once
+from harness.campaign.flight import FLIGHTS_DIR, check_flyable, plan_once
 from harness.campaign.report import write_csv
 from harness.campaign.row import Row
 from harness.campaign.spec import FlightSpec
 from harness.console import progress_bar
+from harness.mission.source import FlyableMission
 from planner.errors import InputError
 
 ENGINES = ("local", "ray")
@@ -30,7 +31,7 @@ def row_path(out_dir: Path, spec: FlightSpec) -> Path:
     return out_dir / FLIGHTS_DIR / f"{spec.key}.row.json"
 
 
-def done_row(out_dir: Path, spec: FlightSpec, planned: Planned) -> Row | None:
+def done_row(out_dir: Path, spec: FlightSpec, planned: FlyableMission) -> Row | None:
     """The stored row of this flight if it was flown before with the same plan (a re-planned scenario flies
     again)."""
     path = row_path(out_dir, spec)
@@ -46,7 +47,7 @@ def done_row(out_dir: Path, spec: FlightSpec, planned: Planned) -> Row | None:
 
 
 def run_campaign(specs: Sequence[FlightSpec], *, out_dir: Path, workers: int | None = 2, engine: str = "local",
-                 address: str | None = None, plans: dict[str, Planned] | None = None, resume: bool = True,
+                 address: str | None = None, plans: dict[str, FlyableMission] | None = None, resume: bool = True,
                  wall_timeout_s: float = DEFAULT_WALL_TIMEOUT_S, px4_build: Path | None = None,
                  progress: Callable[[int, int], None] | None = None) -> list[Row]:
     """Fly every spec (each on its own SITL instance) and return their rows in the order of `specs`.
@@ -106,7 +107,7 @@ def _interrupt(*_) -> None:
     raise KeyboardInterrupt
 
 
-def fly_campaign(options: dict, specs: list[FlightSpec], plans: dict[str, Planned], out: Path,
+def fly_campaign(options: dict, specs: list[FlightSpec], plans: dict[str, FlyableMission], out: Path,
                  err: Console, resume: bool = True) -> tuple[list[Row], dict]:
     """Run the campaign with a progress bar over flights on `err`, with the engine `options` of
     `harness.commands.args.engine_from_args`; the rows and how it ran (engine, flights/minute)."""

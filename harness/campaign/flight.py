@@ -1,12 +1,11 @@
 """The one flight function both engines run: a `FlightSpec` and its scenario's plan in, a `Row` out.
 
-Planning happens once per scenario in the campaign's own process (`plan_once`); the plan, mission and fence
-travel to the workers with the spec."""
+Planning happens once per scenario in the campaign's own process (`plan_once`); the planned mission (a
+`FlyableMission`: scenario, plan, mission and fence) travels to the workers with the spec."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 from harness.autopilot.params import check_override_names, param_values
@@ -15,33 +14,19 @@ from harness.campaign.row import Row, flatten
 from harness.campaign.spec import FlightSpec
 from harness.flight.orchestrator import Flight, FlightOptions, refuse_unflyable_wind
 from harness.flight.sitl import MAJA_PARAMS, AutopilotChoice
-from harness.mission import Fence, Mission, mission_for_scenario
+from harness.mission.source import FlyableMission
 from harness.sim.wind import WindSettings, parse_gust
-from planner.plan import CoveragePlan, plan_scenario
-from planner.scenario import Scenario, load_scenario
+from planner.plan import plan_scenario
+from planner.scenario import load_scenario
 
 FLIGHTS_DIR = "flights"
 """Each flight's MCAP, score, PNG, autopilot log (and overrides as .params) under the campaign folder."""
 
 
-@dataclass(frozen=True)
-class Planned:
-    """A scenario planned once for all of its flights."""
-
-    scenario: Scenario
-    plan: CoveragePlan
-    mission: Mission
-    fence: Fence
-
-    @classmethod
-    def of(cls, scenario: Scenario, plan: CoveragePlan) -> Planned:
-        return cls(scenario, plan, *mission_for_scenario(scenario, plan))
-
-
-def plan_once(name: str) -> Planned:
+def plan_once(name: str) -> FlyableMission:
     """A scenario of missions/ planned with the defaults of `harness plan`."""
     scenario = load_scenario(name)
-    return Planned.of(scenario, plan_scenario(scenario))
+    return FlyableMission.of_scenario(scenario, plan_scenario(scenario))
 
 
 def wind_of(spec: FlightSpec) -> WindSettings:
@@ -59,7 +44,7 @@ def check_flyable(spec: FlightSpec) -> None:
     refuse_unflyable_wind(spec.wind_m_s, params)
 
 
-def fly_spec(spec: FlightSpec, planned: Planned, out_dir: Path, px4_build: Path | None = None,
+def fly_spec(spec: FlightSpec, planned: FlyableMission, out_dir: Path, px4_build: Path | None = None,
              on_start=None) -> Row:
     """Fly one spec on an instance of its own; `on_start(autopilot_pid)` is told the autopilot's PID so that
     a supervisor can stop it by PID if this process has to be killed."""
@@ -77,7 +62,7 @@ def fly_spec(spec: FlightSpec, planned: Planned, out_dir: Path, px4_build: Path 
                str(result.log_path.relative_to(out_dir)))
 
 
-def failed_row(spec: FlightSpec, planned: Planned | None, reason: str) -> Row:
+def failed_row(spec: FlightSpec, planned: FlyableMission | None, reason: str) -> Row:
     """The row of a flight that left no result: it crashed, was killed or timed out."""
     return Row(spec, False, reason, {}, planned.plan.total_length_m if planned else math.nan,
                f"{FLIGHTS_DIR}/{spec.key}.mcap")

@@ -15,9 +15,10 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from harness.campaign.flight import Planned, failed_row, fly_spec
+from harness.campaign.flight import failed_row, fly_spec
 from harness.campaign.row import Row
 from harness.campaign.spec import FlightSpec
+from harness.mission.source import FlyableMission
 
 STOP_GRACE_S = 15.0
 POLL_S = 0.2
@@ -27,7 +28,7 @@ def _stop_on_sigterm(*_) -> None:
     raise KeyboardInterrupt
 
 
-def _child(conn, spec: FlightSpec, planned: Planned, out_dir: Path, px4_build: Path | None) -> None:
+def _child(conn, spec: FlightSpec, planned: FlyableMission, out_dir: Path, px4_build: Path | None) -> None:
     signal.signal(signal.SIGTERM, _stop_on_sigterm)
     try:
         row = fly_spec(spec, planned, out_dir, px4_build, on_start=lambda pid: conn.send(("pid", pid)))
@@ -59,7 +60,7 @@ class _Running:
                     self.row = Row.from_dict(value)
 
 
-def run_local(specs: Iterable[FlightSpec], plans: dict[str, Planned], out_dir: Path, workers: int,
+def run_local(specs: Iterable[FlightSpec], plans: dict[str, FlyableMission], out_dir: Path, workers: int,
               wall_timeout_s: float, on_row: Callable[[Row], None], px4_build: Path | None = None) -> None:
     """Fly `specs` on up to `workers` processes; `on_row` is called in this process as each flight ends."""
     ctx = mp.get_context("forkserver")

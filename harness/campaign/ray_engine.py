@@ -9,9 +9,10 @@ import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from harness.campaign.flight import Planned, failed_row, fly_spec
+from harness.campaign.flight import failed_row, fly_spec
 from harness.campaign.row import Row
 from harness.campaign.spec import FlightSpec
+from harness.mission.source import FlyableMission
 from planner.errors import InputError
 
 INSTALL_HINT = "--engine ray needs Ray: pip install -e '.[ray]' (or pip install 'ray>=2.9')"
@@ -47,7 +48,7 @@ def _init(ray, address: str | None, workers: int | None) -> None:
                 raise InputError(f"could not start or join {where}: {exc}") from None
 
 
-def _task(spec: FlightSpec, planned: Planned, out_dir: str, px4_build: str | None) -> dict:
+def _task(spec: FlightSpec, planned: FlyableMission, out_dir: str, px4_build: str | None) -> dict:
     try:
         row = fly_spec(spec, planned, Path(out_dir), Path(px4_build) if px4_build else None)
     except KeyboardInterrupt:  # ray.cancel: the flight has stopped its SITL and closed its log
@@ -57,7 +58,7 @@ def _task(spec: FlightSpec, planned: Planned, out_dir: str, px4_build: str | Non
     return row.to_dict()
 
 
-def run_ray(specs: Iterable[FlightSpec], plans: dict[str, Planned], out_dir: Path, workers: int | None,
+def run_ray(specs: Iterable[FlightSpec], plans: dict[str, FlyableMission], out_dir: Path, workers: int | None,
             wall_timeout_s: float, on_row: Callable[[Row], None], address: str | None = None,
             px4_build: Path | None = None) -> None:
     """Fly `specs` as Ray tasks; at most `workers` in flight (None: as many as the cluster has CPUs)."""

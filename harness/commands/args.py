@@ -118,7 +118,6 @@ def mission_from_args(args: argparse.Namespace, console: Console, err: Console, 
                       refuse_outside: bool = True) -> FlyableMission:
     """MISSION as one of its three kinds (harness/mission/source.py); a scenario is planned (and the plan
     printed) here. `refuse_outside` False lets a fence that cuts the path through (preflight reports it)."""
-    from harness.mission import mission_for_scenario
     from harness.mission.source import FlyableMission, load_plan_json, load_qgc_mission, mission_kind
 
     kind = mission_kind(args.scenario)
@@ -127,9 +126,7 @@ def mission_from_args(args: argparse.Namespace, console: Console, err: Console, 
     elif kind == "plan.json":
         m = load_plan_json(args.scenario, refuse_outside=refuse_outside)
     else:
-        scenario, plan = plan_from_args(args, err)
-        mission, fence = mission_for_scenario(scenario, plan, refuse_outside=refuse_outside)
-        m = FlyableMission(kind, scenario, plan, mission, fence)
+        m = FlyableMission.of_scenario(*plan_from_args(args, err), refuse_outside=refuse_outside)
     print_plan(console, m.scenario, m.plan)
     return m
 

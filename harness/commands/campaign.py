@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.table import Table
 
 from harness.autopilot.params import check_override_names
-from harness.campaign import FlightSpec, Planned, Row, matrix, parse_values, plot_campaign
+from harness.campaign import FlightSpec, Row, matrix, parse_values, plot_campaign
 from harness.campaign.campaign import fly_campaign
 from harness.campaign.flight import check_flyable
 from harness.campaign.report import write_json
@@ -28,6 +28,7 @@ from harness.commands.args import (
 )
 from harness.console import report_console
 from harness.flight.sitl import EXCHANGE_RATE_HZ, MAJA_PARAMS
+from harness.mission.source import FlyableMission
 from harness.sim.wind import TURBULENCE_LEVELS
 from planner.scenario import load_scenario
 
@@ -77,12 +78,12 @@ def specs_from_args(args: argparse.Namespace, scenarios: list[str]) -> list[Flig
                   args.autopilot, param_overrides_from_args(args))
 
 
-def plan_all(args: argparse.Namespace, names: list[str], err: Console) -> dict[str, Planned]:
+def plan_all(args: argparse.Namespace, names: list[str], err: Console) -> dict[str, FlyableMission]:
     """Each scenario planned once, with the planning options of the command line."""
     plans = {}
     for name in names:
         scenario, plan = plan_from_args(argparse.Namespace(**{**vars(args), "scenario": name}), err)
-        plans[scenario.name] = Planned.of(scenario, plan)
+        plans[scenario.name] = FlyableMission.of_scenario(scenario, plan)
     return plans
 
 

@@ -59,6 +59,12 @@ class FlyableMission:
     mission: Mission
     fence: Fence
 
+    @classmethod
+    def of_scenario(cls, scenario: Scenario, plan: CoveragePlan, options: MissionOptions | None = None,
+                    refuse_outside: bool = True) -> FlyableMission:
+        """A scenario and its plan, with the mission and fence `mission_for_scenario` makes for them."""
+        return cls("scenario", scenario, plan, *mission_for_scenario(scenario, plan, options, refuse_outside))
+
 
 def mission_kind(ref: str | Path) -> str:
     """Which of the three kinds a MISSION argument names (by suffix and, for .json, by its schema)."""

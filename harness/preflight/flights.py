@@ -10,7 +10,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
-from harness.campaign import FlightSpec, Planned, Row, run_campaign
+from harness.campaign import FlightSpec, Row, run_campaign
 from harness.log import Track, read_log
 from harness.mission.source import FlyableMission
 from harness.preflight.checks import GO, NO_GO, Check
@@ -88,8 +88,7 @@ def fly_specs(m: FlyableMission, specs: list[FlightSpec], *, out_dir: Path, work
               px4_build: Path | None = None, progress: Callable[[int, int], None] | None = None
               ) -> list[PreflightFlight]:
     """Every spec flown through `run_campaign` with this mission as its (already planned) scenario."""
-    planned = Planned(m.scenario, m.plan, m.mission, m.fence)
-    rows = run_campaign(specs, out_dir=out_dir, workers=workers, engine="local", plans={m.scenario.name: planned},
+    rows = run_campaign(specs, out_dir=out_dir, workers=workers, engine="local", plans={m.scenario.name: m},
                         resume=False, px4_build=px4_build, progress=progress)
     return [PreflightFlight(row, out_dir / row.log) for row in rows]
 
