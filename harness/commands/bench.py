@@ -158,7 +158,7 @@ def run_replay(args: argparse.Namespace) -> int:
 
 
 def run_sim(args: argparse.Namespace) -> int:
-    from harness.sim import bench
+    from harness.bench import sim as bench
 
     bench.main()
     return 0
