@@ -1,6 +1,6 @@
 """Benchmark the simulator side: JSBSim step cost, per-exchange protocol cost, loop throughput.
 
-Run: harness bench sim (or python -m harness.sim.bench); prints a markdown table for docs/BENCHMARKS.md.
+Run: harness bench sim (or python -m harness.bench.sim); prints a markdown table for docs/BENCHMARKS.md.
 The TCP loop is measured against a minimal pymavlink responder in a separate process (no GIL
 sharing), i.e. the best case for a real autopilot that answers instantly.
 """
