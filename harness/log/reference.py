@@ -1,5 +1,6 @@
 """The plan a PX4 ULog is scored or replayed against: an .mcap's own, or a plan.json's (with the mission and
-fence rebuilt from its scenario as `harness fly` builds them, when the scenario is known here)."""
+fence rebuilt from its scenario as `harness fly` builds them, when the scenario is known here: the one rule of
+`harness.mission.source.read_plan_json`)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,9 @@ from pathlib import Path
 
 from harness.log.reader import read_log
 from harness.mission import Fence, Mission, mission_for_scenario
+from harness.mission.source import read_plan_json
 from planner.errors import InputError
 from planner.plan import CoveragePlan
-from planner.scenario import load_scenario
 
 
 def load_reference(path: Path) -> tuple[CoveragePlan, Mission | None, Fence | None]:
@@ -22,13 +23,8 @@ def load_reference(path: Path) -> tuple[CoveragePlan, Mission | None, Fence | No
         if log.plan is None:
             raise InputError(f"{path}: the log has no /plan/coverage_plan message")
         return log.plan, log.mission, log.fence
-    try:
-        plan = CoveragePlan.load(path)
-    except (ValueError, KeyError, TypeError) as exc:
-        raise InputError(f"{path}: not a plan written by harness plan --out ({exc})") from exc
-    try:
-        scenario = load_scenario(plan.scenario)
-    except InputError:
+    plan, scenario = read_plan_json(path)
+    if scenario is None:
         return plan, None, None
     mission, fence = mission_for_scenario(scenario, plan)
     return plan, mission, fence

@@ -1,8 +1,9 @@
 """The three kinds of mission file that `harness fly` and `harness preflight` take, as one flyable mission.
 
 - a scenario (missions/NAME or a scenario JSON): planned here (the caller plans; see harness/commands);
-- a `plan.json` written by `harness plan`: its own CoveragePlan; home and fence from its scenario in
-  missions/ when that is the scenario it was planned for, else the defaults (home under the end pose);
+- a `plan.json` written by `harness plan`: its own CoveragePlan; home, fence and no-fly zones from the
+  scenario of its name in missions/ (`read_plan_json`), else from a scenario made from the plan itself
+  (home under the end pose, the default fence);
 - a QGroundControl `.plan` made elsewhere: its items are flown as they are (survey complex items as the
   items QGC generated); its survey polygons are the regions whose coverage is scored, its transects the
   coverage segments, joined by Dubins turns of the radius the survey asks (below) to make the reference
@@ -81,26 +82,28 @@ def mission_kind(ref: str | Path) -> str:
     return "scenario"
 
 
-def load_plan_json(path: str | Path, options: MissionOptions | None = None,
-                   refuse_outside: bool = True) -> FlyableMission:
-    """A `harness plan` result: the plan as written, mission and fence as for its scenario."""
+def read_plan_json(path: str | Path) -> tuple[CoveragePlan, Scenario | None]:
+    """A `harness plan` result and the scenario it names: the one of that name in missions/ (its home, fence and
+    no-fly zones), None when missions/ has none. The one rule for both readers of a plan.json: a flight
+    (`load_plan_json`) then flies a scenario made from the plan itself, a PX4 log's reference
+    (`harness.log.reference`) goes without mission and fence, as it cannot know which were flown."""
     try:
         plan = CoveragePlan.load(path)
     except (OSError, KeyError, TypeError, ValueError) as exc:
         raise InputError(f"{path}: not a readable plan.json ({exc.__class__.__name__}: {exc})") from None
-    scenario = _scenario_of(plan)
+    return plan, load_scenario(plan.scenario) if plan.scenario in known_scenarios() else None
+
+
+def load_plan_json(path: str | Path, options: MissionOptions | None = None,
+                   refuse_outside: bool = True) -> FlyableMission:
+    """A `harness plan` result: the plan as written, mission and fence as for its scenario (`read_plan_json`)."""
+    plan, scenario = read_plan_json(path)
+    if scenario is None:
+        scenario = Scenario(plan.scenario, plan.origin, tuple(Region(n, v) for n, v in plan.regions), plan.start,
+                            plan.end, plan.altitude_agl_m, plan.footprint_m, plan.turn_radius_m,
+                            plan.cruise_speed_m_s)
     mission, fence = mission_for_scenario(scenario, plan, options, refuse_outside)
     return FlyableMission("plan.json", scenario, plan, mission, fence)
-
-
-def _scenario_of(plan: CoveragePlan) -> Scenario:
-    """The scenario in missions/ the plan was made for (same origin), else one made from the plan itself."""
-    if plan.scenario in known_scenarios():
-        scenario = load_scenario(plan.scenario)
-        if scenario.origin == plan.origin:
-            return scenario
-    return Scenario(plan.scenario, plan.origin, tuple(Region(n, v) for n, v in plan.regions), plan.start, plan.end,
-                    plan.altitude_agl_m, plan.footprint_m, plan.turn_radius_m, plan.cruise_speed_m_s)
 
 
 def load_qgc_mission(path: str | Path, params: dict[str, float]) -> FlyableMission:
