@@ -142,12 +142,13 @@ def prepare(args: argparse.Namespace, console: Console, err: Console
             ) -> tuple[Scenario, CoveragePlan, Mission, Fence, WindSettings]:
     """Plan (or read) the mission, print the plan, check the wind against the Maja (with the --param overrides),
     build mission and fence."""
+    from harness.autopilot.params import param_values
     from harness.flight.orchestrator import check_wind, output_folder
-    from harness.flight.sitl import maja_params
+    from harness.flight.sitl import MAJA_PARAMS
 
     output_folder(args.out)
     wind = wind_from_args(args)
-    params = maja_params()
+    params = param_values(MAJA_PARAMS)
     params.update(param_overrides_from_args(args))
     m = mission_from_args(args, console, err, params)
     for warning in check_wind(wind, m.plan, params):

@@ -7,6 +7,7 @@ import argparse
 
 from rich.console import Console
 
+from harness.autopilot.params import param_values
 from harness.commands.args import (
     add_autopilot_arguments,
     add_flight_arguments,
@@ -24,7 +25,7 @@ from harness.flight.orchestrator import (
     FlightOptions,
     flight_faults,
 )
-from harness.flight.sitl import maja_params
+from harness.flight.sitl import MAJA_PARAMS
 from harness.score.console import print_score
 from planner.errors import InputError
 
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     autopilot = autopilot_from_args(args)
     faults = [parse_fault(spec) for spec in args.fault]
     scenario, plan, mission, fence, wind = prepare(args, console, err)
-    params = maja_params()
+    params = param_values(MAJA_PARAMS)
     params.update(param_overrides_from_args(args))
     faults = flight_faults(faults, mission, plan, params)
     live = live_observers(args, [scenario.name])

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from harness.autopilot.params import param_values
 from harness.commands.args import (
     DEFAULT_OUT,
     add_autopilot_arguments,
@@ -24,7 +25,7 @@ from harness.commands.args import (
     mission_from_args,
 )
 from harness.console import progress_bar
-from harness.flight.sitl import MAJA_PARAMS, maja_params
+from harness.flight.sitl import MAJA_PARAMS
 from harness.mission.source import mission_kind
 from harness.preflight import DEFAULT_LIMITS, Conditions, PreflightRequest, load_limits, run_preflight, write_report
 from harness.preflight.checks import CAUTION, NO_GO
@@ -84,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     autopilot = autopilot_from_args(args)
     if args.workers < 1:
         raise InputError(f"--workers must be ≥ 1, got {args.workers}")
-    params = maja_params(args.params)
+    params = param_values(args.params)
     mission = mission_from_args(args, console, err, params, refuse_outside=False)
     conditions = Conditions(args.wind, args.wind_dir % 360.0, args.gust,
                             args.battery_wh if args.battery_wh is not None else limits.battery.nominal_wh,

@@ -22,7 +22,7 @@ import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from harness.autopilot.params import MAV_PARAM_TYPE_INT32, param_values, parse_param_file
+from harness.autopilot.params import MAV_PARAM_TYPE_INT32, parse_param_file
 from harness.sim.server import SimConfig, Simulator
 from planner.errors import InputError
 from planner.geodesy import THESIS_AIRFIELD, GeodeticOrigin
@@ -258,8 +258,3 @@ class Sitl:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
-
-
-def maja_params(path: Path = MAJA_PARAMS) -> dict[str, float]:
-    """A PX4 parameter file's values by name."""
-    return param_values(path)

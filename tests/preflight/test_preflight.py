@@ -9,8 +9,9 @@ from pathlib import Path
 
 import pytest
 
+from harness.autopilot.params import param_values
 from harness.cli import main
-from harness.flight.sitl import MAJA_PARAMS, maja_params
+from harness.flight.sitl import MAJA_PARAMS
 from harness.mission import read_qgc_plan
 from harness.mission.source import load_qgc_mission, mission_kind
 from harness.preflight import load_limits
@@ -164,7 +165,7 @@ def test_card_parameter_file_with_unsafe_geofence_or_rtl_action_is_no_go(plan1, 
 
 
 def test_qgc_survey_plan_reads_as_regions_transects_and_the_u_turn_radius_it_asks():
-    m = load_qgc_mission(SURVEY_PLAN, maja_params())
+    m = load_qgc_mission(SURVEY_PLAN, param_values(MAJA_PARAMS))
     assert m.kind == ".plan" and [name for name, _ in m.plan.regions] == ["survey 1"]
     assert len(m.plan.segments) == 3
     assert [round(s.length) for s in m.plan.segments] == [250, 250, 250]
@@ -207,7 +208,7 @@ def test_a_qgc_plans_exclusion_polygon_is_its_fences_no_fly_zone(tmp_path):
     d["geoFence"]["polygons"].append({"inclusion": False, "polygon": pond, "version": 1})
     path = tmp_path / "survey_with_pond.plan"
     path.write_text(json.dumps(d))
-    m = load_qgc_mission(path, maja_params())
+    m = load_qgc_mission(path, param_values(MAJA_PARAMS))
     (zone,) = m.fence.exclusions
     assert (zone.name, zone.margin_m) == ("exclusion polygon 1", 0.0)  # a .plan states no margin
     assert zone.polygon.area == pytest.approx(71.1 * 66.7, rel=0.01)  # 0.001° of longitude by 0.0006° of latitude
