@@ -46,7 +46,7 @@ from harness.flight.gcs import (
 from harness.flight.linkproxy import GcsLinkProxy
 from harness.flight.sitl import MAJA_PARAMS, MAVSDK_BASE_PORT, AutopilotChoice, Sitl, SitlOptions
 from harness.log import FlightLogWriter, Track, read_log
-from harness.log.writer import Telemetry
+from harness.log.writer import Telemetry, live_event
 from harness.mission import Fence, Mission, fence_items, home_from_scenario
 from harness.score import Score, score_track
 from harness.score.failsafe import failsafe_section
@@ -341,7 +341,7 @@ class Flight:
     def _event(self, writer: FlightLogWriter, kind: str, message: str, level: str = "info", **data) -> None:
         t = self._latest.state.time_s if self._latest else 0.0
         writer.write_event(t, kind, message, level, **data)
-        self.events.append({"name": kind, "message": message, "data": data, "t": t})
+        self.events.append(live_event(t, kind, message, **data))
 
     def _drain_sim_events(self, sitl: Sitl, writer: FlightLogWriter) -> None:
         for ev in sitl.simulator.events[self._sim_events_seen:]:
@@ -351,7 +351,7 @@ class Flight:
         for t, wall in sitl.simulator.stalls[self._stalls_seen:]:
             writer.write_event(t, "sim_stall", f"the simulator stood still for {wall:.1f} s of wall time at "
                                                f"t = {t:.1f} s of sim time", "warning", wall_s=wall)
-            self.events.append({"name": "sim_stall", "message": "", "data": {"wall_s": wall}, "t": t})
+            self.events.append(live_event(t, "sim_stall", "", wall_s=wall))
             stalled = [e for e in self.faults_begun if e["kind"] == "sim-stall" and "stall_wall_s" not in e]
             if stalled:
                 stalled[0]["stall_wall_s"] = wall

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from harness.log.reader import Track
+from harness.log.writer import live_event
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
 
@@ -93,7 +94,6 @@ def _mission_events(result: dict[str, np.ndarray] | None) -> tuple[list[dict[str
         if seq < last:  # a new mission was uploaded and started
             events, last = [], -1
         for k in range(last + 1, int(seq) + 1):
-            events.append({"name": "item_reached", "message": f"mission item {k} reached", "data": {"seq": k},
-                           "t": float(t_us) / 1e6})
+            events.append(live_event(float(t_us) / 1e6, "item_reached", f"mission item {k} reached", seq=k))
         last = max(last, int(seq))
     return events, int(result["seq_total"][-1])

@@ -86,6 +86,12 @@ class Telemetry:
     mission_total: int | None = None
 
 
+def live_event(t_s: float, kind: str, message: str, **data: Any) -> dict[str, Any]:
+    """An event as a flight keeps it in memory, for the score and the live replay: the /events record's name,
+    message and data, with its sim time as "t" (logged ones carry a foxglove timestamp instead)."""
+    return {"name": kind, "message": message, "data": data, "t": t_s}
+
+
 def stamp(t_ns: int) -> dict[str, int]:
     return {"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000}
 

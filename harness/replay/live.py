@@ -17,6 +17,7 @@ import numpy as np
 import rerun as rr
 
 from harness.log import Track
+from harness.log.writer import live_event
 from harness.mission import Fence
 from harness.replay.flight import Event, FlightData, Site, site_of
 from harness.replay.record import FlightRecorder
@@ -55,7 +56,7 @@ class SitlSession:
 
     @property
     def events(self) -> list[dict[str, Any]]:
-        return [{"name": e.kind, "message": e.message, "data": {}, "t": e.time_s} for e in self.simulator.events]
+        return [live_event(e.time_s, e.kind, e.message) for e in self.simulator.events]
 
 
 class LiveRerun:
