@@ -11,7 +11,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from harness.campaign.flight import FLIGHTS_DIR, check_flyable, plan_once
+from harness.campaign.flight import FLIGHTS_DIR, check_flyable, plan_once, spec_faults
 from harness.campaign.report import write_csv
 from harness.campaign.row import Row
 from harness.campaign.spec import FlightSpec
@@ -71,6 +71,8 @@ def run_campaign(specs: Sequence[FlightSpec], *, out_dir: Path, workers: int | N
     for name in dict.fromkeys(s.scenario for s in specs):
         if name not in plans:
             plans[name] = plan_once(name)
+    for spec in specs:
+        spec_faults(spec, plans[spec.scenario])
     (out_dir / FLIGHTS_DIR).mkdir(parents=True, exist_ok=True)
     rows: dict[FlightSpec, Row] = {}
     if resume:

@@ -12,7 +12,8 @@ from harness.autopilot.params import check_override_names, param_values
 from harness.campaign.instances import claim_instance
 from harness.campaign.row import Row, flatten
 from harness.campaign.spec import FlightSpec
-from harness.flight.orchestrator import Flight, FlightOptions, refuse_unflyable_wind
+from harness.flight.faults import parse_fault
+from harness.flight.orchestrator import Flight, FlightOptions, flight_faults, refuse_unflyable_wind
 from harness.flight.sitl import MAJA_PARAMS, AutopilotChoice
 from harness.mission.source import FlyableMission
 from harness.sim.wind import WindSettings, parse_gust
@@ -34,14 +35,27 @@ def wind_of(spec: FlightSpec) -> WindSettings:
     return WindSettings(spec.wind_m_s, spec.wind_dir_deg, gusts=gusts, turbulence=spec.turbulence, seed=spec.seed)
 
 
+def flown_params(spec: FlightSpec) -> dict[str, float]:
+    """maja.params with the spec's overrides: what the flight flies with."""
+    params = param_values(MAJA_PARAMS)
+    params.update(spec.params)
+    return params
+
+
 def check_flyable(spec: FlightSpec) -> None:
     """Refuse (InputError) a wind the Maja cannot fly in, with the spec's parameter overrides, and overrides the
     embedded autopilot does not know; before any planning."""
     if spec.autopilot == "embedded":
         check_override_names(MAJA_PARAMS, dict(spec.params))
-    params = param_values(MAJA_PARAMS)
-    params.update(spec.params)
-    refuse_unflyable_wind(spec.wind_m_s, params)
+    refuse_unflyable_wind(spec.wind_m_s, flown_params(spec))
+
+
+def spec_faults(spec: FlightSpec, planned: FlyableMission) -> tuple:
+    """The spec's fault resolved against its mission (`farthest` made an item); InputError if T or N lies beyond
+    the flight, so a campaign refuses it once planned, before any flight."""
+    if spec.fault == "none":
+        return ()
+    return tuple(flight_faults([parse_fault(spec.fault)], planned.mission, planned.plan, flown_params(spec)))
 
 
 def fly_spec(spec: FlightSpec, planned: FlyableMission, out_dir: Path, px4_build: Path | None = None,
@@ -51,7 +65,7 @@ def fly_spec(spec: FlightSpec, planned: FlyableMission, out_dir: Path, px4_build
     stem = out_dir / FLIGHTS_DIR / spec.key
     with claim_instance(spec.autopilot) as instance:
         options = FlightOptions(wind_of(spec), spec.seed, AutopilotChoice(spec.autopilot, instance, px4_build),
-                                param_overrides=dict(spec.params))
+                                param_overrides=dict(spec.params), faults=spec_faults(spec, planned))
         flight = Flight(planned.scenario, planned.plan, planned.mission, planned.fence, stem.parent, options,
                         label=spec.key, stem=stem)
         if on_start is not None:
@@ -59,7 +73,7 @@ def fly_spec(spec: FlightSpec, planned: FlyableMission, out_dir: Path, px4_build
         result = flight.run()
     metrics = flatten(result.score.to_dict()) if result.score is not None else {}
     return Row(spec, result.completed, result.reason, metrics, planned.plan.total_length_m,
-               str(result.log_path.relative_to(out_dir)))
+               str(result.log_path.relative_to(out_dir)), result.failsafe_outcome)
 
 
 def failed_row(spec: FlightSpec, planned: FlyableMission | None, reason: str) -> Row:

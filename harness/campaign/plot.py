@@ -46,7 +46,7 @@ def plot_polar(rows: Sequence[Row], scenario: str, path: Path) -> Path:
         if value.size:
             sc = ax.scatter(theta, speed, c=value, cmap=cmap, s=160, edgecolors="k", linewidths=0.5, zorder=3)
             fig.colorbar(sc, ax=ax, pad=0.1, shrink=0.8, label=label)
-        failed = [r for r in rows if not r.completed]
+        failed = [r for r in rows if r.failed]
         if failed:
             ax.scatter(np.radians([r.spec.wind_dir_deg for r in failed]), [r.spec.wind_m_s for r in failed],
                        marker="x", c="red", s=80, zorder=4, label="failed")

@@ -64,10 +64,12 @@ def _numeric(rows: Sequence[Row]) -> dict[str, list[float]]:
 
 
 def summary(rows: Sequence[Row]) -> dict[str, Any]:
-    """Counts, failures with their reasons, and each metric's median / min / max over the completed flights
-    of each scenario."""
+    """Counts, failures with their reasons, each fault flight's reaction, and each metric's median / min / max
+    over the completed flights of each scenario."""
     out: dict[str, Any] = {"flights": len(rows), "completed": sum(r.completed for r in rows),
-                           "failed": {r.spec.key: r.reason for r in rows if not r.completed}, "scenarios": {}}
+                           "failed": {r.spec.key: r.reason for r in rows if r.failed},
+                           "faults": {r.spec.key: fault_reaction(r) for r in rows if r.spec.fault != "none"},
+                           "scenarios": {}}
     for name in dict.fromkeys(r.spec.scenario for r in rows):
         done = [r for r in rows if r.spec.scenario == name and r.completed]
         out["scenarios"][name] = {
@@ -77,6 +79,17 @@ def summary(rows: Sequence[Row]) -> dict[str, Any]:
                         for k, v in _numeric(done).items()},
         }
     return out
+
+
+FAULT_COLUMNS = ("first_reaction_mode", "time_to_first_reaction_s", "reaction_mode", "time_to_reaction_s",
+                 "reached_home", "landed", "fence_breaches_after_fault", "battery_left_pct", "log_complete")
+"""What a fault flight's row says of the reaction (its score's failsafe section, `failsafe.0.*` columns)."""
+
+
+def fault_reaction(row: Row) -> dict[str, Any]:
+    """The fault, how the flight ended, and the reaction's columns of its row."""
+    return {"fault": row.spec.fault, "status": row.status, "reason": row.reason,
+            **{k: row.metrics.get(f"failsafe.0.{k}") for k in FAULT_COLUMNS}}
 
 
 def write_json(path: Path, rows: Sequence[Row], settings: dict[str, Any], run: dict[str, Any]) -> Path:

@@ -14,12 +14,16 @@ WALL_COLUMNS = ("wall_time_s", "real_time_factor")
 
 
 def flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested dicts as dotted columns (`coverage_ratio.regions.A1`), lists as `; `-joined text."""
+    """Nested dicts as dotted columns (`coverage_ratio.regions.A1`), lists of records numbered
+    (`failsafe.0.reaction_mode`), other lists as `; `-joined text."""
     out: dict[str, Any] = {}
     for k, v in d.items():
         name = f"{prefix}{k}"
         if isinstance(v, dict):
             out.update(flatten(v, name + "."))
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            for i, x in enumerate(v):
+                out.update(flatten(x, f"{name}.{i}."))
         elif isinstance(v, list):
             out[name] = "; ".join(str(x) for x in v)
         else:
@@ -39,10 +43,20 @@ class Row:
     plan_length_m: float = math.nan
     log: str = ""
     """The flight's MCAP, relative to the campaign folder."""
+    failsafe_outcome: str | None = None
+    """After an injected fault, how the flight ended instead of at the path's end: "home" (returned and held
+    over home) or "landed"; None otherwise."""
 
     @property
     def status(self) -> str:
-        return "completed" if self.completed else "failed"
+        """completed (the mission's end), failsafe (a fault's reaction ended it: home or landed), or failed."""
+        if self.completed:
+            return "completed"
+        return "failsafe" if self.failsafe_outcome else "failed"
+
+    @property
+    def failed(self) -> bool:
+        return self.status == "failed"
 
     def record(self) -> dict[str, Any]:
         """One CSV row: key, settings, status, reason, plan length, log, then the metrics."""
@@ -55,9 +69,10 @@ class Row:
 
     def to_dict(self) -> dict[str, Any]:
         return {"spec": self.spec.to_dict(), "completed": self.completed, "reason": self.reason,
-                "metrics": self.metrics, "plan_length_m": self.plan_length_m, "log": self.log}
+                "metrics": self.metrics, "plan_length_m": self.plan_length_m, "log": self.log,
+                "failsafe_outcome": self.failsafe_outcome}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Row:
         return cls(FlightSpec.from_dict(d["spec"]), bool(d["completed"]), d["reason"], dict(d["metrics"]),
-                   float(d["plan_length_m"]), d["log"])
+                   float(d["plan_length_m"]), d["log"], d.get("failsafe_outcome"))

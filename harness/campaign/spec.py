@@ -9,6 +9,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from harness.flight.faults import parse_fault
 from harness.sim.wind import TURBULENCE_LEVELS, parse_gust
 from planner.errors import InputError
 
@@ -32,6 +33,8 @@ class FlightSpec:
     autopilot: str = "embedded"
     params: tuple[tuple[str, float], ...] = field(default_factory=tuple)
     """PX4 parameter overrides over maja.params, sorted by name."""
+    fault: str = "none"
+    """`none` or one fault `KIND[=V]@T[+S]` (as `harness fly --fault`)."""
 
     def __post_init__(self) -> None:
         if self.turbulence not in TURBULENCE_LEVELS:
@@ -41,6 +44,8 @@ class FlightSpec:
             raise InputError(f"wind speed must be a number ≥ 0 m/s, got {self.wind_m_s:g}")
         if self.gust != "none":
             parse_gust(self.gust, self.wind_dir_deg)
+        if self.fault != "none":
+            object.__setattr__(self, "fault", parse_fault(self.fault).text)
         object.__setattr__(self, "wind_dir_deg", float(self.wind_dir_deg) % 360.0)
         object.__setattr__(self, "params", tuple(sorted((str(n), float(v)) for n, v in self.params)))
 
@@ -48,9 +53,11 @@ class FlightSpec:
     def label(self) -> str:
         """The flight's name without its parameter overrides (what a baseline is kept under)."""
         gust = "" if self.gust == "none" else "-g" + self.gust.replace("@", "at").replace("+", "for")
+        fault = "" if self.fault == "none" else "-f" + self.fault.replace("@", "at").replace("+", "for")
+        fault = fault.replace("=", "")
         ap = "" if self.autopilot == "embedded" else f"-{self.autopilot}"
         return (f"{Path(self.scenario).stem}-w{self.wind_m_s:g}-d{self.wind_dir_deg:g}-{self.turbulence}{gust}"
-                f"-s{self.seed}{ap}")
+                f"{fault}-s{self.seed}{ap}")
 
     @property
     def key(self) -> str:
@@ -72,23 +79,25 @@ class FlightSpec:
     def from_dict(cls, d: dict) -> FlightSpec:
         params = tuple((n, float(v)) for n, _, v in (p.partition("=") for p in d.get("params", "").split()))
         return cls(d["scenario"], float(d["wind_m_s"]), float(d["wind_dir_deg"]), d["turbulence"], d["gust"],
-                   int(d["seed"]), d["autopilot"], params)
+                   int(d["seed"]), d["autopilot"], params, d.get("fault", "none"))
 
 
 def matrix(scenarios: Sequence[str], winds_m_s: Sequence[float] = (0.0,), dirs_deg: Sequence[float] = (270.0,),
            turbulences: Sequence[str] = ("none",), seeds: Sequence[int] = (1,), gusts: Sequence[str] = ("none",),
-           autopilot: str = "embedded", params: dict[str, float] | None = None) -> list[FlightSpec]:
-    """The cartesian product scenarios × wind × direction × turbulence × gust × seeds, in that order; a calm
-    flight is flown once (direction CALM_DIR_DEG), not once per direction."""
+           autopilot: str = "embedded", params: dict[str, float] | None = None,
+           faults: Sequence[str] = ("none",)) -> list[FlightSpec]:
+    """The cartesian product scenarios × wind × direction × turbulence × gust × fault × seeds, in that order; a
+    calm flight is flown once (direction CALM_DIR_DEG), not once per direction."""
     if not scenarios:
         raise InputError("a campaign needs at least one scenario")
     overrides = tuple((params or {}).items())
     specs: list[FlightSpec] = []
     for scenario, wind in itertools.product(scenarios, winds_m_s):
         directions = (CALM_DIR_DEG,) if wind == 0 else dirs_deg
-        for direction, turbulence, gust, seed in itertools.product(directions, turbulences, gusts, seeds):
+        for direction, turbulence, gust, fault, seed in itertools.product(directions, turbulences, gusts, faults,
+                                                                          seeds):
             specs.append(FlightSpec(scenario, float(wind), float(direction), turbulence, gust, int(seed),
-                                    autopilot, overrides))
+                                    autopilot, overrides, fault))
     return list(dict.fromkeys(specs))
 
 

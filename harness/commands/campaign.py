@@ -1,5 +1,5 @@
 """`harness campaign SCENARIO…`: the cartesian matrix of flights (scenarios × wind × direction × turbulence ×
-gust × seeds), each on its own SITL instance, planned once per scenario; on local processes or Ray tasks.
+gust × fault × seeds), each on its own SITL instance, planned once per scenario; on local processes or Ray tasks.
 Writes DIR/campaign.csv (one row per flight), DIR/campaign.json (settings, versions, summary), each flight's
 MCAP under DIR/flights/ and the plots; running the same command again flies only what is not done yet."""
 
@@ -15,7 +15,7 @@ from harness.autopilot.params import check_override_names
 from harness.campaign import FlightSpec, Row, matrix, parse_values, plot_campaign
 from harness.campaign.campaign import fly_campaign
 from harness.campaign.flight import check_flyable
-from harness.campaign.report import write_json
+from harness.campaign.report import fault_reaction, write_json
 from harness.commands.args import (
     DEFAULT_OUT,
     add_engine_arguments,
@@ -59,6 +59,9 @@ def add_matrix_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"turbulence levels (default none) of {', '.join(sorted(TURBULENCE_LEVELS))}")
     g.add_argument("--gust", default="none", metavar="LIST",
                    help="gust settings: none or one 1-cosine gust M/S@T[+S] each (default none), e.g. none,4@120")
+    g.add_argument("--fault", default="none", metavar="LIST",
+                   help="faults: none or one KIND[=V]@T[+S] each, as harness fly --fault (default none), e.g. "
+                        "none,datalink-loss@farthest,battery-critical@farthest")
     g.add_argument("--seeds", default="1", metavar="LIST", help="seeds of turbulence and sensor noise (default 1), "
                                                                 "e.g. 1:5")
     a = p.add_argument_group("autopilot")
@@ -73,9 +76,10 @@ def specs_from_args(args: argparse.Namespace, scenarios: list[str]) -> list[Flig
         check_override_names(MAJA_PARAMS, param_overrides_from_args(args))
     turbulences = [t.strip() for t in args.turbulence.split(",") if t.strip()]
     gusts = [g.strip() for g in args.gust.split(",") if g.strip()]
+    faults = [f.strip() for f in args.fault.split(",") if f.strip()]
     return matrix(scenarios, parse_values(args.wind, "wind"), parse_values(args.wind_dir, "wind-dir", wrap=360.0),
                   turbulences, [int(s) for s in parse_values(args.seeds, "seeds", integer=True)], gusts,
-                  args.autopilot, param_overrides_from_args(args))
+                  args.autopilot, param_overrides_from_args(args), faults)
 
 
 def plan_all(args: argparse.Namespace, names: list[str], err: Console) -> dict[str, FlyableMission]:
@@ -96,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
     specs = specs_from_args(args, list(plans))
     rows, run_info = fly_campaign(options, specs, plans, args.out, err)
     settings = {"scenarios": list(plans), "wind_m_s": args.wind, "wind_dir_deg": args.wind_dir,
-                "turbulence": args.turbulence, "gust": args.gust, "seeds": args.seeds, "autopilot": args.autopilot,
+                "turbulence": args.turbulence, "gust": args.gust, "fault": args.fault, "seeds": args.seeds,
+                "autopilot": args.autopilot,
                 "params": param_overrides_from_args(args), "flights": len(specs),
                 "plans": {n: {"total_length_m": p.plan.total_length_m, "headings_deg":
                               p.plan.to_dict(ds=1e9)["headings_deg"]} for n, p in plans.items()}}
@@ -126,8 +131,15 @@ def print_campaign(console: Console, rows: list[Row], run_info: dict) -> None:
         table.add_row(scenario, str(len(mine)), str(len(done)), *cells)
     console.print(table)
     for r in rows:
-        if not r.completed:
+        if r.failed:
             console.print(f"[red]failed[/] {r.spec.key}: {r.reason}")
+        elif r.spec.fault != "none":
+            x = fault_reaction(r)
+            react = "no mode change" if x["reaction_mode"] is None else (
+                f"{x['first_reaction_mode']} after {x['time_to_first_reaction_s']:.1f} s → {x['reaction_mode']} "
+                f"after {x['time_to_reaction_s']:.1f} s")
+            console.print(f"[bold]{r.spec.fault}[/] {r.spec.key}: {react}; {r.reason}; "
+                          f"{x['fence_breaches_after_fault']} fence breaches after it")
     rate = run_info["flights_per_minute"]
     console.print(f"{run_info['flown']} flown, {run_info['resumed']} already done; {run_info['wall_time_s']:g} s"
                   + (f", {rate:g} flights/minute on {run_info['engine']} with {run_info['workers']} workers"

@@ -59,6 +59,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     g = p.add_argument_group("flights")
     g.add_argument("--directions", type=int, metavar="N", help="wind directions to fly (default 8)")
     g.add_argument("--fly-anyway", action="store_true", help="fly even when the static checks already say no-go")
+    g.add_argument("--no-failsafes", dest="failsafes", action="store_false",
+                   help="skip the failsafe flights (the thresholds file's failsafe_faults, default datalink loss "
+                        "and critical battery at the farthest point)")
     add_autopilot_arguments(p)
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="report folder (default flightlogs/preflight-<mission>-<UTC>/)")
@@ -94,7 +97,8 @@ def run(args: argparse.Namespace) -> int:
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
     out = args.out or DEFAULT_OUT / f"preflight-{mission.scenario.name}-{stamp}"
     request = PreflightRequest(mission, args.params, conditions, limits, directions, autopilot.autopilot,
-                               autopilot.px4_build, out, args.workers, args.seed, args.turbulence, args.fly_anyway)
+                               autopilot.px4_build, out, args.workers, args.seed, args.turbulence, args.fly_anyway,
+                               args.failsafes)
     with progress_bar(err, "preflight: SITL flights in the forecast wind", "flights") as update:
         report = run_preflight(request, update)
     mission_file = Path(args.scenario) if mission_kind(args.scenario) == ".plan" else None

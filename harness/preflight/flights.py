@@ -33,8 +33,14 @@ class PreflightFlight:
         return self.row.spec.wind_dir_deg
 
     @property
+    def fault(self) -> str:
+        """`none`, or the fault this flight was flown with (a failsafe flight)."""
+        return self.row.spec.fault
+
+    @property
     def label(self) -> str:
-        return f"from {self.from_deg:03.0f}°"
+        where = f"from {self.from_deg:03.0f}°"
+        return where if self.fault == "none" else f"{self.fault}, {where}"
 
     @property
     def completed(self) -> bool:
@@ -63,16 +69,17 @@ class PreflightFlight:
 
     def summary(self) -> dict[str, Any]:
         return {"wind_from_deg": self.from_deg, "wind_m_s": self.row.spec.wind_m_s, "gust": self.row.spec.gust,
-                "completed": self.completed, "reason": self.row.reason, "log": str(self.log_path),
-                "score": self.row.metrics or None}
+                "fault": self.fault, "status": self.row.status, "completed": self.completed,
+                "reason": self.row.reason, "log": str(self.log_path), "score": self.row.metrics or None}
 
 
 def preflight_specs(m: FlyableMission, speed_m_s: float, from_deg: float, gust_m_s: float, directions: int,
                     lim: Limits, autopilot: str = "embedded", turbulence: str = "none", seed: int = 1,
-                    params: dict[str, float] | None = None) -> list[FlightSpec]:
+                    params: dict[str, float] | None = None, failsafes: bool = True) -> list[FlightSpec]:
     """The forecast wind turned to `directions` bearings evenly around the forecast one (which comes first), each
     with the forecast gust from the same bearing once in mid-coverage. In calm air without gusts or turbulence
-    the bearing means nothing: one flight."""
+    the bearing means nothing: one flight. With `failsafes`, one more flight per fault of the limits'
+    `failsafe_faults`, in the forecast wind from the forecast bearing."""
     if speed_m_s == 0.0 and gust_m_s == 0.0 and turbulence == "none":
         directions = 1
     gust = "none"
@@ -80,8 +87,11 @@ def preflight_specs(m: FlyableMission, speed_m_s: float, from_deg: float, gust_m
         start = GUST_START_S + 0.5 * m.plan.flight_time_s
         gust = f"{gust_m_s:g}@{start:.0f}+{lim.flights.gust_duration_s:g}"
     overrides = tuple((params or {}).items())
-    return [FlightSpec(m.scenario.name, speed_m_s, (from_deg + 360.0 * k / directions) % 360.0, turbulence, gust,
-                       seed, autopilot, overrides) for k in range(directions)]
+    specs = [FlightSpec(m.scenario.name, speed_m_s, (from_deg + 360.0 * k / directions) % 360.0, turbulence, gust,
+                        seed, autopilot, overrides) for k in range(directions)]
+    faults = lim.flights.failsafe_faults if failsafes else []
+    return specs + [FlightSpec(m.scenario.name, speed_m_s, from_deg % 360.0, turbulence, gust, seed, autopilot,
+                               overrides, fault) for fault in faults]
 
 
 def fly_specs(m: FlyableMission, specs: list[FlightSpec], *, out_dir: Path, workers: int,
@@ -94,6 +104,43 @@ def fly_specs(m: FlyableMission, specs: list[FlightSpec], *, out_dir: Path, work
 
 
 def flight_checks(flights: list[PreflightFlight], battery_wh: float, reserve: float, lim: Limits) -> list[Check]:
+    """All must hold in every flight in the forecast wind; each line shows the worst flight. Then one line per
+    failsafe flight (`failsafe_checks`)."""
+    return (direction_checks([f for f in flights if f.fault == "none"], battery_wh, reserve, lim)
+            + failsafe_checks([f for f in flights if f.fault != "none"], reserve))
+
+
+def failsafe_checks(flights: list[PreflightFlight], reserve: float) -> list[Check]:
+    """A fault at its point must end with the aircraft home (returned and holding, or landed there), no fence
+    breach after the fault, and — unless the fault is the battery's own — the reserve left."""
+    src = "SITL failsafe flights (the fault injected as harness fly --fault)"
+    out = []
+    for f in flights:
+        fs = {k[len("failsafe.0."):]: v for k, v in f.row.metrics.items() if k.startswith("failsafe.0.")}
+        if not fs:
+            out.append(Check("failsafes", f.fault, f"no reaction scored ({f.row.reason})", "home, no breach", NO_GO,
+                             src))
+            continue
+        breaches = int(fs.get("fence_breaches_after_fault") or 0)
+        left = fs.get("battery_left_pct")
+        battery_fault = f.fault.startswith("battery-")
+        reserve_ok = battery_fault or (left is not None and left >= 100.0 * reserve)
+        home = bool(fs.get("reached_home"))
+        mode = fs.get("reaction_mode") or "no mode change"
+        after = fs.get("time_to_reaction_s")
+        value = (f"{mode}" + (f" {after:.1f} s after the fault" if after is not None else "")
+                 + f"; {'home' if home else 'not home'} ({f.row.reason}); {breaches} fence breaches after it"
+                 + ("" if left is None else f"; {left:.0f} % battery left"))
+        threshold = "home, no breach" + ("" if battery_fault else f", ≥ {reserve:.0%} battery left")
+        good = home and breaches == 0 and reserve_ok
+        note = ("" if good else "the aircraft did not get home" if not home
+                else "it crossed the fence after the fault" if breaches else "it came home below the reserve")
+        out.append(Check("failsafes", f"{f.fault} (wind from {f.from_deg:03.0f}°)", value, threshold,
+                         GO if good else NO_GO, src, note))
+    return out
+
+
+def direction_checks(flights: list[PreflightFlight], battery_wh: float, reserve: float, lim: Limits) -> list[Check]:
     """All must hold in every flight; each line shows the worst flight."""
     src = "SITL flights (JSBSim Maja, embedded or PX4 autopilot)"
     rules = lim.flights

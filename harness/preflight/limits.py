@@ -56,6 +56,7 @@ class FlightRules:
     xte_segments_p95_m: float
     coverage_min: float
     gust_duration_s: float
+    failsafe_faults: list[str]
 
 
 @dataclass(frozen=True)

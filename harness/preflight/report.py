@@ -82,7 +82,8 @@ def _flight_rows(report: PreflightReport) -> list[list[str]]:
             rows.append([f.label, f"no: {f.row.reason}", "", "", "", "", ""])
             continue
         cover = ", ".join(f"{n} {r:.1%}" for n, r in f.coverage.items())
-        rows.append([f.label, "yes" if f.completed else f"no: {f.row.reason}", f"{f.metric('fence_breaches'):.0f}",
+        done = {"completed": "yes", "failsafe": f"failsafe: {f.row.reason}"}.get(f.row.status, f"no: {f.row.reason}")
+        rows.append([f.label, done, f"{f.metric('fence_breaches'):.0f}",
                      f"{f.metric('xte_segments_p95_m'):.2f}", cover, f"{f.metric('energy_wh'):.1f}",
                      f"{f.metric('path_time_s') / 60:.1f}"])
     return rows
@@ -170,7 +171,7 @@ def _map_png(report: PreflightReport) -> bytes:
         t = f.track
         if t is not None and len(t):
             ax.plot(t.enu_m[:, 0], t.enu_m[:, 1], lw=0.7, color=cmap(k / max(len(report.flights), 1)),
-                    label=f"flown, wind {f.label}")
+                    label=f"flown, wind {f.label}", ls="-" if f.fault == "none" else ":")
     xy = m.fence.polygon_enu
     ax.set_xlim(xy[:, 0].min() - 50, xy[:, 0].max() + 50)
     ax.set_ylim(xy[:, 1].min() - 50, xy[:, 1].max() + 50)
@@ -182,7 +183,7 @@ def _map_png(report: PreflightReport) -> bytes:
 def _flights_png(report: PreflightReport) -> bytes:
     """Segment XTE p95 and the worst region's coverage against the wind bearing, with their thresholds."""
     rules = report.request.limits.flights
-    scored = [f for f in report.flights if f.scored]
+    scored = [f for f in report.flights if f.scored and f.fault == "none"]
     bearings = [f.from_deg for f in scored]
     p95 = [f.metric("xte_segments_p95_m") for f in scored]
     cover = [100 * min(f.coverage.values(), default=0.0) for f in scored]

@@ -38,6 +38,8 @@ class PreflightRequest:
     turbulence: str = "none"
     fly_anyway: bool = False
     """Fly even when the static checks already say no-go."""
+    failsafes: bool = True
+    """Also fly the limits' `failsafe_faults`, one flight each."""
 
 
 @dataclass
@@ -74,8 +76,9 @@ def run_preflight(req: PreflightRequest, progress: Callable[[int, int], None] | 
                                "regardless)")
     else:
         specs = preflight_specs(req.mission, c.wind_m_s, c.wind_from_deg, c.gust_m_s, req.directions, req.limits,
-                                req.autopilot, req.turbulence, req.seed, _overrides(req.params_path))
-        if len(specs) < req.directions:
+                                req.autopilot, req.turbulence, req.seed, _overrides(req.params_path),
+                                req.failsafes)
+        if sum(s.fault == "none" for s in specs) < req.directions:
             report.flights_note = "calm air without gusts: one flight (the wind direction has no meaning)"
         report.flights = fly_specs(req.mission, specs, out_dir=req.out_dir / "flights", workers=req.workers,
                                    px4_build=req.px4_build, progress=progress)

@@ -14,6 +14,8 @@ import pytest
 from harness.autopilot.params import ParamStore, write_with_overrides
 from harness.campaign import FlightSpec, matrix, parse_values, plan_once, run_campaign
 from harness.campaign.campaign import row_path
+from harness.campaign.report import summary
+from harness.campaign.row import Row, flatten
 from harness.cli import main
 from harness.flight.sitl import MAJA_PARAMS
 from planner.errors import InputError
@@ -48,6 +50,29 @@ def test_a_spec_survives_its_row_file_and_overrides_change_its_key_not_its_label
     assert tuned.key != plain.key
 
 
+def test_a_fault_is_an_axis_of_the_matrix_and_part_of_the_flights_name():
+    specs = matrix(["scenario1"], [5], [90], faults=["none", "datalink-loss@farthest", "packet-loss=0.2@30+60"])
+    assert [s.label for s in specs] == ["scenario1-w5-d90-none-s1", "scenario1-w5-d90-none-fdatalink-lossatfarthest-s1",
+                                        "scenario1-w5-d90-none-fpacket-loss0.2at30for60-s1"]
+    assert all(FlightSpec.from_dict(s.to_dict()) == s for s in specs)
+    assert FlightSpec.from_dict({**specs[0].to_dict()} | {"fault": "none"}) == specs[0]
+
+
+def test_a_fault_flight_that_returns_home_is_a_failsafe_row_not_a_failed_one():
+    spec = FlightSpec("scenario1", 5, 90, fault="datalink-loss@farthest")
+    metrics = flatten({"failsafe": [{"reaction_mode": "RETURN_TO_LAUNCH", "reaction_modes": [
+        {"mode": "HOLD", "after_s": 10.0}, {"mode": "RETURN_TO_LAUNCH", "after_s": 15.0}]}], "notes": ["a", "b"]})
+    assert metrics == {"failsafe.0.reaction_mode": "RETURN_TO_LAUNCH", "failsafe.0.reaction_modes.0.mode": "HOLD",
+                       "failsafe.0.reaction_modes.0.after_s": 10.0, "failsafe.0.reaction_modes.1.mode":
+                       "RETURN_TO_LAUNCH", "failsafe.0.reaction_modes.1.after_s": 15.0, "notes": "a; b"}
+    home = Row(spec, False, "the aircraft returned home after the fault", metrics, 5000.0, "x.mcap", "home")
+    lost = Row(spec, False, "timed out", metrics, 5000.0, "y.mcap")
+    assert (home.status, home.failed, lost.status, lost.failed) == ("failsafe", False, "failed", True)
+    assert Row.from_dict(home.to_dict()) == home
+    s = summary([home, lost])
+    assert s["failed"] == {spec.key: "timed out"} and s["faults"][spec.key]["reaction_mode"] == "RETURN_TO_LAUNCH"
+
+
 def test_bad_matrix_values_are_one_line_errors(capsys):
     expect_error(capsys, "--seeds", "campaign", "scenario1", "--seeds", "1:x")
     expect_error(capsys, "turbulence must be one of", "campaign", "scenario1", "--turbulence", "stormy")
@@ -55,6 +80,9 @@ def test_bad_matrix_values_are_one_line_errors(capsys):
     expect_error(capsys, "beyond what the Maja can fly", "campaign", "scenario1", "--wind", "5,13")
     expect_error(capsys, "--param NO_SUCH_PARAM: no such parameter", "campaign", "scenario1", "--param",
                  "NO_SUCH_PARAM=1")
+    expect_error(capsys, "unknown fault kind 'engine-fire'", "campaign", "scenario1", "--fault", "none,engine-fire@9")
+    expect_error(capsys, "is beyond the flight", "campaign", "scenario1", "--heading-step", "15", "--fault",
+                 "datalink-loss@99999", "--out", "/nonexistent/never-written")
 
 
 def test_without_ray_the_ray_engine_says_how_to_install_it(capsys, monkeypatch):

@@ -10,12 +10,14 @@ from pathlib import Path
 import pytest
 
 from harness.autopilot.params import param_values
+from harness.campaign import FlightSpec, Row
 from harness.cli import main
 from harness.flight.sitl import MAJA_PARAMS
 from harness.mission import read_qgc_plan
 from harness.mission.source import load_qgc_mission, mission_kind
 from harness.preflight import load_limits
 from harness.preflight.checks import needed_bank_deg
+from harness.preflight.flights import PreflightFlight, failsafe_checks
 
 REPO = Path(__file__).resolve().parents[2]
 SURVEY_PLAN = REPO / "tests" / "data" / "preflight" / "qgc_survey.plan"
@@ -51,7 +53,8 @@ def assert_static_no_go(code: int, lines: list[str], report: dict, item: str, ou
     assert not (out / "flights").exists()
 
 
-def test_card_scenario1_in_calm_air_is_go_with_a_self_contained_report(tmp_path, capsys):
+def test_card_scenario1_in_calm_air_is_go_with_a_self_contained_report_and_failsafes_that_return_home(
+        tmp_path, capsys):
     out = tmp_path / "s1"
     code, lines, report = preflight(capsys, "scenario1", "--out", out)
     assert code == 0, lines
@@ -60,8 +63,9 @@ def test_card_scenario1_in_calm_air_is_go_with_a_self_contained_report(tmp_path,
     assert checks["turn radius"]["verdict"] == "go" and checks["turn radius"]["value"] == "85 m"
     assert checks["FW_R_LIM"]["verdict"] == "caution" and "35" in checks["FW_R_LIM"]["threshold"]
     assert checks["PX4 accepts the upload"]["verdict"] == "go"
-    assert len(report["flights"]) == 1 and report["flights"][0]["completed"]
-    score = report["flights"][0]["score"]
+    flown = [f for f in report["flights"] if f["fault"] == "none"]
+    assert len(flown) == 1 and flown[0]["completed"]
+    score = flown[0]["score"]
     assert score["fence_breaches"] == 0 and score["xte_segments_p95_m"] <= 5.0
     assert score["coverage_ratio.regions.field"] >= 0.99
     energy = float(re.match(r"[\d.]+", checks["energy in still air"]["value"]).group())
@@ -72,14 +76,29 @@ def test_card_scenario1_in_calm_air_is_go_with_a_self_contained_report(tmp_path,
     assert png.startswith(b"\x89PNG")
     assert "| GO | flights: all flights complete" in (out / "preflight.md").read_text()
     assert read_qgc_plan(out / "preflight.plan").items, "the .plan to load into QGroundControl"
+    # datalink loss and critical battery at the farthest point: Hold, then Return, home inside the fence
+    faults = {f["fault"]: f for f in report["flights"] if f["fault"] != "none"}
+    assert set(faults) == {"datalink-loss@farthest", "battery-critical@farthest"}
+    for fault, f in faults.items():
+        assert f["status"] == "failsafe", f["reason"]
+        fs = {k.removeprefix("failsafe.0."): v for k, v in f["score"].items() if k.startswith("failsafe.0.")}
+        assert fs["reaction_mode"] == "RETURN_TO_LAUNCH" and fs["first_reaction_mode"] == "HOLD", fault
+        assert fs["reached_home"] and fs["fence_breaches_after_fault"] == 0 and fs["log_complete"]
+    checks = {c["name"]: c for c in report["checks"] if c["group"] == "failsafes"}
+    assert set(checks) == {f"{fault} (wind from 270°)" for fault in faults}
+    assert all(c["verdict"] == "go" for c in checks.values()), checks
+    datalink = checks["datalink-loss@farthest (wind from 270°)"]["value"]
+    assert float(re.search(r"(\d+) % battery left", datalink)[1]) >= 30, "the reserve is left after the return"
 
 
 @pytest.mark.timeout(1800)  # planning scenario 3 and two flights: ~1 min alone, over 10 min on a loaded 2-core box
 def test_card_scenario3_in_5_m_s_wind_is_go_from_every_direction_flown(tmp_path, capsys):
     out = tmp_path / "s3"
-    code, lines, report = preflight(capsys, "scenario3", "--wind", "5", "--directions", "2", "--out", out)
+    code, lines, report = preflight(capsys, "scenario3", "--wind", "5", "--directions", "2", "--no-failsafes",
+                                    "--out", out)
     assert code == 0, lines
-    assert [f["wind_from_deg"] for f in report["flights"]] == [270.0, 90.0]
+    assert [(f["wind_from_deg"], f["fault"]) for f in report["flights"]] == [(270.0, "none"), (90.0, "none")]
+    assert not [c for c in report["checks"] if c["group"] == "failsafes"]
     for f in report["flights"]:
         s = f["score"]
         assert f["completed"] and s["fence_breaches"] == 0 and s["xte_segments_p95_m"] <= 5.0
@@ -213,3 +232,21 @@ def test_a_qgc_plans_exclusion_polygon_is_its_fences_no_fly_zone(tmp_path):
     assert (zone.name, zone.margin_m) == ("exclusion polygon 1", 0.0)  # a .plan states no margin
     assert zone.polygon.area == pytest.approx(71.1 * 66.7, rel=0.01)  # 0.001° of longitude by 0.0006° of latitude
     assert [it.command for it in m.mission.fence_items].count(5002) == 4
+
+
+def test_a_failsafe_flight_that_breaches_the_fence_or_does_not_get_home_is_no_go(tmp_path):
+    def flight(fault: str, outcome: str | None, **reaction) -> PreflightFlight:
+        metrics = {f"failsafe.0.{k}": v for k, v in {"reaction_mode": "RETURN_TO_LAUNCH", "time_to_reaction_s": 15.0,
+                                                     "reached_home": True, "fence_breaches_after_fault": 0,
+                                                     "battery_left_pct": 80.0, **reaction}.items()}
+        row = Row(FlightSpec("scenario1", 5, 270, fault=fault), False, "ended", metrics, 1.0, "x.mcap", outcome)
+        return PreflightFlight(row, tmp_path / "x.mcap")
+
+    checks = failsafe_checks([flight("datalink-loss@farthest", "home"),
+                              flight("datalink-loss@item=3", "home", fence_breaches_after_fault=2),
+                              flight("datalink-loss@item=4", None, reached_home=False),
+                              flight("datalink-loss@item=5", "home", battery_left_pct=12.0),
+                              flight("battery-critical@farthest", "home", battery_left_pct=9.0)], reserve=0.3)
+    assert [(c.verdict, c.note) for c in checks] == [
+        ("go", ""), ("no-go", "it crossed the fence after the fault"), ("no-go", "the aircraft did not get home"),
+        ("no-go", "it came home below the reserve"), ("go", "")]
