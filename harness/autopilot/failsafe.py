@@ -7,6 +7,10 @@ COM_FAIL_ACT_T seconds in Hold ("Failsafe activated, entering Hold for N seconds
 stay until the user changes mode (ClearCondition OnModeChangeOrDisarm), a Hold action ends when the link
 comes back ("GCS connection regained") and the vehicle resumes the mode it flew.
 
+Geofence: a breach (the navigator's `fence_action`) enters GF_ACTION's mode the same way, Return and Land after
+COM_FAIL_ACT_T in Hold, Hold at once (Failsafe::fromGfActParam: only Hold escapes the delay; Terminate never
+waits and stays in the navigator).
+
 Battery: below BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR of charge PX4's warnings rise (never fall while
 armed); COM_LOW_BAT_ACT turns critical into Return (1, 3) or Land (2) and emergency into Land (2, 3) or
 Return (1), delayed in Hold the same way; low only warns.
@@ -61,6 +65,9 @@ class Failsafe:
         monitored, as PX4 before the first GCS heartbeat); `nav` the Navigator it acts on; `battery_fraction`
         the pack's remaining charge."""
         self._battery(t, battery_fraction, nav)
+        if nav.fence_action is not None:
+            mode, nav.fence_action = nav.fence_action, None
+            self._trigger_mode(t, mode, nav)
         lost = gcs_quiet_s is not None and gcs_quiet_s > self.p["COM_DL_LOSS_T"]
         if lost and not self.gcs_lost:
             self.gcs_lost = True

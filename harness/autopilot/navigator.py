@@ -4,7 +4,8 @@ the guidance every flight mode steers with (PX4's commander + navigator + fixed-
 One `step` per simulator step turns the state into surface and throttle commands: the launch while it rolls
 and climbs out, else the mode flown, looked up in the table NavMode → mode object. Each mode is a file in
 `harness/autopilot/navigation/` on one base (`NavigatorMode`), as in PX4's navigator: Takeoff, Hold, Mission,
-Return, Land. The geofence is checked at 2 Hz and a breach triggers GF_ACTION.
+Return, Land. The geofence is checked at 2 Hz; a breach asks the commander's failsafe for GF_ACTION's mode
+(`fence_action`) or terminates at once.
 """
 
 from __future__ import annotations
@@ -94,6 +95,9 @@ class Navigator:
         self._last_t: float | None = None
         self._next_fence_check = 0.0
         self._breached = False
+        self.fence_action: NavMode | None = None
+        """GF_ACTION's mode after a breach, for the commander's failsafe to enter (`Failsafe.update`): PX4 delays a
+        Return or Land by COM_FAIL_ACT_T in Hold there, as for every other failsafe."""
         self._has_flown = False  # since arming: only the first ground roll is a takeoff
         self._touchdown_t: float | None = None
         self.launch = Launch(self)
@@ -347,7 +351,7 @@ class Navigator:
             return
         self.notify(SEV_CRITICAL, f"Geofence breached: {why}")
         if action in GF_MODES:
-            self.set_mode(GF_MODES[action], "geofence")
+            self.fence_action = GF_MODES[action]
         elif action == GF_TERMINATE:
             self.terminated = True
             self.notify(SEV_CRITICAL, "Flight termination active")

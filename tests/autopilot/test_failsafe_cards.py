@@ -89,3 +89,23 @@ def test_card_battery_warnings_and_com_low_bat_act(tmp_path, act, critical, emer
     assert nav.mode == emergency and "Emergency battery level, land immediately" in texts
     run(nav, fs, 3.0, 4.0, None, battery=0.5)
     assert fs.battery_warning == 3  # warnings never fall while armed
+
+
+@pytest.mark.parametrize(("gf_action", "flying_in", "modes", "delayed"), [
+    (3, NavMode.HOLD, [NavMode.HOLD, NavMode.RTL], True),
+    (5, NavMode.RTL, [NavMode.HOLD, NavMode.LAND], True),
+    (2, NavMode.RTL, [NavMode.HOLD], False),
+])
+def test_card_a_geofence_breach_holds_com_fail_act_t_before_return_or_land_and_holds_at_once(
+        tmp_path, gf_action, flying_in, modes, delayed):
+    nav, fs, texts = flying(tmp_path, GF_ACTION=gf_action)
+    nav.set_mode(flying_in)
+    fs.update(0.0, 0.0, nav)
+    assert nav.mode == flying_in
+    nav.fence_action = {3: NavMode.RTL, 5: NavMode.LAND, 2: NavMode.HOLD}[gf_action]  # the navigator's breach
+    seen = run(nav, fs, 1.0, 20.0, quiet_from=None)
+    assert [m for _, m in seen] == modes
+    assert seen[0][0] == 1.0, "the failsafe takes the breach in the step it is reported"
+    if delayed:
+        assert seen[1][0] == pytest.approx(1.0 + 5.0, abs=0.05)  # COM_FAIL_ACT_T in Hold first
+    assert ("Failsafe activated, entering Hold for 5 seconds" in texts) == delayed

@@ -63,24 +63,26 @@ def fly_to(nav: Navigator, x: float, y: float, z: float, t: float) -> None:
 
 
 @pytest.mark.parametrize(
-    ("action", "mode", "terminated", "warned"),
+    ("action", "asked", "terminated", "warned"),
     [
-        (0, NavMode.HOLD, False, False),
-        (1, NavMode.HOLD, False, True),
+        (0, None, False, False),
+        (1, None, False, True),
         (2, NavMode.HOLD, False, True),
         (3, NavMode.RTL, False, True),
-        (4, NavMode.HOLD, True, True),
+        (4, None, True, True),
         (5, NavMode.LAND, False, True),
     ],
 )
-def test_card_each_gf_action_on_a_breach(tmp_path, action, mode, terminated, warned):
+def test_card_each_gf_action_on_a_breach(tmp_path, action, asked, terminated, warned):
+    """The navigator detects the breach and terminates at once; a mode it asks of the commander's failsafe
+    (test_failsafe_cards: entered after COM_FAIL_ACT_T in Hold, as PX4)."""
     nav, texts, _ = make_nav(tmp_path, action)
     nav.set_plan(FENCE, square_fence(nav, 200.0))
     assert nav.arm(gcs_ok=True) is None
     fly_to(nav, 0.0, 0.0, 50.0, 1.0)  # airborne inside the fence
     assert not nav.landed and nav.mode == NavMode.HOLD
     fly_to(nav, 250.0, 0.0, 50.0, 2.0)  # outside
-    assert nav.mode == mode and nav.terminated == terminated
+    assert nav.fence_action == asked and nav.terminated == terminated
     assert any("Geofence breached" in t for t in texts) == warned
     assert nav.events[-1][1] == "geofence breach: outside inclusion zone"
     if terminated:
@@ -320,9 +322,9 @@ def test_card_an_exclusion_polygon_is_accepted_as_px4_accepts_it(tmp_path):
     assert check_upload(items[:4] + two, FENCE) == (m.MAV_MISSION_ERROR, 4)
 
 
-@pytest.mark.parametrize(("action", "mode", "terminated"),
-                         [(1, NavMode.HOLD, False), (3, NavMode.RTL, False), (4, NavMode.HOLD, True)])
-def test_card_flying_into_a_no_fly_zone_is_a_breach_and_gf_action_reacts(tmp_path, action, mode, terminated):
+@pytest.mark.parametrize(("action", "asked", "terminated"),
+                         [(1, None, False), (3, NavMode.RTL, False), (4, None, True)])
+def test_card_flying_into_a_no_fly_zone_is_a_breach_and_gf_action_reacts(tmp_path, action, asked, terminated):
     nav, texts, _ = make_nav(tmp_path, action)
     nav.set_plan(FENCE, harness_fence_with_a_zone(nav))
     assert nav.arm(gcs_ok=True) is None
@@ -332,7 +334,7 @@ def test_card_flying_into_a_no_fly_zone_is_a_breach_and_gf_action_reacts(tmp_pat
         t += 0.5
     assert nav.mode == NavMode.HOLD and not nav.events, "a breach before the zone"
     fly_to(nav, 105.0, 0.0, 50.0, t)  # 5 m into it
-    assert nav.mode == mode and nav.terminated == terminated
+    assert nav.fence_action == asked and nav.terminated == terminated
     assert nav.events[-1][1] == "geofence breach: inside exclusion zone"
     assert any("Geofence breached: inside exclusion zone" in text for text in texts)
 
