@@ -82,6 +82,11 @@ def mission_kind(ref: str | Path) -> str:
     return "scenario"
 
 
+STALE_ORIGIN_M = 0.01
+"""A plan.json whose scenario's origin has moved further since planning is stale: its metres and the scenario's
+(home, fence, no-fly zones) would be read in two frames."""
+
+
 def read_plan_json(path: str | Path) -> tuple[CoveragePlan, Scenario | None]:
     """A `harness plan` result and the scenario it names: the one of that name in missions/ (its home, fence and
     no-fly zones), None when missions/ has none. The one rule for both readers of a plan.json: a flight
@@ -91,7 +96,15 @@ def read_plan_json(path: str | Path) -> tuple[CoveragePlan, Scenario | None]:
         plan = CoveragePlan.load(path)
     except (OSError, KeyError, TypeError, ValueError) as exc:
         raise InputError(f"{path}: not a readable plan.json ({exc.__class__.__name__}: {exc})") from None
-    return plan, load_scenario(plan.scenario) if plan.scenario in known_scenarios() else None
+    if plan.scenario not in known_scenarios():
+        return plan, None
+    scenario = load_scenario(plan.scenario)
+    moved_m = float(np.linalg.norm(plan.origin.to_enu(scenario.origin.lat_deg, scenario.origin.lon_deg,
+                                                      scenario.origin.alt_amsl_m)))
+    if moved_m > STALE_ORIGIN_M:
+        raise InputError(f"{path}: planned for {plan.scenario} with its origin {moved_m:.0f} m from where "
+                         f"missions/{plan.scenario}.json has it now; re-plan it (harness plan {plan.scenario})")
+    return plan, scenario
 
 
 def load_plan_json(path: str | Path, options: MissionOptions | None = None,

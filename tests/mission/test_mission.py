@@ -38,9 +38,10 @@ from harness.mission.items import (
     NAV_TAKEOFF,
     NAV_WAYPOINT,
 )
+from harness.mission.source import load_plan_json, read_plan_json
 from planner.errors import InputError
 from planner.geodesy import GeodeticOrigin
-from planner.scenario import NoFlyZone, scenario_from_dict
+from planner.scenario import NoFlyZone, load_scenario, scenario_from_dict
 from tests.handmade_plans import two_strip_plan
 
 ORIGIN = GeodeticOrigin(50.4314, 13.8013, 300.0)
@@ -479,3 +480,14 @@ def test_a_mission_leg_across_a_no_fly_zone_is_refused_naming_the_leg_and_the_zo
     across = np.array([[0.0, 100.0, 60.0], [0.0, 0.0, 60.0], [300.0, 0.0, 60.0]])
     with pytest.raises(InputError, match=r"leg from waypoint 1 to 2 crosses the no-fly zone 'farm'"):
         require_legs_clear(fence, across)
+
+
+def test_a_plan_json_whose_scenario_has_moved_since_planning_is_refused_as_stale(plan, tmp_path):
+    path = tmp_path / "scenario1.plan.json"
+    replace(plan, scenario="scenario1", origin=load_scenario("scenario1").origin).save(path)
+    assert read_plan_json(path)[1].name == "scenario1" and load_plan_json(path).mission.items
+    doc = json.loads(path.read_text())
+    doc["origin"]["lat_deg"] += 0.001  # the scenario now sits 111 m north of where it was planned
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match=r"origin 111 m from where missions/scenario1.json has it now; re-plan"):
+        read_plan_json(path)
