@@ -21,6 +21,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from harness.autopilot.control import State
 from harness.autopilot.navigator import Outputs
+from harness.mavwire import FramePacker
 from planner.geodesy import GeodeticOrigin
 
 BASE_PORT = 4560
@@ -83,6 +84,7 @@ class SimLink:
         self._pending = b""
         self._mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=mavlink.MAV_COMP_ID_AUTOPILOT1)
         self._mav.robust_parsing = True
+        self._controls = FramePacker(mavlink.MAVLink_hil_actuator_controls_message, self._mav)
 
     def try_connect(self) -> None:
         """One short connect attempt; a refused one is simply retried later by the caller."""
@@ -153,8 +155,8 @@ class SimLink:
 
     def send_controls(self, time_usec: int, out: Outputs, armed: bool) -> None:
         mode = MODE_CUSTOM | (MODE_ARMED if armed else 0)
-        msg = mavlink.MAVLink_hil_actuator_controls_message(time_usec, controls_for(out), mode, FLAG_LOCKSTEP)
+        frame = self._controls.pack(time_usec, controls_for(out), mode, FLAG_LOCKSTEP)
         try:
-            self.sock.sendall(msg.pack(self._mav))
+            self.sock.sendall(frame)
         except OSError:
             self.close()

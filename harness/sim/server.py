@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from harness.mavwire import FramePacker
 from harness.sim.actuators import SurfaceCommands, surfaces_from_controls
 from harness.sim.fdm import FDM_DT_S, FdmState, MajaFdm
 from harness.sim.geofence import Breach, GeofenceMonitor
@@ -150,6 +151,9 @@ class Simulator:
         self.lockstep = False
         self.state: FdmState | None = None
         self._mav = mavlink2.MAVLink(None, srcSystem=SIM_SYSTEM_ID, srcComponent=SIM_COMPONENT_ID)
+        self._hil_sensor = FramePacker(mavlink2.MAVLink_hil_sensor_message, self._mav)
+        self._hil_gps = FramePacker(mavlink2.MAVLink_hil_gps_message, self._mav)
+        self._hil_state = FramePacker(mavlink2.MAVLink_hil_state_quaternion_message, self._mav)
         self._rx = mavlink2.MAVLink(None)
         self._rx.robust_parsing = True
         self._pending_controls: deque = deque()
@@ -451,8 +455,7 @@ class Simulator:
     def _send_sensors(self, s: FdmState) -> None:
         t_us = round(s.time_s * 1e6)
         imu = self.sensors.imu(s)
-        mav = self._mav
-        out = [mav.hil_sensor_encode(
+        out = [self._hil_sensor.pack(
             t_us, *imu.accel_frd, *imu.gyro_frd, *imu.mag_frd_gauss, imu.abs_pressure_hpa,
             imu.diff_pressure_hpa, imu.pressure_alt_m, imu.temperature_degc, HIL_SENSOR_ALL_FIELDS, 0)]
         if s.time_s + 1e-9 >= self._next_gps_s:
@@ -463,18 +466,18 @@ class Simulator:
             vn, ve, vd = g.vel_ned_m_s
             gs = math.hypot(vn, ve)
             cog = round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100) % 36000 if gs > 0.5 else 65535
-            out.append(mav.hil_gps_encode(
+            out.append(self._hil_gps.pack(
                 t_us, 3, round(g.lat_deg * 1e7), round(g.lon_deg * 1e7), round(g.alt_amsl_m * 1000),
                 round(g.eph_m * 100), round(g.epv_m * 100), round(gs * 100), round(vn * 100), round(ve * 100),
                 round(vd * 100), cog, g.satellites, 0, 0))
         vn, ve, vd = s.vel_ned_m_s
         ax, ay, az = (round(a / 9.80665 * 1000) for a in s.specific_force_frd_m_s2)
-        out.append(mav.hil_state_quaternion_encode(
-            t_us, list(s.quat_wxyz), *s.rates_frd_rps, round(s.lat_deg * 1e7), round(s.lon_deg * 1e7),
+        out.append(self._hil_state.pack(
+            t_us, s.quat_wxyz, *s.rates_frd_rps, round(s.lat_deg * 1e7), round(s.lon_deg * 1e7),
             round(s.alt_amsl_m * 1000), _i16(vn * 100), _i16(ve * 100), _i16(vd * 100),
             min(round(s.airspeed_cas_m_s * 100), 65535), min(round(s.airspeed_tas_m_s * 100), 65535),
             _i16(ax), _i16(ay), _i16(az)))
-        self._send(b"".join(m.pack(mav) for m in out))
+        self._send(b"".join(out))
 
     def _wait_controls(self, timeout_s: float):
         """The next HIL_ACTUATOR_CONTROLS, waiting at most `timeout_s` of wall time (None if none)."""

@@ -7,8 +7,11 @@ import itertools
 import math
 import time
 
+import numpy as np
 import pytest
+from pymavlink.dialects.v20 import common as mavlink2
 
+from harness.mavwire import FramePacker
 from harness.sim.actuators import surfaces_from_controls
 from harness.sim.server import BASE_PORT, SimulatorTimeout
 
@@ -111,6 +114,33 @@ def test_a_second_simulator_on_a_taken_port_is_refused_cleanly(make_sim, instanc
 
     with pytest.raises(InputError, match=f"instance {instance}"):
         Simulator(SimConfig(instance=instance)).start()
+
+
+@pytest.mark.parametrize(("message", "fields"), [
+    (mavlink2.MAVLink_hil_sensor_message, lambda r: [int(r.integers(2**40)), *r.normal(0, 5, 13), 8191, 0]),
+    (mavlink2.MAVLink_hil_gps_message, lambda r: [int(r.integers(2**40)), 3, *r.integers(-2**31, 2**31, 3),
+                                                  *r.integers(0, 2**16, 3), *r.integers(-2**15, 2**15, 3),
+                                                  int(r.integers(0, 36000)), 12, 0, 0]),
+    (mavlink2.MAVLink_hil_state_quaternion_message, lambda r: [
+        int(r.integers(2**40)), list(r.normal(0, 1, 4)), *r.normal(0, 1, 3), *r.integers(-2**31, 2**31, 3),
+        *r.integers(-2**15, 2**15, 3), *r.integers(0, 2**16, 2), *r.integers(-2**15, 2**15, 3)]),
+    (mavlink2.MAVLink_hil_actuator_controls_message, lambda r: [int(r.integers(2**40)), list(r.uniform(-1, 1, 16)),
+                                                                int(r.choice([1, 129])), 1]),
+], ids=["HIL_SENSOR", "HIL_GPS", "HIL_STATE_QUATERNION", "HIL_ACTUATOR_CONTROLS"])
+def test_the_links_frames_are_byte_for_byte_pymavlinks(message, fields):
+    """The per-step messages of both sides are packed by harness.mavwire: the same bytes as pymavlink's pack, for
+    random field values, zeros (the payload's trailing zero bytes are cut) and another sender's sequence number."""
+    rng = np.random.default_rng(7)
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=200)
+    packer = FramePacker(message, mav)
+    for k in range(200):
+        values = fields(rng)
+        if k % 10 == 0:
+            values = [[0.0] * len(v) if isinstance(v, list) else type(v)(0) for v in values]
+        mav.seq = k % 256
+        values = [[float(x) for x in v] if isinstance(v, list) else v.item() if hasattr(v, "item") else v
+                  for v in values]
+        assert packer.pack(*values) == message(*values).pack(mav), (k, values)
 
 
 def test_actuator_map_follows_px4_rascal_indices_and_bridge_signs():
