@@ -169,6 +169,9 @@ class Simulator:
         self._last_gps_s: float | None = None
         self._hold_s = math.inf
         self._held_at: float | None = None
+        self._wake_at_s = math.inf
+        """The earliest sim time a `wait_for_sim_time` waits for: a step wakes the waiters only from there on, not at
+        every step (a woken thread takes the GIL from this one, 25 times per second of sim time for nothing)."""
         self._stall_wall_s = 0.0
         self.stalls: list[tuple[float, float]] = []
         """(sim time, wall seconds) of each stall (`stall`), as it happened."""
@@ -239,6 +242,7 @@ class Simulator:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0 or not self.running:
                     return False
+                self._wake_at_s = min(self._wake_at_s, t_s)
                 self._tick.wait(min(remaining, 0.5))
         return True
 
@@ -434,7 +438,9 @@ class Simulator:
         self.steps += 1
         with self._tick:
             self.state = state
-            self._tick.notify_all()
+            if state.time_s >= self._wake_at_s:
+                self._wake_at_s = math.inf
+                self._tick.notify_all()
         sample = TruthSample(state, enu, self._commands)
         for cb in self._subscribers:
             cb(sample)
