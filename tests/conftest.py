@@ -1,6 +1,6 @@
 """Session-wide: plans are cached in a temporary folder, never in the user's ~/.cache; whole SITL flights
 shared by the test modules that read them (flown once per session: `harness fly`'s cards, and the replay's
-read-back of their logs).
+read-back of their logs and of the live observer's recording).
 
 Run in parallel (`pytest -n 2`, `--dist loadgroup`), each module's tests stay on one worker, so a module's
 fixtures (a planned scenario, a flight) are made once, not once per worker; the modules that share the
@@ -46,7 +46,18 @@ def fly(name: str, tmp_path, wind_m_s: float = 0.0, observers=()):
 
 @pytest.fixture(scope="session")
 def scenario1_calm(tmp_path_factory):
-    return fly("scenario1", tmp_path_factory.mktemp("s1"))
+    """Scenario 1 in calm air, flown with the live rerun observer streaming to `live.rrd` beside its log (as
+    `fly --rerun-save`): the replay's live card reads that, so one flight serves the cards of both."""
+    from harness.replay.live import LiveRerun
+    from harness.replay.record import colour
+    from harness.replay.replay import open_recording
+
+    folder = tmp_path_factory.mktemp("s1")
+    rec = open_recording(["live"], save=folder / "live.rrd")
+    try:
+        return fly("scenario1", folder, observers=(LiveRerun(rec, "live", colour(0)),))
+    finally:
+        rec.disconnect()
 
 
 @pytest.fixture(scope="session")

@@ -202,18 +202,11 @@ def test_replay_never_writes_beside_the_log(sitl_log, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def live_flight(tmp_path_factory):
-    """Scenario 1 in calm air flown with the live observer streaming to an .rrd (as `fly --rerun-save`)."""
-    from harness.replay.live import LiveRerun
-    from harness.replay.record import colour
-    from harness.replay.replay import open_recording
-    from tests.conftest import fly
-
-    folder = tmp_path_factory.mktemp("live")
-    rec = open_recording(["live"], save=folder / "live.rrd")
-    _, result = fly("scenario1", folder, observers=(LiveRerun(rec, "live", colour(0)),))
-    rec.disconnect()
-    return result, folder / "live.rrd"
+def live_flight(scenario1_calm):
+    """Scenario 1 in calm air flown with the live observer streaming to an .rrd (as `fly --rerun-save`): the
+    session's flight (tests/conftest.py), its recording beside its log."""
+    _, result = scenario1_calm
+    return result, result.log_path.parent / "live.rrd"
 
 
 def test_card_fly_rerun_save_streams_the_replays_entities_while_flying(live_flight, tmp_path):
