@@ -10,7 +10,8 @@ import pytest
 
 from harness.campaign import FlightSpec, Row
 from harness.cli import main
-from harness.regress import DEFAULT_MATRIX, REPO, compare, load_matrix
+from harness.regress import DEFAULT_MATRIX, compare, load_matrix
+from tests.small_field import small_field_scenario
 
 FLIGHT = "small-field-w5-d270-none-s1"
 SMALL_FIELD_ENU_M = [[100, 150], [500, 150], [500, 290], [100, 290]]
@@ -38,11 +39,7 @@ def regress(capsys, matrix, *extra):
 
 @pytest.mark.timeout(2400)
 def test_card_npfg_period_25_s_fails_the_regression_and_update_makes_it_the_baseline(tmp_path, capsys):
-    scenario = json.loads((REPO / "missions" / "scenario1.json").read_text())
-    scenario["name"] = "small-field"
-    scenario.pop("thesis")
-    scenario["regions"][0]["enu_m"] = SMALL_FIELD_ENU_M
-    (tmp_path / "small-field.json").write_text(json.dumps(scenario))
+    small_field_scenario(tmp_path, SMALL_FIELD_ENU_M)
     matrix = tmp_path / "matrix.toml"
     matrix.write_text(MATRIX)
     code, out = regress(capsys, matrix, "--update")

@@ -2,7 +2,6 @@
 JSBSim and MAVSDK), each reaction asserted as PX4's commander documents it; and bad `--fault` input."""
 
 import itertools
-import json
 
 import pytest
 
@@ -17,28 +16,17 @@ from planner.errors import InputError
 from planner.plan import plan_scenario
 from planner.scenario import load_scenario
 from tests.autopilot.sitl import free_instance
+from tests.small_field import SMALL_FIELD, small_field_scenario
 
 MAJA = param_values(MAJA_PARAMS)
 FLOWN = ParamStore(MAJA_PARAMS)
 """What the embedded autopilot flies with: its defaults under maja.params."""
-SMALL_FIELD = [[60, 130], [260, 200], [250, 330], [40, 270]]
-"""About 200 m × 150 m beside scenario 1's home: a 1.9 km mission, some 130 s of flight."""
 ONE_STRIP_FIELD = [[60, 130], [260, 200], [240, 260], [40, 190]]
 """About 200 m × 60 m: one strip, a 1.2 km mission."""
 
 
-def small_scenario(tmp_path, field=SMALL_FIELD):
-    data = json.loads(json.dumps(load_scenario("scenario1").raw))
-    data["name"] = "small-field"
-    data.pop("thesis", None)
-    data["regions"][0]["enu_m"] = field
-    path = tmp_path / "small-field.json"
-    path.write_text(json.dumps(data))
-    return path
-
-
 def fly_with_faults(tmp_path, *specs: str, field=SMALL_FIELD):
-    scenario = load_scenario(small_scenario(tmp_path, field))
+    scenario = load_scenario(small_field_scenario(tmp_path, field))
     plan = plan_scenario(scenario)
     mission, fence = mission_for_scenario(scenario, plan)
     faults = flight_faults([parse_fault(s) for s in specs], mission, plan, MAJA)
