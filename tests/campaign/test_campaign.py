@@ -8,6 +8,7 @@ import csv
 import json
 import os
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -17,6 +18,7 @@ from harness.campaign.campaign import row_path
 from harness.cli import main
 from harness.flight.sitl import MAJA_PARAMS
 from planner.errors import InputError
+from tests.small_field import SMALL_FIELD, small_field_scenario
 
 
 def expect_error(capsys, fragment, *argv):
@@ -72,11 +74,18 @@ def test_a_param_override_reaches_the_embedded_autopilots_parameter_table(tmp_pa
 
 
 @pytest.fixture(scope="module")
-def two_flights(tmp_path_factory):
-    """Scenario 1 in 3 m/s from two directions, flown by two worker processes at once."""
+def small_field(tmp_path_factory) -> Path:
+    """Whole flights, short ones (a 1.9 km mission instead of scenario 1's)."""
+    return small_field_scenario(tmp_path_factory.mktemp("scenario"), SMALL_FIELD)
+
+
+@pytest.fixture(scope="module")
+def two_flights(tmp_path_factory, small_field):
+    """The small field in 3 m/s from two directions, flown by two worker processes at once."""
     out = tmp_path_factory.mktemp("campaign")
-    specs = matrix(["scenario1"], [3.0], [0.0, 90.0])
-    plans = {"scenario1": plan_once("scenario1")}
+    planned = plan_once(str(small_field))
+    specs = matrix([planned.scenario.name], [3.0], [0.0, 90.0])
+    plans = {planned.scenario.name: planned}
     rows = run_campaign(specs, out_dir=out, workers=2, plans=plans)
     return out, specs, plans, rows
 
@@ -113,16 +122,16 @@ def test_card_flights_stopped_by_the_wall_time_guard_are_failed_rows_and_the_cam
         assert json.loads(row_path(tmp_path, r.spec).read_text())["completed"] is False
 
 
-def test_the_campaign_command_writes_csv_json_and_plots(two_flights, capsys):
+def test_the_campaign_command_writes_csv_json_and_plots(two_flights, small_field, capsys):
     out = two_flights[0]
-    code = main(["campaign", "scenario1", "--wind", "3", "--wind-dir", "0,90", "--out", str(out)])
+    code = main(["campaign", str(small_field), "--wind", "3", "--wind-dir", "0,90", "--out", str(out)])
     text = capsys.readouterr().out
     assert code == 0
     assert "0 flown, 2 already done" in text
     doc = json.loads((out / "campaign.json").read_text())
     assert doc["summary"]["flights"] == 2 and doc["summary"]["completed"] == 2
     assert doc["versions"]["coverage-harness"]
-    for png in ("polar-scenario1.png", "wind.png"):
+    for png in ("polar-small-field.png", "wind.png"):
         assert (out / png).stat().st_size > 10_000
 
 
