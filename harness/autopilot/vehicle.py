@@ -192,8 +192,10 @@ class Vehicle:
             return self._sim_t
         return self._sim_t + (wall - max(self._sim_wall, self._boot_wall))
 
-    def _send(self, msg) -> None:
-        buf = msg.pack(self._mav)
+    def _send(self, *msgs) -> None:
+        """`msgs` in one datagram to each ground station (several frames to a datagram, as PX4's mavlink module
+        sends them): one `sendto` per peer, not one per message."""
+        buf = b"".join(msg.pack(self._mav) for msg in msgs)
         for peer in self.peers:
             with contextlib.suppress(OSError):
                 self.gcs.sendto(buf, peer)
@@ -312,7 +314,7 @@ class Vehicle:
 
     # ------------------------------------------------------------------ telemetry
     def _streams(self, t: float) -> None:
-        """Send every stream that is due at vehicle time t; one comparison when none is (most steps)."""
+        """Send every stream that is due at vehicle time t, together; one comparison when none is (most steps)."""
         if self._streams_t <= t < self._next_stream_t:
             self._streams_t = t
             return
@@ -320,11 +322,18 @@ class Vehicle:
             self._due.clear()
         self._streams_t = t
         due = self._due
+        msgs = []
         for msg_id, interval in self.intervals.items():
             if interval > 0 and t >= due.get(msg_id, 0.0):
                 due[msg_id] = t + interval
-                self._send_stream(msg_id)
+                msg = self._build(msg_id)
+                if msg is not None:
+                    msgs.append(msg)
         self._next_stream_t = min(due.values(), default=math.inf)
+        if msgs:
+            self._send(*msgs)
+            if any(msg.get_msgId() == mavlink.MAVLINK_MSG_ID_HEARTBEAT for msg in msgs):
+                self._last_hb_wall = self._wall()
 
     def _send_stream(self, msg_id: int) -> None:
         msg = self._build(msg_id)
