@@ -231,11 +231,16 @@ def solve_lkh(
     max_trials: int = 300,
     seed: int = 1,
     lkh_defaults: bool = False,
+    max_candidates: int | None = None,
+    ascent: bool = True,
 ) -> Tour:
     """GTSP by LKH on either formulation (see `endpoint_tsp` and `noon_bean`). Costs go to LKH as
     integers in decimetres (coarser if a big-M would overflow LKH's 32-bit costs). `lkh_defaults` gives the
     symmetric form LKH's own candidate and move settings instead of `_symmetric_settings`, to measure what
-    those buy (`harness bench lkh`)."""
+    those buy (`harness bench lkh`). For the descent's large instances: `max_candidates` caps the symmetric
+    form's candidate lists (k + 1 candidates make every 3-opt move search hundreds of edges), and `ascent`
+    False skips LKH's subgradient ascent (α-candidates from the plain 1-tree), which costs O(n²) per iteration
+    on a thousand nodes."""
     n = d.shape[0] - 1
     if n == 2:
         return _single_cluster(d)
@@ -246,12 +251,13 @@ def solve_lkh(
         return decode_atsp_tour(d, nodes[at + 1:] + nodes[:at])
     if formulation == "symmetric":
         matrix, _ = endpoint_tsp(d, cluster_region, no_reentry)
-        settings = "" if lkh_defaults else _symmetric_settings(cluster_region)
+        settings = ("" if lkh_defaults else _symmetric_settings(cluster_region, max_candidates)) + (
+            "" if ascent else "SUBGRADIENT = NO\n")
         return decode_endpoint_tour(d, _lkh(matrix, "TSP", runs, max_trials, seed, settings))
     raise ValueError(f"unknown formulation {formulation!r}; known: {', '.join(FORMULATIONS)}")
 
 
-def _symmetric_settings(cluster_region: np.ndarray) -> str:
+def _symmetric_settings(cluster_region: np.ndarray, max_candidates: int | None = None) -> str:
     """LKH parameters for the endpoint TSP: k + 1 candidate edges per node (k = segments of the largest
     region, at least LKH's default 5), searched with 3-opt moves.
 
@@ -264,7 +270,8 @@ def _symmetric_settings(cluster_region: np.ndarray) -> str:
     affordable (docs/BENCHMARKS.md).
     """
     k = int(np.bincount(cluster_region).max())
-    return f"MAX_CANDIDATES = {max(5, k + 1)}\nMOVE_TYPE = 3\n"
+    candidates = max(5, k + 1) if max_candidates is None else min(max(5, k + 1), max_candidates)
+    return f"MAX_CANDIDATES = {candidates}\nMOVE_TYPE = 3\n"
 
 
 def _lkh(matrix: np.ndarray, kind: str, runs: int, max_trials: int, seed: int, settings: str = "") -> list[int]:

@@ -27,11 +27,25 @@ from planner.geodesy import GeodeticOrigin
 from planner.geometry import Pose, coverage_heading_to_compass_deg, enu_rad_to_compass_deg
 from planner.gtsp import Tour
 from planner.scenario import Scenario
-from planner.search import Problem, Progress, SolverOptions, bounded, check_limits, exhaustive
+from planner.search import (
+    Problem,
+    Progress,
+    SolverOptions,
+    bounded,
+    check_limits,
+    choose_search,
+    descent,
+    descent_options,
+    exhaustive,
+)
 from planner.segments import RegionSegments
 from planner.strips import StripSettings, coverage, polish_offsets
 
 SAMPLE_SPACING_M = 1.0
+MAX_SAMPLES = 250_000
+"""plan.json samples the path at most this many times (about 15 MB of JSON): a path longer than that many
+spacings (250 km at 1 m) is sampled coarser, so that saving a plan of thousands of kilometres (hundreds of
+segments over large fields) stays small in memory and on disk."""
 
 
 @dataclass(frozen=True)
@@ -145,6 +159,7 @@ class CoveragePlan:
         return np.concatenate([parts[0], *(p[1:] for p in parts[1:])])
 
     def to_dict(self, ds: float = SAMPLE_SPACING_M) -> dict[str, Any]:
+        ds = max(ds, self.total_length_m / MAX_SAMPLES)
         samples = self.points(ds)
         regions = [{"name": n, "vertices_enu": v.tolist()} for n, v in self.regions]
         for r, holes in zip(regions, self.holes, strict=False):
@@ -292,7 +307,8 @@ def _connection(keep_outs: KeepOuts, a: Pose, b: Pose) -> DubinsPath:
     return path
 
 
-SEARCHES = ("bounded", "exhaustive")
+SEARCHES = ("auto", "bounded", "descent", "exhaustive")
+"""auto (the default) runs bounded or, on instances too large for it, descent (`choose_search`)."""
 
 
 def strip_report(problem: Problem, segments: list[RegionSegments], plan: CoveragePlan) -> dict[str, Any]:
@@ -321,7 +337,7 @@ def strip_report(problem: Problem, segments: list[RegionSegments], plan: Coverag
 def plan_scenario(
     scenario: Scenario,
     no_reentry: bool = False,
-    search: str = "bounded",
+    search: str = "auto",
     step_deg: float = 5.0,
     refine_step_deg: float = 1.0,
     options: SolverOptions | None = None,
@@ -338,15 +354,21 @@ def plan_scenario(
     if search not in SEARCHES:
         raise InputError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
     problem = Problem.from_scenario(scenario, no_reentry, options or SolverOptions(solver="auto"))
+    chosen = None
+    if search == "auto":
+        search, chosen = choose_search(problem, step_deg)
     check_limits(problem, search, step_deg)
     if search == "exhaustive":
         result = exhaustive(problem, step_deg, workers, progress)
+    elif search == "descent":
+        problem = dataclasses.replace(problem, options=descent_options(problem.options))
+        result = descent(problem, step_deg, refine_step_deg, workers, progress)
     else:
         result = bounded(problem, step_deg, refine_step_deg, workers, progress)
     if not math.isfinite(result.length_m):
         raise InputError(f"{scenario.name}: no heading combination can be flown without entering a no-fly "
                          "keep-out (every tour needs a connection that no Dubins path or detour makes)")
-    search_info = result.as_dict()
+    search_info = result.as_dict() | ({"chosen": chosen} if chosen else {})
     if problem.options.optimize_strips:
         problem, length, tour, solved = polish_offsets(problem, result.headings, result.length_m, result.tour)
         result = dataclasses.replace(result, length_m=length, tour=tour)

@@ -5,7 +5,11 @@
 lower bound on every combination's length is computed at once from precomputed Dubins blocks, the
 combinations are solved in order of that bound, and the search stops when the next bound cannot beat
 the best tour found; then it refines the best combination on a finer grid by coordinate descent, so
-its result is never longer than the grid's. Both spread the LKH solves over worker processes.
+its result is never longer than the grid's. `descent` is for instances too large for that (hundreds of
+segments, many regions): per-region bounds rank each region's headings, and a coordinate descent over the
+regions' headings solves one combination's GTSP at a time, with a bounded LKH effort and no proof of
+optimality (it reports how far from a lower bound it is); `choose_search` picks between the two for "auto".
+All spread the LKH solves over worker processes.
 """
 
 from __future__ import annotations
@@ -22,10 +26,11 @@ from enum import StrEnum
 
 import numpy as np
 import shapely
+from scipy.spatial import cKDTree
 from shapely.geometry.base import BaseGeometry
 
 from planner.avoid import KeepOuts
-from planner.dubins import length_matrix
+from planner.dubins import length_matrix, pair_lengths
 from planner.errors import InputError
 from planner.geometry import Pose
 from planner.gtsp import (
@@ -94,7 +99,11 @@ class SolverOptions:
     final_trials: int = 1000
     """The winning combination is solved once more with this LKH effort, in both formulations: a cheap
     safeguard for the one tour the plan keeps (LKH is a heuristic, and its two formulations get stuck on
-    different instances; docs/EXPERIMENTS.md)."""
+    different instances; docs/EXPERIMENTS.md). 0: none."""
+    max_candidates: int | None = None
+    """A cap on LKH's candidate edges per node in the symmetric form (None: k + 1, `gtsp._symmetric_settings`)."""
+    ascent: bool = True
+    """LKH's subgradient ascent before its α-candidates (`solve_lkh`)."""
     optimize_strips: bool = False
     """Segments from planner/strips.py (strip offsets chosen, ends trimmed to the camera's reach) instead
     of the thesis's centred, prolonged ones."""
@@ -184,13 +193,13 @@ class Problem:
     def final(self, best: Incumbent) -> Incumbent:
         """The winning combination re-solved with the final LKH effort, if that finds a shorter tour."""
         o = self.options
-        if not o.solver.heuristic or best.tour.proven_optimal:
+        if not o.solver.heuristic or best.tour.proven_optimal or o.final_runs == 0:
             return best
         inst, d = self.instance(best.headings)
         solvable = _penalised_infeasible(d)
         for formulation in FORMULATIONS:
             tour = solve_lkh(solvable, inst.cluster_region, self.no_reentry, formulation, o.final_runs,
-                             o.final_trials, o.seed)
+                             o.final_trials, o.seed, max_candidates=o.max_candidates, ascent=o.ascent)
             if solvable is not d:
                 tour = _true_length(d, tour)
             length = float(inst.segment_lengths.sum() + tour.turn_length)
@@ -202,6 +211,15 @@ class Problem:
         """Total length (coverage + turns) and tour of one heading combination."""
         inst, d = self.instance(headings)
         return self.solve_matrix(d, inst.cluster_region, float(inst.segment_lengths.sum()))
+
+    def solve_below(self, headings: tuple[float, ...], below: float) -> tuple[float, Tour] | None:
+        """`solve`, or None without solving when the combination's endpoint-matching bound shows it cannot be
+        shorter than `below` (the matrix and the bound cost a fraction of an LKH solve)."""
+        inst, d = self.instance(headings)
+        coverage = float(inst.segment_lengths.sum())
+        if coverage + matching_bound(d) >= below:
+            return None
+        return self.solve_matrix(d, inst.cluster_region, coverage)
 
     def solve_matrix(self, d: np.ndarray, cluster_region: np.ndarray, coverage_m: float) -> tuple[float, Tour]:
         """Total length and tour of one combination's GTSP, given its cost matrix, by the chosen solver; a
@@ -219,7 +237,8 @@ class Problem:
 
 def _lkh(problem: Problem, d: np.ndarray, cluster_region: np.ndarray) -> Tour:
     o = problem.options
-    return solve_lkh(d, cluster_region, problem.no_reentry, o.formulation, o.runs, o.max_trials, o.seed)
+    return solve_lkh(d, cluster_region, problem.no_reentry, o.formulation, o.runs, o.max_trials, o.seed,
+                     max_candidates=o.max_candidates, ascent=o.ascent)
 
 
 def _held_karp(problem: Problem, d: np.ndarray, cluster_region: np.ndarray) -> Tour:
@@ -298,12 +317,19 @@ class SearchResult:
     combinations: int
     solved: int
     elapsed_s: float
+    lower_bound_m: float | None = None
+    """No tour at the result's headings is shorter (the descent's endpoint-matching bound)."""
+    grid_lower_bound_m: float | None = None
+    """No tour at any combination of grid headings is shorter (the descent's separable bound)."""
 
     def as_dict(self) -> dict:
         out = {
             "method": self.method, "step_deg": self.step_deg, "combinations": self.combinations,
             "solved": self.solved, "elapsed_s": round(self.elapsed_s, 3),
         }
+        if self.lower_bound_m is not None:
+            out["lower_bound_m"] = self.lower_bound_m
+            out["grid_lower_bound_m"] = self.grid_lower_bound_m
         if self.tour.proven_optimal is not None:
             out["proven_optimal"] = self.tour.proven_optimal
             out["gap"] = self.tour.gap
@@ -312,23 +338,61 @@ class SearchResult:
 
 def check_limits(problem: Problem, search: str, step_deg: float) -> None:
     """Refuse, before any work, what the search cannot do in bounded time and memory (one line naming the
-    limit): too many heading combinations, too many segments, or Dubins blocks too big for memory."""
+    limit): too many heading combinations, too many segments, or Dubins blocks too big for memory. The
+    descent has only the segment limit: it holds one combination's matrices at a time."""
     grid = heading_grid(step_deg)
     n, g = len(problem.regions), len(grid)
-    if g**n > MAX_COMBINATIONS[search]:
+    if search in MAX_COMBINATIONS and g**n > MAX_COMBINATIONS[search]:
         raise InputError(f"{n} regions on a {step_deg:g}° heading grid are {g}^{n} = {g**n:,} heading "
                          f"combinations; the {search} search takes at most {MAX_COMBINATIONS[search]:,} "
                          "(use a larger --heading-step)")
-    counts = np.array([[strip_count(v, h, problem.footprint_m) for h in grid] for v in problem.regions])
+    counts = _grid_counts(problem, grid)
     fewest = int(counts.min(axis=1).sum())
     if fewest > MAX_SEGMENTS:
         raise InputError(f"the regions need at least {fewest:,} segments of {problem.footprint_m:g} m footprint; "
                          f"the planner takes at most {MAX_SEGMENTS} (split the survey into smaller scenarios)")
-    block_bytes = 3 * 8 * (2 * int(counts.sum())) ** 2  # the cell matrix, its endpoint form, a temporary
+    block_bytes = _block_bytes(counts)
     if search == "bounded" and block_bytes > MAX_BLOCK_BYTES:
         raise InputError(f"the bounded search would need {block_bytes / 2**30:.1f} GiB of Dubins blocks for "
                          f"{int(counts.sum()):,} segments over the {step_deg:g}° grid; its limit is "
                          f"{MAX_BLOCK_BYTES / 2**30:g} GiB (use a larger --heading-step)")
+
+
+AUTO_BOUNDED_MAX_COMBINATIONS = 50_000
+"""The "auto" search runs `bounded` up to this many heading combinations (scenario 3's 36^3 = 46,656 at 5°)..."""
+AUTO_BOUNDED_MAX_SEGMENTS = 36
+"""... and up to this many segments in the largest combination (the regions' most-segment headings summed);
+`descent` above either, or where the bounded search's Dubins blocks would pass `MAX_BLOCK_BYTES`."""
+
+
+def choose_search(problem: Problem, step_deg: float) -> tuple[str, str]:
+    """The search "auto" runs, and why, in a phrase for the plan's report: `bounded` (the grid's optimum, with
+    proofs) where its cost stays small, `descent` on instances too large for it."""
+    grid = heading_grid(step_deg)
+    n, g = len(problem.regions), len(grid)
+    counts = _grid_counts(problem, grid)
+    largest = int(counts.max(axis=1).sum())
+    if g**n > AUTO_BOUNDED_MAX_COMBINATIONS:
+        return "descent", (f"{g}^{n} heading combinations, above the bounded search's "
+                           f"{AUTO_BOUNDED_MAX_COMBINATIONS:,}")
+    if largest > AUTO_BOUNDED_MAX_SEGMENTS:
+        return "descent", (f"up to {largest:,} segments per combination, above the bounded search's "
+                           f"{AUTO_BOUNDED_MAX_SEGMENTS}")
+    if _block_bytes(counts) > MAX_BLOCK_BYTES:
+        return "descent", (f"{_block_bytes(counts) / 2**30:.1f} GiB of Dubins blocks, above the bounded "
+                           f"search's {MAX_BLOCK_BYTES / 2**30:g} GiB")
+    return "bounded", (f"{g**n:,} heading combinations of at most {largest} segments: small enough for the "
+                       "bounded search")
+
+
+def _grid_counts(problem: Problem, grid: np.ndarray) -> np.ndarray:
+    """Segments of every region (rows) at every grid heading (columns), by the thesis's strip count."""
+    return np.array([[strip_count(v, h, problem.footprint_m) for h in grid] for v in problem.regions])
+
+
+def _block_bytes(counts: np.ndarray) -> int:
+    """Memory of the bounded search's Dubins blocks: the cell matrix, its endpoint form, a temporary."""
+    return 3 * 8 * (2 * int(counts.sum())) ** 2
 
 
 def heading_grid(step_deg: float) -> np.ndarray:
@@ -349,6 +413,11 @@ def _solve_in_worker(headings: tuple[float, ...]) -> tuple[float, Tour]:
     return _worker_problem.solve(headings)
 
 
+def _solve_below_in_worker(job: tuple[tuple[float, ...], float]) -> tuple[float, Tour] | None:
+    assert _worker_problem is not None
+    return _worker_problem.solve_below(*job)
+
+
 class _Pool:
     """The LKH solves in worker processes (or inline with one worker), results in submission order."""
 
@@ -362,6 +431,12 @@ class _Pool:
         if self.executor is None:
             return [self.problem.solve(c) for c in combos]
         return list(self.executor.map(_solve_in_worker, combos, chunksize=max(1, len(combos) // 64)))
+
+    def map_below(self, combos: list[tuple[float, ...]], below: float) -> list[tuple[float, Tour] | None]:
+        """`Problem.solve_below` of every combination."""
+        if self.executor is None:
+            return [self.problem.solve_below(c, below) for c in combos]
+        return list(self.executor.map(_solve_below_in_worker, [(c, below) for c in combos]))
 
     def __enter__(self) -> _Pool:
         return self
@@ -467,28 +542,243 @@ def bounded(
                         time.perf_counter() - t0)
 
 
-def _refine(pool: _Pool, best: Incumbent, step_deg: float, fine_deg: float) -> tuple[Incumbent, int]:
+Moves = Callable[[int, float], list[float]]
+"""The headings a coordinate descent tries for one region, given its current heading."""
+
+
+def _refine(pool: _Pool, best: Incumbent, step_deg: float, fine_deg: float, gate: _Gate | None = None
+            ) -> tuple[Incumbent, int]:
     """Coordinate descent: move one region's heading by multiples of `fine_deg` within ±step/2."""
     if fine_deg <= 0 or fine_deg >= step_deg:
         return best, 0
     offsets = [k * fine_deg for k in range(1, int(step_deg / 2 / fine_deg) + 1)]
     deltas = np.radians([s * o for o in offsets for s in (1, -1)])
+    return _descend(pool, best, lambda _, heading: [float(np.mod(heading + dlt, math.pi)) for dlt in deltas], gate)
+
+
+def _descend(pool: _Pool, best: Incumbent, moves: Moves, gate: _Gate | None = None) -> tuple[Incumbent, int]:
+    """Coordinate descent over the regions' headings: one region at a time, every heading `moves` offers solved
+    with the others fixed, improvements kept, until a pass improves nothing. With a `gate` (the descent's), only
+    the combinations it admits, each skipped unsolved where its bound shows it cannot win."""
     solved = 0
     improved = True
     while improved:
         improved = False
         for region in range(len(best.headings)):
             combos = []
-            for dlt in deltas:
+            for heading in moves(region, best.headings[region]):
                 h = list(best.headings)
-                h[region] = float(np.mod(h[region] + dlt, math.pi))
+                h[region] = heading
                 combos.append(tuple(h))
-            results = pool.map(combos)
+            if gate is None:
+                results: list[tuple[float, Tour] | None] = list(pool.map(combos))
+            else:
+                combos = gate.admit(combos, best)
+                if not combos:
+                    continue
+                results = pool.map_below(combos, best.length_m)
+                gate.settle(combos, results)
             solved += len(combos)
-            for combo, (length, tour) in zip(combos, results, strict=True):
-                if length < best.length_m - 1e-6:
-                    best, improved = Incumbent(length, tour, combo), True
+            for combo, result in zip(combos, results, strict=True):
+                if result is not None and result[0] < best.length_m - 1e-6:
+                    best, improved = Incumbent(*result, combo), True
     return best, solved
+
+
+DESCENT_TRIES = 4
+"""Grid headings per region and pass the descent tries besides the current one: the lowest-bound ones that can
+still beat the best tour."""
+DESCENT_BUDGET = 16.0
+"""The descent's effort in solves of 500 segments (`_solve_cost`): deterministic, never a clock, so that a plan
+does not depend on the machine's load. 16 solves at 500 segments, 60 at 250, 370 at 50, more where the
+endpoint-matching bound spares the LKH solve."""
+DESCENT_LKH = {"runs": 1, "max_trials": 30, "max_candidates": 6, "ascent": False, "final_runs": 0}
+"""LKH's effort per descent solve (`SolverOptions`), bounded for thousand-node TSPs: one run of 30 trials, 6
+candidates, no ascent, no final re-solve (docs/BENCHMARKS.md has what each costs and buys)."""
+
+
+def _solve_cost(segments: int) -> float:
+    """What one GTSP of `segments` costs, in solves of 500: the Dubins matrix, the TSP's text and LKH's moves
+    grow as the square of the segments; a small solve costs about 3 % of a 500-segment one in fixed work."""
+    return 0.03 + (segments / 500.0) ** 2
+
+
+def _bound_cost(segments: int) -> float:
+    """What a combination costs when its matrix and endpoint-matching bound spare the LKH solve (about a
+    quarter of `_solve_cost`)."""
+    return 0.01 + 0.25 * (segments / 500.0) ** 2
+
+
+def descent_options(options: SolverOptions) -> SolverOptions:
+    """The options the descent solves with: LKH's effort bounded (`DESCENT_LKH`), the rest as given."""
+    return dataclasses.replace(options, **DESCENT_LKH)
+
+
+class _Gate:
+    """Which combinations the descent solves: not solved before, within `MAX_SEGMENTS`, able to win by the
+    grid bound where there is one (`bound`), at most `limit` per region and pass, paid from `DESCENT_BUDGET`
+    (a combination that its matching bound spares costs only `_bound_cost`). Reports progress in solves."""
+
+    def __init__(self, problem: Problem, first: tuple[float, ...], progress: Progress | None):
+        self.problem = problem
+        self.progress = progress
+        self.seen = {first}
+        self.segments = {first: self.count(first)}
+        self.budget = DESCENT_BUDGET - _solve_cost(self.segments[first])
+        self.planned = max(1, math.floor(DESCENT_BUDGET / _solve_cost(self.segments[first])))
+        self.solved = 1
+        self.bound: Callable[[tuple[float, ...]], float] | None = None
+        self.limit = math.inf
+
+    def count(self, combo: tuple[float, ...]) -> int:
+        return sum(self.problem.region_segments(i, h).count for i, h in enumerate(combo))
+
+    def admit(self, combos: list[tuple[float, ...]], best: Incumbent) -> list[tuple[float, ...]]:
+        out: list[tuple[float, ...]] = []
+        for combo in combos:
+            if len(out) >= self.limit:
+                break
+            if combo in self.seen or (self.bound is not None and self.bound(combo) >= best.length_m):
+                continue
+            k = self.count(combo)
+            if k > MAX_SEGMENTS or _solve_cost(k) > self.budget:
+                continue
+            self.seen.add(combo)
+            self.segments[combo] = k
+            self.budget -= _solve_cost(k)
+            out.append(combo)
+        return out
+
+    def settle(self, combos: list[tuple[float, ...]], results: list[tuple[float, Tour] | None]) -> None:
+        for combo, result in zip(combos, results, strict=True):
+            if result is None:
+                k = self.segments[combo]
+                self.budget += _solve_cost(k) - _bound_cost(k)
+        self.solved += len(combos)
+        self.report()
+
+    def report(self, done: bool = False) -> None:
+        if self.progress:
+            self.progress(self.planned if done else min(self.solved, self.planned), self.planned)
+
+
+def descent(
+    problem: Problem,
+    step_deg: float = 5.0,
+    refine_step_deg: float = 1.0,
+    workers: int = 2,
+    progress: Progress | None = None,
+) -> SearchResult:
+    """The search for instances too large for `bounded` (`choose_search`): lazily, one combination's GTSP at a
+    time, never all headings' Dubins blocks at once.
+
+    A separable lower bound (`_HeadingBounds`) ranks each region's grid headings on its own. The descent
+    starts from every region's best-bound heading and moves one region's heading at a time among its
+    `DESCENT_TRIES` best-bound grid headings that can still win, then refines on the finer grid as `bounded`
+    does. Each combination is solved with LKH at a bounded effort (`descent_options`) unless its
+    endpoint-matching bound shows it cannot win, all within `DESCENT_BUDGET` (`_Gate`). No proof of
+    optimality: the result records the endpoint-matching bound at its headings and the grid's lower bound.
+    """
+    t0 = time.perf_counter()
+    problem = dataclasses.replace(problem, options=descent_options(problem.options))
+    grid = heading_grid(step_deg)
+    table = _HeadingBounds(problem, grid)
+    index = {h: a for a, h in enumerate(grid.tolist())}
+    first = tuple(float(grid[a]) for a in table.start_headings(MAX_SEGMENTS))
+    gate = _Gate(problem, first, progress)
+
+    def grid_moves(region: int, heading: float) -> list[float]:
+        return [float(grid[a]) for a in table.ranked[region] if grid[a] != heading]
+
+    with _Pool(problem, workers) as pool:
+        best = Incumbent(*pool.map([first])[0], first)
+        gate.report()
+        gate.bound, gate.limit = (lambda combo: table.bound(tuple(index[h] for h in combo))), DESCENT_TRIES
+        best, _ = _descend(pool, best, grid_moves, gate)
+        gate.bound, gate.limit = None, math.inf
+        best, _ = _refine(pool, best, step_deg, refine_step_deg, gate)
+    inst, d = problem.instance(best.headings)
+    matching = float(inst.segment_lengths.sum()) + matching_bound(d)
+    gate.report(done=True)
+    return SearchResult(best.headings, best.tour, best.length_m, "descent", step_deg, len(grid) ** len(first),
+                        gate.solved, time.perf_counter() - t0, lower_bound_m=matching,
+                        grid_lower_bound_m=table.lowest())
+
+
+class _HeadingBounds:
+    """Per region and grid heading, a lower bound on what the region adds to any tour that flies it at that
+    heading: its coverage, plus half the cheapest free edge of each of its segment endpoints (in the endpoint
+    form every endpoint has one edge besides its own segment; `matching_bound`).
+
+    An endpoint's free edge goes to another endpoint of its region (Dubins lengths to its `_NEIGHBOURS`
+    nearest, the straight-line distance to the next nearest standing in for the rest: no Dubins path is
+    shorter than the straight line), to S or E (Dubins), or to another region, for which the straight-line
+    distance to the hull of that region's endpoints over all grid headings stands in. A combination's bound
+    is the sum over its regions plus half S's and E's cheapest edges: separable, so each region's headings are
+    ranked on their own and the best combination by the bound is every region's best. Costs stay O(segments)
+    per region and heading.
+    """
+
+    _NEIGHBOURS = 8
+
+    def __init__(self, problem: Problem, grid: np.ndarray):
+        n, g = len(problem.regions), len(grid)
+        radius = problem.turn_radius_m
+        segs = [[problem.region_segments(i, h) for h in grid] for i in range(n)]
+        self.counts = np.array([[s.count for s in per] for per in segs])
+        hulls = [shapely.MultiPoint(np.vstack([np.vstack([s.p1, s.p2]) for s in per])).convex_hull for per in segs]
+        self.region = np.zeros((n, g))
+        s_min = e_min = math.inf
+        for i in range(n):
+            for a in range(g):
+                entries, exits = cells_of(segs[i][a])
+                twin = np.arange(len(entries)) ^ 1
+                leave = exits[twin]  # the pose flying out of the segment at each endpoint
+                xy = entries[:, :2]
+                to_s = length_matrix(problem.start[None], entries, radius)[0]
+                to_e = length_matrix(leave, problem.end[None], radius)[:, 0]
+                cheapest = np.minimum(np.minimum(to_s, to_e), self._own(xy, leave, entries, twin, radius))
+                for j in range(n):
+                    if j != i:
+                        cheapest = np.minimum(cheapest, shapely.distance(hulls[j], shapely.points(xy)))
+                self.region[i, a] = segs[i][a].lengths.sum() + 0.5 * cheapest.sum()
+                s_min, e_min = min(s_min, to_s.min()), min(e_min, to_e.min())
+        self.constant = 0.5 * (s_min + e_min)
+        self.ranked = np.argsort(self.region, axis=1, kind="stable")
+
+    def _own(self, xy: np.ndarray, leave: np.ndarray, entries: np.ndarray, twin: np.ndarray, radius: float
+             ) -> np.ndarray:
+        """Each endpoint's cheapest free edge to another endpoint of its own region (a lower bound)."""
+        m = len(xy)
+        if m <= 2:
+            return np.full(m, np.inf)
+        k = min(m, self._NEIGHBOURS + 2)
+        dist, near = cKDTree(xy).query(xy, k=k)
+        me = np.arange(m)[:, None]
+        other = (near != me) & (near != twin[:, None])
+        x, y = np.broadcast_to(me, near.shape)[other], near[other]
+        free = np.minimum(pair_lengths(leave[x], entries[y], radius), pair_lengths(leave[y], entries[x], radius))
+        own = np.full(m, np.inf)
+        np.minimum.at(own, x, free)
+        return own if k == m else np.minimum(own, dist[:, -1])
+
+    def bound(self, combo: tuple[int, ...]) -> float:
+        """Lower bound on the length of every tour of the grid combination (heading indices)."""
+        return float(self.region[np.arange(len(combo)), combo].sum() + self.constant)
+
+    def lowest(self) -> float:
+        """Lower bound on the length of every tour of every grid combination."""
+        return float(self.region.min(axis=1).sum() + self.constant)
+
+    def segments(self, combo: tuple[int, ...]) -> int:
+        return int(self.counts[np.arange(len(combo)), combo].sum())
+
+    def start_headings(self, max_segments: int) -> np.ndarray:
+        """Every region's best-bound heading; each region's fewest-segment one instead if those are too many."""
+        best = self.ranked[:, 0]
+        if self.segments(tuple(best)) <= max_segments:
+            return best
+        return np.lexsort((self.region, self.counts), axis=1)[:, 0]
 
 
 class _Blocks:

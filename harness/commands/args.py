@@ -46,8 +46,12 @@ def add_planning_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--footprint", type=float, metavar="M", help="camera footprint width (default: from the camera)")
     g.add_argument("--heading-step", type=float, default=5.0, metavar="DEG",
                    help="coverage-heading grid step in (0, 90] degrees (default 5)")
-    g.add_argument("--search", choices=SEARCHES, default="bounded",
-                   help="bounded: bound-pruned grid + 1° refinement (default); exhaustive: every grid combination")
+    g.add_argument("--search", choices=SEARCHES, default="auto",
+                   help="auto (default): bounded where the instance is small enough for it, else descent; "
+                        "bounded: bound-pruned grid + 1° refinement, the grid's optimum; descent: per-region "
+                        "bounds and coordinate descent over the regions' headings, for up to 500 segments "
+                        "(no proof of optimality: the plan says how far from a lower bound it is); "
+                        "exhaustive: every grid combination")
     g.add_argument("--no-reentry", action="store_true", help="cover each region in one go (no re-entries)")
     g.add_argument("--optimize-strips", action="store_true",
                    help="beyond the thesis: slide each region's strips within their slack and trim segment ends "

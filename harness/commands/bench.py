@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     d.set_defaults(run=run_dubins)
     pl = targets.add_parser("planning", help="planning time and length of a scenario for given searches and steps")
     pl.add_argument("scenario")
-    pl.add_argument("--search", choices=SEARCHES, nargs="+", default=["bounded"])
+    pl.add_argument("--search", choices=SEARCHES, nargs="+", default=["auto"])
     pl.add_argument("--heading-step", type=float, nargs="+", default=[5.0])
     pl.add_argument("--no-reentry", action="store_true")
     pl.add_argument("--repeats", type=int, default=1)
@@ -210,7 +210,7 @@ def run_planning(args: argparse.Namespace) -> int:
                                                             if "offset_polish_solved" in s else "")
         label = scenario.name + (" no-reentry" if args.no_reentry else "") + (" optimize-strips" if
                                                                               options.optimize_strips else "")
-        print(f"| {label} | {search} | {step:g}° | "
+        print(f"| {label} | {s['method']} | {step:g}° | "
               f"{plan.total_length_m:.1f} | {solved} | {statistics.median(times):.1f} |", flush=True)
     return 0
 
@@ -268,8 +268,9 @@ def run_planning_scale(args: argparse.Namespace) -> int:
     import tempfile
 
     print(_machine())
-    print("| segments per region | regions | step | result | length [m] | wall [s] | CPU [s] | peak RSS [MB] |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| segments per region | regions | step | result | length [m] | above its lower bound | wall [s] | CPU [s] "
+          "| peak RSS [MB] |")
+    print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for step, segments, regions in itertools.product(args.heading_step, args.segments, args.regions):
             path = os.path.join(tmp, f"scale-{segments}x{regions}.json")
@@ -296,12 +297,18 @@ def run_planning_scale(args: argparse.Namespace) -> int:
                     kb, seconds = f.read().split()
                 peak, cpu = f"{int(kb) / 1024:.0f}", f"{float(seconds):.1f}"
                 os.remove(peak_file)
-            length = "—"
+            length = above = "—"
             if proc.returncode == 0:
                 with open(out) as f:
-                    length = f"{json.load(f)['total_length_m']:.0f}"
-            print(f"| {segments} | {regions} | {step:g}° | {result} | {length} | {wall:.1f} | {cpu} | {peak} |",
-                  flush=True)
+                    plan = json.load(f)
+                length, search = f"{plan['total_length_m']:.0f}", plan["search"]
+                result = f"planned ({search['method']})"
+                if "lower_bound_m" in search:
+                    above = f"{plan['total_length_m'] / search['lower_bound_m'] - 1.0:.2%}"
+                elif search.get("proven_optimal"):
+                    above = "— (≤ the grid's optimum)"
+            print(f"| {segments} | {regions} | {step:g}° | {result} | {length} | {above} | {wall:.1f} | {cpu} | "
+                  f"{peak} |", flush=True)
     return 0
 
 

@@ -34,7 +34,7 @@ class PlanSettings:
     """The planner settings a plan depends on (the arguments of `plan_scenario` but the scenario)."""
 
     no_reentry: bool = False
-    search: str = "bounded"
+    search: str = "auto"
     step_deg: float = 5.0
     refine_step_deg: float = 1.0
     options: SolverOptions = field(default_factory=lambda: SolverOptions(solver="auto"))

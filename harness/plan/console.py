@@ -34,10 +34,18 @@ def print_plan(console: Console, scenario: Scenario, plan: CoveragePlan) -> None
         table.add_row("footprint coverage", ", ".join(f"{name} {c:.2%}" for name, c in strips["coverage"].items()))
     s = plan.search
     if "step_deg" in s:
-        table.add_row("search", f"{s['method']}, {s['step_deg']:g}° grid, {s['solved']} of {s['combinations']} "
+        table.add_row("search", f"{s['method']}, {s['step_deg']:g}° grid, {s['solved']} of {_count(s['combinations'])} "
                                 f"combinations solved, {s['elapsed_s']:.1f} s")
     elif "method" in s:
         table.add_row("made by", s["method"])
+    if "chosen" in s:
+        table.add_row("search chosen", s["chosen"])
+    if "lower_bound_m" in s:
+        above = plan.total_length_m / s["lower_bound_m"] - 1.0
+        above_grid = plan.total_length_m / s["grid_lower_bound_m"] - 1.0
+        table.add_row("lower bounds", f"the plan is {above:.2%} above {s['lower_bound_m']:.0f} m (no tour at its "
+                                      f"headings is shorter) and {above_grid:.2%} above "
+                                      f"{s['grid_lower_bound_m']:.0f} m (none on the grid is); no proof of optimality")
     if "proven_optimal" in s:
         table.add_row("tour optimality", "proven for these headings" if s["proven_optimal"]
                       else f"not proven, gap {s['gap']:.2%}")
@@ -47,3 +55,8 @@ def print_plan(console: Console, scenario: Scenario, plan: CoveragePlan) -> None
         diff = 100.0 * (plan.total_length_m - reference) / reference
         table.add_row("thesis", f"{reference:g} m ({diff:+.1f} %)")
     console.print(table)
+
+
+def _count(n: int) -> str:
+    """A count as digits up to a trillion, as a power of ten above (8 regions on a 5° grid have 36^8)."""
+    return str(n) if n < 10**12 else f"~10^{len(str(n)) - 1}"

@@ -53,6 +53,7 @@ def test_plan_scenario1_prints_the_table_and_writes_json_and_png(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert "total length" in proc.stdout and "thesis" in proc.stdout
+    assert "search chosen" in proc.stdout and "small enough for the bounded search" in proc.stdout
     plan = json.loads(out.read_text())
     assert plan["total_length_m"] == pytest.approx(5602.5, abs=5)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

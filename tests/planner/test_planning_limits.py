@@ -28,8 +28,8 @@ def refused(capsys, monkeypatch):
     def tripwire(*_, **__):
         raise AssertionError("the search started before the refusal")
 
-    monkeypatch.setattr(planner.plan, "bounded", tripwire)
-    monkeypatch.setattr(planner.plan, "exhaustive", tripwire)
+    for search in ("bounded", "descent", "exhaustive"):
+        monkeypatch.setattr(planner.plan, search, tripwire)
 
     def run(*argv):
         code = main(["plan", *argv, "--no-plan-cache"])
@@ -41,13 +41,15 @@ def refused(capsys, monkeypatch):
     return run
 
 
-def test_a_20_km_square_is_refused_for_the_memory_of_its_dubins_blocks(tmp_path, refused):
-    line = refused(scenario(tmp_path, 1, 20_000.0))
+def test_the_bounded_search_refuses_a_20_km_square_for_the_memory_of_its_dubins_blocks(tmp_path, refused):
+    """The default search gives such a square to the descent (tests/planner/test_planning_scale.py)."""
+    line = refused(scenario(tmp_path, 1, 20_000.0), "--search", "bounded")
     assert "GiB of Dubins blocks" in line and f"limit is {MAX_BLOCK_BYTES / 2**30:g} GiB" in line
 
 
-def test_a_40_km_square_is_refused_for_its_segment_count(tmp_path, refused):
-    line = refused(scenario(tmp_path, 1, 40_000.0), "--heading-step", "45")
+@pytest.mark.parametrize("search", ["auto", "descent", "bounded"])
+def test_a_40_km_square_is_refused_for_its_segment_count(tmp_path, refused, search):
+    line = refused(scenario(tmp_path, 1, 40_000.0), "--heading-step", "45", "--search", search)
     assert "at least 534 segments" in line and f"at most {MAX_SEGMENTS}" in line
 
 
