@@ -128,7 +128,7 @@ def test_the_500_segment_plan_is_never_shorter_than_its_lower_bounds(survey):
 def test_the_500_segment_plan_json_samples_its_4700_km_path_coarser_to_stay_small(survey):
     _, plan = survey
     d = plan.to_dict()
-    assert len(d["samples_enu"]) <= MAX_SAMPLES + 1
+    assert len(d["samples_enu"]) <= MAX_SAMPLES + len(plan.segments) + len(plan.maneuvers)  # a part rounds up
     assert d["samples_spacing_m"] == pytest.approx(plan.total_length_m / MAX_SAMPLES)
     step = np.hypot(*np.diff(np.asarray(d["samples_enu"])[:, :2], axis=0).T)
     assert step.max() <= d["samples_spacing_m"] + 1e-6
