@@ -11,6 +11,7 @@ import itertools
 import math
 import os
 import platform
+import signal
 import statistics
 import time
 from collections.abc import Callable
@@ -282,12 +283,12 @@ def run_planning_scale(args: argparse.Namespace) -> int:
                    "--no-plan-cache", "--out", out]
             t0 = time.perf_counter()
             proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                                    env={**os.environ, "HARNESS_PEAK_FILE": peak_file})
+                                    env={**os.environ, "HARNESS_PEAK_FILE": peak_file}, start_new_session=True)
             try:
                 _, err = proc.communicate(timeout=args.timeout)
                 result = "planned" if proc.returncode == 0 else err.strip().splitlines()[-1]
             except subprocess.TimeoutExpired:
-                proc.kill()
+                os.killpg(proc.pid, signal.SIGKILL)  # the child and its planning workers, which hold its stderr
                 proc.communicate()
                 result = f"stopped after {args.timeout:g} s"
             wall = time.perf_counter() - t0
