@@ -8,6 +8,7 @@ import itertools
 import json
 import math
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -70,7 +71,7 @@ def planning(scenario: Scenario, searches: Sequence[str], steps_deg: Sequence[fl
                                                             if "offset_polish_solved" in s else "")
         label = scenario.name + (" no-reentry" if no_reentry else "") + (" optimize-strips" if
                                                                          options.optimize_strips else "")
-        yield (f"| {label} | {search} | {step:g}° | "
+        yield (f"| {label} | {s['method']} | {step:g}° | "
                f"{plan.total_length_m:.1f} | {solved} | {statistics.median(times):.1f} |")
 
 
@@ -121,8 +122,9 @@ def planning_scale(segments: Sequence[int], regions: Sequence[int], steps_deg: S
     """Each case is `harness plan` in a child process (no plan cache): wall and CPU time, the child's peak
     RSS, and its one-line refusal or its timeout."""
     yield machine()
-    yield "| segments per region | regions | step | result | length [m] | wall [s] | CPU [s] | peak RSS [MB] |"
-    yield "|---|---|---|---|---|---|---|---|"
+    yield ("| segments per region | regions | step | result | length [m] | above its lower bound | wall [s] | CPU [s] "
+           "| peak RSS [MB] |")
+    yield "|---|---|---|---|---|---|---|---|---|"
     with tempfile.TemporaryDirectory() as tmp:
         for step, n, k in itertools.product(steps_deg, segments, regions):
             path = os.path.join(tmp, f"scale-{n}x{k}.json")
@@ -134,12 +136,12 @@ def planning_scale(segments: Sequence[int], regions: Sequence[int], steps_deg: S
                    "--no-plan-cache", "--out", out]
             t0 = time.perf_counter()
             proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                                    env={**os.environ, "HARNESS_PEAK_FILE": peak_file})
+                                    env={**os.environ, "HARNESS_PEAK_FILE": peak_file}, start_new_session=True)
             try:
                 _, err = proc.communicate(timeout=timeout_s)
                 result = "planned" if proc.returncode == 0 else err.strip().splitlines()[-1]
             except subprocess.TimeoutExpired:
-                proc.kill()
+                os.killpg(proc.pid, signal.SIGKILL)  # the child and its planning workers, which hold its stderr
                 proc.communicate()
                 result = f"stopped after {timeout_s:g} s"
             wall = time.perf_counter() - t0
@@ -149,11 +151,17 @@ def planning_scale(segments: Sequence[int], regions: Sequence[int], steps_deg: S
                     kb, seconds = f.read().split()
                 peak, cpu = f"{int(kb) / 1024:.0f}", f"{float(seconds):.1f}"
                 os.remove(peak_file)
-            length = "—"
+            length = above = "—"
             if proc.returncode == 0:
                 with open(out) as f:
-                    length = f"{json.load(f)['total_length_m']:.0f}"
-            yield f"| {n} | {k} | {step:g}° | {result} | {length} | {wall:.1f} | {cpu} | {peak} |"
+                    plan = json.load(f)
+                length, search = f"{plan['total_length_m']:.0f}", plan["search"]
+                result = f"planned ({search['method']})"
+                if "lower_bound_m" in search:
+                    above = f"{plan['total_length_m'] / search['lower_bound_m'] - 1.0:.2%}"
+                elif search.get("proven_optimal"):
+                    above = "— (≤ the grid's optimum)"
+            yield f"| {n} | {k} | {step:g}° | {result} | {length} | {above} | {wall:.1f} | {cpu} | {peak} |"
 
 
 _PEAK_CHILD = """

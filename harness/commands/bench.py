@@ -20,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     d.set_defaults(run=run_dubins)
     pl = targets.add_parser("planning", help="planning time and length of a scenario for given searches and steps")
     pl.add_argument("scenario")
-    pl.add_argument("--search", choices=SEARCHES, nargs="+", default=["bounded"])
+    pl.add_argument("--search", choices=SEARCHES, nargs="+", default=["auto"])
     pl.add_argument("--heading-step", type=float, nargs="+", default=[5.0])
     pl.add_argument("--no-reentry", action="store_true")
     pl.add_argument("--repeats", type=int, default=1)
