@@ -13,7 +13,7 @@ from typing import Any
 from harness.campaign import FlightSpec, Row, run_campaign
 from harness.log import Track, read_log
 from harness.mission.source import FlyableMission
-from harness.preflight.checks import GO, NO_GO, Check
+from harness.preflight.checks import GO, NA, NO_GO, Check
 from harness.preflight.limits import Limits
 
 GUST_START_S = 120.0
@@ -120,6 +120,12 @@ def failsafe_checks(flights: list[PreflightFlight], reserve: float) -> list[Chec
         if not fs:
             out.append(Check("failsafes", f.fault, f"no reaction scored ({f.row.reason})", "home, no breach", NO_GO,
                              src))
+            continue
+        if f.completed and fs.get("reaction_mode") is None:  # e.g. a short mission whose farthest item is near its end
+            ended = f.metric("flight_time_s") - float(fs.get("fault_t_s") or 0.0)
+            out.append(Check("failsafes", f"{f.fault} (wind from {f.from_deg:03.0f}°)", "no reaction: the mission "
+                             f"ended {ended:.0f} s after the fault", "home, no breach", NA, src,
+                             "the mission's end came before the failsafe's reaction; not tested on this mission"))
             continue
         breaches = int(fs.get("fence_breaches_after_fault") or 0)
         left = fs.get("battery_left_pct")

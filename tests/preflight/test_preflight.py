@@ -202,8 +202,11 @@ def test_card_qgc_survey_plan_is_preflighted_end_to_end(tmp_path, capsys):
     assert (out / "preflight.plan").read_bytes() == SURVEY_PLAN.read_bytes(), "the file given is the file uploaded"
     checks = {c["name"]: c for c in report["checks"]}
     assert checks["turn radius"]["value"] == "75 m" and checks["turn radius"]["verdict"] == "go"
-    (flight,) = report["flights"]
+    (flight,) = [f for f in report["flights"] if f["fault"] == "none"]
     assert flight["completed"] and flight["score"]["coverage_ratio.regions.survey 1"] >= 0.99
+    # its farthest item is near its end: the mission ends before a failsafe could act, which is said, not passed
+    failsafes = [c for c in report["checks"] if c["group"] == "failsafes"]
+    assert len(failsafes) == 2 and all(c["verdict"] == "n/a" and "ended" in c["value"] for c in failsafes)
 
 
 def test_thresholds_file_with_a_missing_key_is_bad_input(plan1, tmp_path, capsys):
