@@ -83,7 +83,8 @@ def test_bad_matrix_values_are_one_line_errors(capsys):
     expect_error(capsys, "--param NO_SUCH_PARAM: no such parameter", "campaign", "scenario1", "--param",
                  "NO_SUCH_PARAM=1")
     expect_error(capsys, "unknown fault kind 'engine-fire'", "campaign", "scenario1", "--fault", "none,engine-fire@9")
-    expect_error(capsys, "is beyond the flight", "campaign", "scenario1", "--heading-step", "15", "--fault",
+    expect_error(capsys, "is beyond the flight", "campaign", "scenario1", "--heading-step", "15", "--no-plan-cache",
+                 "--fault",
                  "datalink-loss@99999", "--out", "/nonexistent/never-written")
 
 

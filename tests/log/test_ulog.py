@@ -8,6 +8,7 @@ within the corridor, and agrees with the simulator's truth of the same flight (k
 import json
 import math
 import shutil
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from harness.cli import main
 from harness.log.ulog import _mission_events, read_ulog
 from planner.errors import InputError
 from planner.plan import CoveragePlan
+from planner.scenario import load_scenario
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "px4"
 ULOG = DATA / "scenario1-px4.ulg"
@@ -72,6 +74,7 @@ def test_ulog_without_a_plan_or_of_another_mission_is_refused_in_one_line(tmp_pa
     other = tmp_path / "other.plan.json"
     plan = json.loads(PLAN.read_text())
     plan["scenario"] = "scenario3"  # rebuilds scenario 3's mission: not what this log flew
+    plan["origin"] = asdict(load_scenario("scenario3").origin)  # its frame, or it is refused as stale first
     other.write_text(json.dumps(plan))
     copy = tmp_path / ULOG.name
     shutil.copyfile(ULOG, copy)

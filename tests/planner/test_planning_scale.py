@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from harness.commands.bench import scale_scenario
+from harness.bench.planning import scale_scenario
 from planner.geometry import Pose
 from planner.plan import MAX_SAMPLES, plan_scenario
 from planner.scenario import load_scenario, scenario_from_dict
