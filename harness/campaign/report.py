@@ -81,7 +81,7 @@ def summary(rows: Sequence[Row]) -> dict[str, Any]:
     return out
 
 
-FAULT_COLUMNS = ("first_reaction_mode", "time_to_first_reaction_s", "reaction_mode", "time_to_reaction_s",
+FAULT_COLUMNS = ("fault_t_s", "first_reaction_mode", "time_to_first_reaction_s", "reaction_mode", "time_to_reaction_s",
                  "reached_home", "landed", "fence_breaches_after_fault", "battery_left_pct", "log_complete")
 """What a fault flight's row says of the reaction (its score's failsafe section, `failsafe.0.*` columns)."""
 

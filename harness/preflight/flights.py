@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.campaign import FlightSpec, Row, run_campaign
+from harness.campaign.report import fault_reaction
 from harness.log import Track, read_log
 from harness.mission.source import FlyableMission
 from harness.preflight.checks import GO, NA, NO_GO, Check
@@ -116,24 +117,24 @@ def failsafe_checks(flights: list[PreflightFlight], reserve: float) -> list[Chec
     src = "SITL failsafe flights (the fault injected as harness fly --fault)"
     out = []
     for f in flights:
-        fs = {k[len("failsafe.0."):]: v for k, v in f.row.metrics.items() if k.startswith("failsafe.0.")}
-        if not fs:
-            out.append(Check("failsafes", f.fault, f"no reaction scored ({f.row.reason})", "home, no breach", NO_GO,
-                             src))
+        name = f"{f.fault} (wind from {f.from_deg:03.0f}°)"
+        if not any(k.startswith("failsafe.0.") for k in f.row.metrics):
+            out.append(Check("failsafes", name, f"no reaction scored ({f.row.reason})", "home, no breach", NO_GO, src))
             continue
-        if f.completed and fs.get("reaction_mode") is None:  # e.g. a short mission whose farthest item is near its end
-            ended = f.metric("flight_time_s") - float(fs.get("fault_t_s") or 0.0)
-            out.append(Check("failsafes", f"{f.fault} (wind from {f.from_deg:03.0f}°)", "no reaction: the mission "
-                             f"ended {ended:.0f} s after the fault", "home, no breach", NA, src,
+        fs = fault_reaction(f.row)
+        if f.completed and fs["reaction_mode"] is None:  # e.g. a short mission whose farthest item is near its end
+            ended = f.metric("flight_time_s") - float(fs["fault_t_s"] or 0.0)
+            out.append(Check("failsafes", name, f"no reaction: the mission ended {ended:.0f} s after the fault",
+                             "home, no breach", NA, src,
                              "the mission's end came before the failsafe's reaction; not tested on this mission"))
             continue
-        breaches = int(fs.get("fence_breaches_after_fault") or 0)
-        left = fs.get("battery_left_pct")
+        breaches = int(fs["fence_breaches_after_fault"] or 0)
+        left = fs["battery_left_pct"]
         battery_fault = f.fault.startswith("battery-")
         reserve_ok = battery_fault or (left is not None and left >= 100.0 * reserve)
-        home = bool(fs.get("reached_home"))
-        mode = fs.get("reaction_mode") or "no mode change"
-        after = fs.get("time_to_reaction_s")
+        home = bool(fs["reached_home"])
+        mode = fs["reaction_mode"] or "no mode change"
+        after = fs["time_to_reaction_s"]
         value = (f"{mode}" + (f" {after:.1f} s after the fault" if after is not None else "")
                  + f"; {'home' if home else 'not home'} ({f.row.reason}); {breaches} fence breaches after it"
                  + ("" if left is None else f"; {left:.0f} % battery left"))
@@ -141,8 +142,7 @@ def failsafe_checks(flights: list[PreflightFlight], reserve: float) -> list[Chec
         good = home and breaches == 0 and reserve_ok
         note = ("" if good else "the aircraft did not get home" if not home
                 else "it crossed the fence after the fault" if breaches else "it came home below the reserve")
-        out.append(Check("failsafes", f"{f.fault} (wind from {f.from_deg:03.0f}°)", value, threshold,
-                         GO if good else NO_GO, src, note))
+        out.append(Check("failsafes", name, value, threshold, GO if good else NO_GO, src, note))
     return out
 
 
