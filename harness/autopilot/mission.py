@@ -271,10 +271,11 @@ class MissionServer:
         self._accept(up.mission_type, up.items, partner)
 
     def _accept(self, mission_type: int, items: list[Item], partner: tuple[int, int]) -> None:
+        """Store and ACK, then tell the vehicle: PX4's navigator sees a new mission (and checks it) after the ACK."""
         self.plans[mission_type] = items
         self._last_completed = (mission_type, len(items), partner)
-        self._on_accepted(mission_type, items)
         self._ack(partner, mavlink.MAV_MISSION_ACCEPTED, mission_type)
+        self._on_accepted(mission_type, items)
 
     def _request_list(self, msg, partner: tuple[int, int]) -> None:
         mtype = msg.mission_type

@@ -25,6 +25,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from harness.autopilot import mission as mp
 from harness.autopilot.control import State
 from harness.autopilot.failsafe import Failsafe
+from harness.autopilot.feasibility import RangeNotices, Situation, check_mission
 from harness.autopilot.modes import MainMode, NavMode, custom_mode, from_px4, split_custom_mode
 from harness.autopilot.navigator import Navigator
 from harness.autopilot.params import (
@@ -81,6 +82,8 @@ DEFAULT_INTERVALS_S = {
 STATE_WAIT_S = 0.2  # wall seconds to wait for a step's HIL_STATE_QUATERNION after its HIL_SENSOR
 HOUSEKEEPING_S = 0.01
 SIM_IDLE_S = 0.5  # wall seconds without HIL_SENSOR before the wall-clock fallback takes over
+STATUSTEXT_CHUNK = 50
+"""Bytes of text in one STATUSTEXT."""
 MAX_PEERS = 8  # the two fixed destinations plus ground stations that wrote to us from other ports
 GCS_LOST_S = 5.0  # wall seconds since the last GCS heartbeat before arming is refused
 DL_LOSS_WALL_S = 3.0
@@ -156,7 +159,9 @@ class Vehicle:
         """Sim time anything last came from a ground station: the datalink failsafe's clock. PX4 counts GCS
         heartbeats, but MAVSDK sends those on the wall clock, which may be many sim seconds apart; the harness's
         ground station talks to the vehicle every tick of sim time."""
-        self.missions = mp.MissionServer(self._send, self.nav.set_plan, wall_clock)
+        self.missions = mp.MissionServer(self._send, self._on_plan, wall_clock)
+        self._statustext_id = 0
+        self._range_notices = RangeNotices()
         if home is not None:
             self.nav.set_home_geodetic(*home)
         self.intervals = dict(DEFAULT_INTERVALS_S)
@@ -203,9 +208,15 @@ class Vehicle:
                 self.gcs.sendto(buf, peer)
 
     def _statustext(self, severity: int, text: str) -> None:
+        """One STATUSTEXT, or for a text longer than its 50 bytes several, as PX4's STATUSTEXT stream sends it:
+        chunks of 50 with one `id` and `chunk_seq` 0, 1, … (a ground station joins them)."""
         if self.verbose:
             print(f"[{self.now():9.2f}] {text}", file=sys.stderr)
-        self._send(mavlink.MAVLink_statustext_message(severity, text[:50].encode()))
+        raw = text.encode()
+        chunks = [raw[k:k + STATUSTEXT_CHUNK] for k in range(0, len(raw), STATUSTEXT_CHUNK)] or [b""]
+        self._send(*(mavlink.MAVLink_statustext_message(severity, c, self._statustext_id, seq)
+                     for seq, c in enumerate(chunks)))
+        self._statustext_id = (self._statustext_id + 1) % 65536
 
     def _item_reached(self, seq: int) -> None:
         self._send(mavlink.MAVLink_mission_item_reached_message(seq))
@@ -566,6 +577,28 @@ class Vehicle:
             self._reset_parser()
             for msg in self._mav.parse_buffer(data) or []:
                 self._handle_gcs(msg)
+
+    def _on_plan(self, mission_type: int, items: list[mp.Item]) -> None:
+        self.nav.set_plan(mission_type, items)
+        if mission_type == mp.MISSION and items:
+            self._check_new_mission()
+
+    def _check_new_mission(self) -> None:
+        """PX4's feasibility check of a mission just stored and acknowledged (`feasibility.check_mission`); a mission
+        it fails is dropped, as PX4's MissionBase::resetMission drops it: a download then has no items."""
+        nav = self.nav
+        position = home = None
+        if nav.origin is not None:
+            s = nav.state
+            if s.valid:
+                position = nav.origin.point_to_geodetic(s.x, s.y, s.z)[:2]
+            if nav.home is not None or s.valid:  # PX4 sets home at the first position, before arming
+                home = nav.origin.point_to_geodetic(*(nav.home if nav.home is not None else (s.x, s.y, s.z)))
+        at = Situation(home, position, nav.landed, nav.fence, nav.origin)
+        if not check_mission(self.missions.plans[mp.MISSION], at, self.params, self.now(), self._range_notices,
+                             self._statustext):
+            self.missions.plans[mp.MISSION] = []
+            nav.set_plan(mp.MISSION, [])
 
     def _reset_parser(self) -> None:
         """A datagram holds whole packets, so a truncated one must not swallow the next datagram."""

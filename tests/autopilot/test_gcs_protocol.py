@@ -304,3 +304,23 @@ def test_card_legacy_set_mode_and_manual_mode_are_refused_without_rc_or_position
     assert ack.result == m.MAV_RESULT_DENIED and any("no global position" in t for t in texts)
     hb = gcs.recv("HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
     assert hb.custom_mode >> 24 == 3  # still Hold
+
+
+def test_card_a_mission_px4_finds_infeasible_is_acknowledged_then_rejected_in_chunks_and_dropped(gcs):
+    """PX4's navigator checks a stored mission after the ACK (MissionFeasibility/FeasibilityChecker.cpp): with
+    MIS_TKO_LAND_REQ 2 a mission without a landing is refused in a 52-character STATUSTEXT, which PX4's STATUSTEXT
+    stream sends as two chunks of one id, and dropped (MissionBase::resetMission): the download has no items and
+    Mission mode cannot start."""
+    wire = struct.unpack("<f", struct.pack("<i", 2))[0]
+    gcs.mav.param_set_send(gcs.target, 1, b"MIS_TKO_LAND_REQ", wire, m.MAV_PARAM_TYPE_INT32)
+    assert gcs.recv("PARAM_VALUE", cond=lambda pv: pv.param_id == "MIS_TKO_LAND_REQ") is not None
+    items = [item(gcs, 0, m.MAV_CMD_NAV_TAKEOFF), item(gcs, 1), item(gcs, 2)]
+    assert upload(gcs, items).type == m.MAV_MISSION_ACCEPTED
+    chunks = [gcs.recv("STATUSTEXT"), gcs.recv("STATUSTEXT")]
+    assert all(c is not None for c in chunks)
+    assert [c.chunk_seq for c in chunks] == [0, 1] and chunks[0].id == chunks[1].id
+    assert chunks[0].text + chunks[1].text == "Mission rejected: Landing waypoint/pattern required."
+    assert chunks[0].severity == m.MAV_SEVERITY_CRITICAL
+    assert download(gcs) == []
+    ack, _ = command(gcs, m.MAV_CMD_MISSION_START, 0, 0)
+    assert ack.result == m.MAV_RESULT_DENIED
