@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -51,18 +52,46 @@ class Variant:
     name: str
     mission_type: int
     items: tuple[Item, ...]
+    fence_first: tuple[Item, ...] = ()
+    """A fence uploaded before the variant (its answer not recorded): the mission's feasibility is checked
+    against it. It stays, so such variants come last in the corpus."""
 
 
 @dataclass(frozen=True)
 class Answer:
     """What the autopilot answered: the MISSION_ACK's result name and the last item it asked for before it
-    (None when it asked for none); "no answer" when nothing came within the request timeout."""
+    (None when it asked for none); "no answer" when nothing came within the request timeout. For a mission it
+    accepted, also its feasibility verdict: kept or dropped, and the check's STATUSTEXTs (`verdict_of`)."""
 
     result: str
     last_request: int | None
+    verdict: str | None = None
 
     def __str__(self) -> str:
-        return self.result if self.last_request is None else f"{self.result} @{self.last_request}"
+        text = self.result if self.last_request is None else f"{self.result} @{self.last_request}"
+        return text if self.verdict is None else f"{text}; {self.verdict}"
+
+
+FEASIBILITY_TEXTS = ("Mission rejected", "Warning: Waypoint", "Not yet ready for mission", "Geofence violation",
+                     "Geofence requires", "Maximum distance from home", "Maximum altitude above home",
+                     "First waypoint too far", "Distance between waypoint and gate", "Reduce the glide slope")
+"""How the STATUSTEXTs of PX4's mission feasibility check begin (navigator: FeasibilityChecker.cpp,
+mission_feasibility_checker.cpp, geofence.cpp); other notices in the same second are not the check's."""
+VERDICT_WAIT_S = 1.5
+"""Wall seconds after the ACK for the navigator's check: PX4 runs it in its next cycle, well within this (the
+embedded autopilot answers in the same breath as the ACK, so its card waits less: `RawGcs.verdict_wait_s`)."""
+FENCE_LOAD_S = 2.0
+"""Wall seconds between a variant's fence and its mission: PX4's navigator loads a new fence from dataman over
+several cycles and checks a mission against the fence it has loaded."""
+_VEHICLE_DISTANCE = re.compile(r"^(First waypoint too far away: )\d+m")
+
+
+def verdict_of(texts: Sequence[str], kept: int) -> str:
+    """"kept N" or "dropped", with the check's texts. The distance from the vehicle to the first waypoint is
+    written as "N m": it moves with the vehicle's position estimate (GPS noise), the rest of a text does not."""
+    said = [_VEHICLE_DISTANCE.sub(r"\1N m", t) for t in texts if t.startswith(FEASIBILITY_TEXTS)]
+    head = f"kept {kept}" if kept else "dropped"
+    return f"{head}: {' / '.join(said)}" if said else head
 
 
 def _wp(north: float, east: float = 0.0, alt: float = 60.0, command: int = m.MAV_CMD_NAV_WAYPOINT,
@@ -138,6 +167,21 @@ def corpus() -> tuple[Variant, ...]:
         Variant("DO_JUMP to an item beyond the mission", MISSION, (takeoff, *legs, _do(m.MAV_CMD_DO_JUMP, 40.0, 1.0))),
         Variant("a bad item in the middle (a waypoint in MAV_FRAME_MISSION)", MISSION,
                 (takeoff, legs[0], _wp(400, 800, frame=m.MAV_FRAME_MISSION), legs[2], rtl)),
+        Variant("landing entered from a waypoint 300 m out at 60 m: steeper than FW_LND_ANG", MISSION,
+                (takeoff, _wp(0, -300, 60), _wp(0, 0, 0, m.MAV_CMD_NAV_LAND))),
+        Variant("landing entered from a loiter to altitude whose orbit holds the landing point", MISSION,
+                (takeoff, _wp(0, -150, 60, m.MAV_CMD_NAV_LOITER_TO_ALT, p2=200.0), _wp(0, 0, 0, m.MAV_CMD_NAV_LAND))),
+        Variant("landing entered from the takeoff item", MISSION, (takeoff, _wp(0, 0, 0, m.MAV_CMD_NAV_LAND))),
+        Variant("takeoff at 0 m above home", MISSION, (_wp(0, 300, 0, m.MAV_CMD_NAV_TAKEOFF), *legs)),
+        Variant("takeoff after a waypoint", MISSION, (legs[0], takeoff, legs[1])),
+        Variant("two DO_LAND_START", MISSION, (takeoff, landing[0], *legs, *landing)),
+        Variant("RTL after DO_LAND_START", MISSION, (takeoff, landing[0], *legs, rtl)),
+        Variant("DO_LAND_START without a landing after it", MISSION, (takeoff, *legs, landing[0])),
+        Variant("takeoff 1200 m from the vehicle (MIS_DIST_1WP 900 m)", MISSION,
+                (_wp(1200, 0, 40, m.MAV_CMD_NAV_TAKEOFF), *legs)),
+        Variant("a waypoint 1600 m from home (GF_MAX_HOR_DIST 1500 m)", MISSION, (takeoff, legs[0], _wp(1600, 0))),
+        Variant("a waypoint 10 m below home", MISSION, (takeoff, legs[0], _wp(400, 800, -10), rtl)),
+        Variant("CONDITION_DELAY in a mission", MISSION, (takeoff, _do(m.MAV_CMD_CONDITION_DELAY, 5.0), *legs)),
         Variant("empty mission (count 0)", MISSION, ()),
         Variant("2001 waypoints", MISSION, tuple(_wp(10.0 * (k % 50), 10.0 * (k // 50)) for k in range(2001))),
     ]
@@ -180,7 +224,16 @@ def corpus() -> tuple[Variant, ...]:
         Variant("7 rally points", RALLY, tuple(_wp(100.0 * k, 200, 60, m.MAV_CMD_NAV_RALLY_POINT) for k in range(7))),
         Variant("8 rally points", RALLY, tuple(_wp(100.0 * k, 200, 60, m.MAV_CMD_NAV_RALLY_POINT) for k in range(8))),
     ]
-    return (*single, *missions, *fences, *rally)
+    square = _vertices(polygon, 4, size_m=2000.0)
+    pond = _vertices(exclusion, 4, centre_north=300.0, size_m=100.0)
+    against_fence = [
+        Variant("a mission inside an inclusion square (fence first)", MISSION, (takeoff, *legs, rtl), square),
+        Variant("a waypoint outside the inclusion square (fence first)", MISSION,
+                (takeoff, legs[0], _wp(0, 1100), rtl), square),
+        Variant("a waypoint inside an exclusion polygon (fence first)", MISSION,
+                (takeoff, legs[0], _wp(300, 0), rtl), (*square, *pond)),
+    ]
+    return (*single, *missions, *fences, *rally, *against_fence)
 
 
 @dataclass(frozen=True)
@@ -202,15 +255,26 @@ class Transfer:
 class RawGcs:
     """A raw pymavlink ground station on the MAVSDK port 14540+N (sysid 245, compid 190)."""
 
-    def __init__(self, instance: int, home: GeodeticOrigin):
+    def __init__(self, instance: int, home: GeodeticOrigin, verdict_wait_s: float = VERDICT_WAIT_S):
+        self.verdict_wait_s = verdict_wait_s
         self.target = 1 + instance
         self.home = home
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{MAVSDK_BASE_PORT + instance}",
                                                source_system=245, source_component=190, dialect="common")
         self.mav = self.conn.mav
 
+    def heartbeat(self) -> None:
+        """A GCS heartbeat: PX4 sends its STATUSTEXTs only while a ground station is heard (is_gcs_connected)."""
+        self.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+
     def wait_heartbeat(self, timeout_s: float) -> bool:
         return self.conn.wait_heartbeat(timeout=timeout_s) is not None
+
+    def wait_position(self, timeout_s: float, home: bool) -> bool:
+        """Until the vehicle has a global position (GLOBAL_POSITION_INT) and, with `home`, a home (HOME_POSITION,
+        which PX4 sets at its first position, before arming): the feasibility check needs both."""
+        return self.recv("GLOBAL_POSITION_INT", timeout_s) is not None and (
+            not home or self.recv("HOME_POSITION", timeout_s) is not None)
 
     def recv(self, kinds: str | list[str], timeout_s: float = _REQUEST_TIMEOUT_S,
              cond: Callable[[m.MAVLink_message], bool] | None = None) -> m.MAVLink_message | None:
@@ -254,11 +318,47 @@ class RawGcs:
                 self.mav.send(items[msg.seq])
 
     def upload(self, variant: Variant) -> Answer:
-        """The variant uploaded (`send_plan`) and the autopilot's answer."""
+        """The variant uploaded (`send_plan`) and the autopilot's answer; for an accepted mission, what the
+        feasibility check said after the ACK and how many items a download then finds."""
+        self.heartbeat()
+        if variant.fence_first:
+            self.send_plan([self.message(seq, item, FENCE) for seq, item in enumerate(variant.fence_first)], FENCE)
+            self.statustexts(FENCE_LOAD_S)
         sent = self.send_plan([self.message(seq, item, variant.mission_type) for seq, item in enumerate(variant.items)],
                               variant.mission_type)
         result = "no answer" if sent.ack is None else m.enums["MAV_MISSION_RESULT"][sent.ack.type].name
-        return Answer(result, sent.last_request)
+        verdict = None
+        if variant.mission_type == MISSION and variant.items and result == "MAV_MISSION_ACCEPTED":
+            verdict = verdict_of(self.statustexts(self.verdict_wait_s), self.count(MISSION))
+        return Answer(result, sent.last_request, verdict)
+
+    def statustexts(self, window_s: float) -> list[str]:
+        """The STATUSTEXTs of the next `window_s` wall seconds, chunks joined by their id (PX4 sends a text longer
+        than 50 bytes in several), trailing whitespace (PX4's event marker, a tab) stripped."""
+        texts: list[tuple[int, list[str]]] = []
+        deadline = time.monotonic() + window_s
+        while (left := deadline - time.monotonic()) > 0:
+            self.heartbeat()
+            msg = self.recv("STATUSTEXT", min(left, 0.5))
+            if msg is None:
+                continue
+            if msg.chunk_seq > 0 and texts and texts[-1][0] == msg.id:
+                texts[-1][1].append(msg.text)
+            else:
+                texts.append((msg.id, [msg.text]))
+        return ["".join(chunks).rstrip() for _, chunks in texts]
+
+    def count(self, mission_type: int) -> int:
+        """How many items a download of this plan finds (MISSION_REQUEST_LIST → MISSION_COUNT), the download then
+        ended with a MISSION_ACK as a ground station that wanted only the count (also for 0 items: PX4 waits for it
+        and refuses the next upload meanwhile)."""
+        self.drain()
+        self.mav.mission_request_list_send(self.target, 1, mission_type)
+        msg = self.recv("MISSION_COUNT", cond=lambda c: c.mission_type == mission_type)
+        if msg is None:
+            return -1
+        self.mav.mission_ack_send(self.target, 1, m.MAV_MISSION_ACCEPTED, mission_type)
+        return msg.count
 
     def close(self) -> None:
         self.conn.close()
@@ -277,12 +377,13 @@ def run_corpus(gcs: RawGcs, variants: Sequence[Variant],
 
 def save_answers(path: Path, autopilot: str, answers: dict[str, Answer], about: str) -> None:
     path.write_text(json.dumps({"autopilot": autopilot, "about": about,
-                                "answers": {k: [a.result, a.last_request] for k, a in answers.items()}}, indent=1)
+                                "answers": {k: [a.result, a.last_request, a.verdict] for k, a in answers.items()}},
+                               indent=1)
                     + "\n")
 
 
 def load_answers(path: Path) -> dict[str, Answer]:
-    return {k: Answer(r, s) for k, (r, s) in json.loads(path.read_text())["answers"].items()}
+    return {k: Answer(*a) for k, a in json.loads(path.read_text())["answers"].items()}
 
 
 def markdown_table(columns: dict[str, dict[str, Answer]], variants: Sequence[Variant]) -> str:

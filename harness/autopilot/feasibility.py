@@ -2,15 +2,18 @@
 MissionFeasibility/FeasibilityChecker.cpp, 476b5d5594).
 
 PX4 runs it in the navigator once a new mission is stored (after the upload's MISSION_ACK ACCEPTED): every item in
-order, then every positional item against the geofence. A failed check is announced with PX4's STATUSTEXTs and the
-mission is dropped (MissionBase::resetMission: a download then has no items, and Mission mode cannot start). What
-is checked, in PX4's order, each check stopping at its first failure:
+order, then every positional item against the geofence. A mission that fails is dropped (MissionBase::resetMission:
+a download then has no items, and Mission mode cannot start). Only the geofence pass and the missing position lock
+are told as STATUSTEXT; FeasibilityChecker's reasons reach PX4's console alone (its mavlink log handle is never set
+in this PX4, and its events are not MAVLink STATUSTEXT), so here they go to the autopilot's console. A ground
+station learns of a dropped mission from the download. What is checked, in PX4's order, each check stopping at its
+first failure:
 - before home is known: nothing but "Not yet ready for mission, no position lock." (and the mission is dropped);
 - the item itself: the command must be one the navigator flies or stores; a mission may not start with a landing
   while landed (a failure here ends the item loop);
 - distance between waypoints (only a gate on top of a waypoint fails), distance from the vehicle to the first
   positional item (MIS_DIST_1WP), items below home (a warning only), the takeoff (above home, before any
-  positional item), VTOL items on a fixed-wing;
+  positional item), VTOL items on a fixed-wing (said, but someCheckFailed() leaves the flag out: kept);
 - the landing pattern (one DO_LAND_START, followed by a landing; no RTL after it) and the fixed-wing approach
   (the item before NAV_LAND a waypoint or loiter-to-altitude above it, the glide no steeper than FW_LND_ANG);
 - MIS_TKO_LAND_REQ (0 none, 1 takeoff, 2 landing, 3 both, 4 both or neither), after the last item;
@@ -133,22 +136,25 @@ class RangeNotices:
 
 
 def check_mission(items: list[mp.Item], at: Situation, p: ParamStore, t: float, notices: RangeNotices,
-                  notify: Callable[[int, str], None]) -> bool:
-    """True if PX4 would keep this mission; every notice PX4 sends on the way goes to `notify(severity, text)`."""
+                  notify: Callable[[int, str], None], console: Callable[[str], None]) -> bool:
+    """True if PX4 would keep this mission. What PX4 sends as STATUSTEXT goes to `notify(severity, text)`: the
+    position-lock notice and the geofence pass's. FeasibilityChecker's own texts reach only PX4's console (its
+    mavlink log handle is never set in this PX4, so they go out as events alone): they go to `console(text)`."""
     if not items:
         return False
     if at.home is None:
         notify(INFO, "Not yet ready for mission, no position lock.")
         return False
-    failed = not _Checker(at, p, notify).run([PxItem.of(it) for it in items])
+    failed = not _Checker(at, p, console).run([PxItem.of(it) for it in items])
     return not (failed | (not _geofence_ok(items, at, p, t, notices, notify)))
 
 
 class _Checker:
     """FeasibilityChecker for VehicleType::FixedWing: one flag per check, each check run until it first fails."""
 
-    def __init__(self, at: Situation, p: ParamStore, notify: Callable[[int, str], None]) -> None:
-        self.at, self.p, self.notify = at, p, notify
+    def __init__(self, at: Situation, p: ParamStore, console: Callable[[str], None]) -> None:
+        self.at, self.p = at, p
+        self.say = console
         self.home_alt = at.home[2]
         self.failed: set[Callable] = set()
         """The checks that have failed: each is not run again (PX4's _…_failed flags)."""
@@ -170,17 +176,17 @@ class _Checker:
             if i == last and not self._takeoff_land_available():
                 self.failed.add(self._takeoff_land_available)
             self.previous = item
-        return not self.failed
+        return not self.failed - {self._fits_vehicle}  # someCheckFailed() leaves that flag out: PX4 keeps the mission
 
     def _alt_amsl(self, item: PxItem) -> float:
         return item.altitude + self.home_alt if item.altitude_is_relative else item.altitude
 
     def _item_valid(self, item: PxItem, i: int) -> bool:
         if item.nav_cmd not in CHECKED_COMMANDS:
-            self.notify(CRITICAL, f"Mission rejected: item {i + 1}: unsupported cmd: {item.nav_cmd}")
+            self.say(f"Mission rejected: item {i + 1}: unsupported cmd: {item.nav_cmd}")
             return False
         if i == 0 and item.nav_cmd == C.MAV_CMD_NAV_LAND and self.at.landed:
-            self.notify(CRITICAL, "Mission rejected: starts with landing")
+            self.say("Mission rejected: starts with landing")
             return False
         return True
 
@@ -190,7 +196,7 @@ class _Checker:
         if self.last_latlon is not None:
             d = distance_m(item.lat, item.lon, *self.last_latlon)
             if d < 0.05 and C.MAV_CMD_CONDITION_GATE in (item.nav_cmd, self.last_cmd):
-                self.notify(CRITICAL, f"Distance between waypoint and gate too close: {int(d)} meters")
+                self.say(f"Distance between waypoint and gate too close: {int(d)} meters")
                 return False
         self.last_latlon = (item.lat, item.lon)
         self.last_cmd = item.nav_cmd
@@ -204,23 +210,23 @@ class _Checker:
         d = distance_m(item.lat, item.lon, *self.at.position)
         if d < limit:
             return True
-        self.notify(CRITICAL, f"First waypoint too far away: {int(d)}m, {int(limit)} max")
+        self.say(f"First waypoint too far away: {int(d)}m, {int(limit)} max")
         return False
 
     def _below_home(self, item: PxItem, i: int, last: int) -> bool:
         if item.has_position and self.home_alt > self._alt_amsl(item):
-            self.notify(CRITICAL, f"Warning: Waypoint {i + 1} below home")
+            self.say(f"Warning: Waypoint {i + 1} below home")
         return True
 
     def _takeoff(self, item: PxItem, i: int, last: int) -> bool:
         if item.nav_cmd in (C.MAV_CMD_NAV_TAKEOFF, C.MAV_CMD_NAV_VTOL_TAKEOFF):
             above_home = item.altitude if item.altitude_is_relative else item.altitude - self.home_alt
             if above_home < 1.2e-7:  # FLT_EPSILON
-                self.notify(CRITICAL, "Mission rejected: Takeoff altitude below home altitude!")
+                self.say("Mission rejected: Takeoff altitude below home altitude!")
                 return False
             self.has_takeoff = True
             if self.found_item_with_position:
-                self.notify(CRITICAL, "Mission rejected: takeoff not first waypoint item")
+                self.say("Mission rejected: takeoff not first waypoint item")
                 return False
         if not self.found_item_with_position:
             self.found_item_with_position = item.nav_cmd not in NOT_A_POSITION
@@ -228,27 +234,27 @@ class _Checker:
 
     def _fits_vehicle(self, item: PxItem, i: int, last: int) -> bool:
         if item.nav_cmd in VTOL_COMMANDS:
-            self.notify(CRITICAL, "Mission rejected: Mission contains VTOL items but vehicle is not a VTOL")
+            self.say("Mission rejected: Mission contains VTOL items but vehicle is not a VTOL")
             return False
         return True
 
     def _land_pattern(self, item: PxItem, i: int, last: int) -> bool:
         if item.nav_cmd == C.MAV_CMD_DO_LAND_START:
             if self.do_land_start_index >= 0:
-                self.notify(CRITICAL, "Mission rejected: more than one land start.")
+                self.say("Mission rejected: more than one land start.")
                 return False
             self.do_land_start_index = i
         land_start = self.do_land_start_index >= 0
         if item.nav_cmd in (C.MAV_CMD_NAV_LAND, C.MAV_CMD_NAV_VTOL_LAND):
             if i == 0:
-                self.notify(CRITICAL, "Mission rejected: starts with land waypoint.")
+                self.say("Mission rejected: starts with land waypoint.")
                 return False
             self.landing_approach_index = i - 1
         elif item.nav_cmd == C.MAV_CMD_NAV_RETURN_TO_LAUNCH and land_start and self.do_land_start_index < i:
-            self.notify(CRITICAL, "Mission rejected: land start item before RTL item not possible.")
+            self.say("Mission rejected: land start item before RTL item not possible.")
             return False
         if i == last and land_start and self.do_land_start_index > self.landing_approach_index:
-            self.notify(CRITICAL, "Mission rejected: invalid land start.")
+            self.say("Mission rejected: invalid land start.")
             return False
         self.landing_valid = self.landing_approach_index >= 0
         return True
@@ -259,29 +265,29 @@ class _Checker:
             return True
         approach_m = self._alt_amsl(prev) - self._alt_amsl(item)
         if approach_m < 1.2e-7:
-            self.notify(CRITICAL, "Mission rejected: the approach waypoint must be above the landing point.")
+            self.say("Mission rejected: the approach waypoint must be above the landing point.")
             return False
         if prev.nav_cmd == C.MAV_CMD_NAV_LOITER_TO_ALT:
             to_land = distance_m(prev.lat, prev.lon, item.lat, item.lon)
             radius = abs(prev.loiter_radius)
             if to_land <= radius:
-                self.notify(CRITICAL, "Mission rejected: the landing point must be outside the orbit radius.")
+                self.say("Mission rejected: the landing point must be outside the orbit radius.")
                 return False
             distance = math.sqrt(to_land * to_land - radius * radius)
         elif prev.nav_cmd == C.MAV_CMD_NAV_WAYPOINT:
             distance = distance_m(prev.lat, prev.lon, item.lat, item.lon)
         else:
-            self.notify(CRITICAL, "Mission rejected: unsupported landing approach entrance waypoint type. Only "
+            self.say("Mission rejected: unsupported landing approach entrance waypoint type. Only "
                                   "ORBIT_TO_ALT or WAYPOINT allowed.")
             return False
         angle_deg = self.p["FW_LND_ANG"]
         max_slope = math.tan(math.radians(angle_deg + 0.1))
         if (approach_m / distance if distance > 0 else math.inf) > max_slope:
             tenths = int((angle_deg - math.floor(angle_deg)) * 10.0)
-            self.notify(CRITICAL, f"Mission rejected: the landing glide slope is steeper than the vehicle setting "
+            self.say(f"Mission rejected: the landing glide slope is steeper than the vehicle setting "
                                   f"of {int(angle_deg)}.{tenths} degrees.")
             entrance, needed = int(max_slope * distance), math.ceil(approach_m / max_slope)
-            self.notify(CRITICAL, f"Reduce the glide slope, lower the entrance altitude {entrance} meters, or "
+            self.say(f"Reduce the glide slope, lower the entrance altitude {entrance} meters, or "
                                   f"increase the landing approach distance {needed} meters.")
             return False
         self.landing_valid = True
@@ -291,16 +297,16 @@ class _Checker:
         req = round(self.p["MIS_TKO_LAND_REQ"])
         takeoff, landing = self.has_takeoff, self.landing_valid
         if req == 1 and not takeoff:
-            self.notify(CRITICAL, "Mission rejected: Takeoff waypoint required.")
+            self.say("Mission rejected: Takeoff waypoint required.")
             return False
         if req == 2 and not landing:
-            self.notify(CRITICAL, "Mission rejected: Landing waypoint/pattern required.")
+            self.say("Mission rejected: Landing waypoint/pattern required.")
             return False
         if req == 3 and not (takeoff and landing):
-            self.notify(CRITICAL, "Mission rejected: Takeoff or Landing item missing.")
+            self.say("Mission rejected: Takeoff or Landing item missing.")
             return False
         if req == 4 and takeoff != landing:
-            self.notify(CRITICAL, "Mission rejected: Add Landing item or remove Takeoff." if takeoff
+            self.say("Mission rejected: Add Landing item or remove Takeoff." if takeoff
                         else "Mission rejected: Add Takeoff item or remove Landing.")
             return False
         return True

@@ -208,15 +208,14 @@ class Vehicle:
                 self.gcs.sendto(buf, peer)
 
     def _statustext(self, severity: int, text: str) -> None:
-        """One STATUSTEXT, or for a text longer than its 50 bytes several, as PX4's STATUSTEXT stream sends it:
-        chunks of 50 with one `id` and `chunk_seq` 0, 1, … (a ground station joins them)."""
         if self.verbose:
             print(f"[{self.now():9.2f}] {text}", file=sys.stderr)
-        raw = text.encode()
-        chunks = [raw[k:k + STATUSTEXT_CHUNK] for k in range(0, len(raw), STATUSTEXT_CHUNK)] or [b""]
-        self._send(*(mavlink.MAVLink_statustext_message(severity, c, self._statustext_id, seq)
-                     for seq, c in enumerate(chunks)))
+        self._send(*statustext_chunks(severity, text, self._statustext_id))
         self._statustext_id = (self._statustext_id + 1) % 65536
+
+    def _console_warning(self, text: str) -> None:
+        """What PX4 prints as WARN on its console only (the autopilot's log beside a harness flight)."""
+        print(f"WARN  [navigator] {text}", file=sys.stderr, flush=True)
 
     def _item_reached(self, seq: int) -> None:
         self._send(mavlink.MAVLink_mission_item_reached_message(seq))
@@ -596,7 +595,7 @@ class Vehicle:
                 home = nav.origin.point_to_geodetic(*(nav.home if nav.home is not None else (s.x, s.y, s.z)))
         at = Situation(home, position, nav.landed, nav.fence, nav.origin)
         if not check_mission(self.missions.plans[mp.MISSION], at, self.params, self.now(), self._range_notices,
-                             self._statustext):
+                             self._statustext, self._console_warning):
             self.missions.plans[mp.MISSION] = []
             nav.set_plan(mp.MISSION, [])
 
@@ -832,6 +831,14 @@ class Vehicle:
         return mavlink.MAVLink_autopilot_version_message(
             CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, uid
         )
+
+
+def statustext_chunks(severity: int, text: str, text_id: int) -> list:
+    """One STATUSTEXT, or for a text longer than its 50 bytes several, as PX4's STATUSTEXT stream sends it: chunks
+    of 50 with one `id` and `chunk_seq` 0, 1, … (a ground station joins them)."""
+    raw = text.encode()
+    chunks = [raw[k:k + STATUSTEXT_CHUNK] for k in range(0, len(raw), STATUSTEXT_CHUNK)] or [b""]
+    return [mavlink.MAVLink_statustext_message(severity, c, text_id, seq) for seq, c in enumerate(chunks)]
 
 
 def select_readable(socks: list, timeout_s: float) -> list:

@@ -40,6 +40,8 @@ def answers_of(autopilot: str, instance: int, px4_build: Path | None, console: C
         try:
             if not gcs.wait_heartbeat(60.0):
                 raise RuntimeError(f"no HEARTBEAT from the {autopilot} autopilot on port {MAVSDK_BASE_PORT + instance}")
+            if not gcs.wait_position(60.0, home=autopilot == "px4"):
+                raise RuntimeError(f"the {autopilot} autopilot has no position (and home) after 60 s")
             with console.status(f"{autopilot}: uploading {len(variants)} variants"):
                 return run_corpus(gcs, variants)
         finally:

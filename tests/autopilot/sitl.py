@@ -10,7 +10,6 @@ from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
 
-from pymavlink import mavutil
 
 from harness.flight.sitl import MAVSDK_BASE_PORT as GCS_BASE_PORT
 from harness.flight.sitl import port_free
@@ -60,10 +59,7 @@ def start_autopilot(instance: int, *extra: str) -> subprocess.Popen:
 
 
 class Gcs(RawGcs):
-    """The harness's raw ground station (home at the thesis airfield) with a ground-station heartbeat of its own."""
+    """The harness's raw ground station, home at the thesis airfield."""
 
     def __init__(self, instance: int) -> None:
         super().__init__(instance, THESIS_AIRFIELD)
-
-    def heartbeat(self) -> None:
-        self.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)

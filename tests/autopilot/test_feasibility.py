@@ -1,6 +1,7 @@
 """PX4's mission feasibility check as the embedded autopilot runs it after an upload (harness/autopilot/feasibility.py,
 read from PX4's navigator MissionFeasibility/FeasibilityChecker.cpp and mission_feasibility_checker.cpp, 476b5d5594):
-each case is a mission PX4 keeps or drops, with the STATUSTEXT PX4 sends; the numbers are worked out by hand below."""
+each case is a mission PX4 keeps or drops, with the texts PX4 gives (its console's and its STATUSTEXTs, in order); the
+numbers are worked out by hand below."""
 
 from __future__ import annotations
 
@@ -38,7 +39,7 @@ def check(items: list[mp.Item], **params: float) -> tuple[bool, list[str]]:
         p.set(name, value)
     texts: list[str] = []
     at = Situation((HOME.lat_deg, HOME.lon_deg, HOME.alt_amsl_m), (HOME.lat_deg, HOME.lon_deg), True, Geofence(), HOME)
-    ok = check_mission(items, at, p, 0.0, RangeNotices(), lambda _severity, text: texts.append(text))
+    ok = check_mission(items, at, p, 0.0, RangeNotices(), lambda _severity, text: texts.append(text), texts.append)
     return ok, texts
 
 
@@ -114,11 +115,11 @@ def test_card_the_takeoff_must_be_above_home_and_before_every_other_position():
     assert check([speed, TAKEOFF, WP]) == (True, [])
 
 
-def test_card_a_command_the_navigator_does_not_take_rejects_the_mission_and_stops_the_other_checks():
+def test_card_a_command_the_navigator_does_not_take_rejects_the_mission_and_a_vtol_item_only_says_so():
     delay = item(m.MAV_CMD_CONDITION_DELAY, frame=m.MAV_FRAME_MISSION, p1=5.0)
     assert check([TAKEOFF, delay]) == (False, [f"Mission rejected: item 2: unsupported cmd: {delay.command}"])
-    vtol = item(m.MAV_CMD_NAV_VTOL_TAKEOFF, 300.0)
-    assert check([vtol, WP]) == (False, ["Mission rejected: Mission contains VTOL items but vehicle is not a VTOL"])
+    vtol = item(m.MAV_CMD_NAV_VTOL_TAKEOFF, 300.0)  # said, but left out of someCheckFailed(): PX4 keeps it
+    assert check([vtol, WP]) == (True, ["Mission rejected: Mission contains VTOL items but vehicle is not a VTOL"])
 
 
 def test_card_a_waypoint_below_home_only_warns():
@@ -142,5 +143,6 @@ def test_card_without_a_position_nothing_is_kept():
     p = ParamStore(MAJA_PARAMS)
     texts: list[str] = []
     at = Situation(None, None, True, Geofence(), None)
-    assert not check_mission([TAKEOFF, WP], at, p, 0.0, RangeNotices(), lambda _s, text: texts.append(text))
+    assert not check_mission([TAKEOFF, WP], at, p, 0.0, RangeNotices(), lambda _s, text: texts.append(text),
+                             texts.append)
     assert texts == ["Not yet ready for mission, no position lock."]

@@ -306,21 +306,27 @@ def test_card_legacy_set_mode_and_manual_mode_are_refused_without_rc_or_position
     assert hb.custom_mode >> 24 == 3  # still Hold
 
 
-def test_card_a_mission_px4_finds_infeasible_is_acknowledged_then_rejected_in_chunks_and_dropped(gcs):
+def test_card_a_mission_px4_finds_infeasible_is_acknowledged_then_dropped(gcs):
     """PX4's navigator checks a stored mission after the ACK (MissionFeasibility/FeasibilityChecker.cpp): with
-    MIS_TKO_LAND_REQ 2 a mission without a landing is refused in a 52-character STATUSTEXT, which PX4's STATUSTEXT
-    stream sends as two chunks of one id, and dropped (MissionBase::resetMission): the download has no items and
-    Mission mode cannot start."""
+    MIS_TKO_LAND_REQ 2 a mission without a landing fails and is dropped (MissionBase::resetMission): the download
+    has no items and Mission mode cannot start. The reason goes to the console only, as in PX4."""
     wire = struct.unpack("<f", struct.pack("<i", 2))[0]
     gcs.mav.param_set_send(gcs.target, 1, b"MIS_TKO_LAND_REQ", wire, m.MAV_PARAM_TYPE_INT32)
     assert gcs.recv("PARAM_VALUE", cond=lambda pv: pv.param_id == "MIS_TKO_LAND_REQ") is not None
     items = [item(gcs, 0, m.MAV_CMD_NAV_TAKEOFF), item(gcs, 1), item(gcs, 2)]
     assert upload(gcs, items).type == m.MAV_MISSION_ACCEPTED
-    chunks = [gcs.recv("STATUSTEXT"), gcs.recv("STATUSTEXT")]
-    assert all(c is not None for c in chunks)
-    assert [c.chunk_seq for c in chunks] == [0, 1] and chunks[0].id == chunks[1].id
-    assert chunks[0].text + chunks[1].text == "Mission rejected: Landing waypoint/pattern required."
-    assert chunks[0].severity == m.MAV_SEVERITY_CRITICAL
     assert download(gcs) == []
     ack, _ = command(gcs, m.MAV_CMD_MISSION_START, 0, 0)
     assert ack.result == m.MAV_RESULT_DENIED
+
+
+def test_card_a_statustext_longer_than_50_bytes_goes_out_in_px4s_chunks():
+    """PX4's STATUSTEXT stream (mavlink/streams/STATUSTEXT.hpp) cuts a text into 50-byte chunks of one id."""
+    from harness.autopilot.vehicle import statustext_chunks
+
+    text = "Mission rejected: Landing waypoint/pattern required."
+    chunks = statustext_chunks(m.MAV_SEVERITY_CRITICAL, text, 7)
+    assert [(c.id, c.chunk_seq) for c in chunks] == [(7, 0), (7, 1)]
+    decoded = [m.MAVLink(None).decode(bytearray(c.pack(m.MAVLink(None)))) for c in chunks]
+    assert "".join(d.text for d in decoded) == text and len(decoded[0].text) == 50
+    assert [(c.id, c.chunk_seq) for c in statustext_chunks(m.MAV_SEVERITY_INFO, "Armed", 8)] == [(8, 0)]

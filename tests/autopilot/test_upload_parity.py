@@ -16,9 +16,10 @@ def test_card_every_upload_of_the_corpus_gets_the_answer_px4_gave():
     assert len(variants) >= 40
     instance = free_instance()
     with Sitl(SitlOptions(SimConfig(instance=instance))) as sitl:
-        gcs = RawGcs(instance, sitl.options.sim.home)
+        gcs = RawGcs(instance, sitl.options.sim.home, verdict_wait_s=0.3)  # the check answers with the ACK
         try:
             assert gcs.wait_heartbeat(30.0), "no HEARTBEAT from the embedded autopilot"
+            assert gcs.wait_position(30.0, home=False), "no position from the embedded autopilot"
             embedded = run_corpus(gcs, variants)
         finally:
             gcs.close()
