@@ -1,12 +1,16 @@
-"""ENU ↔ geodetic conversion about one origin per scenario (pymap3d, WGS-84); never hand-rolled."""
+"""ENU ↔ geodetic conversion about one origin per scenario (pymap3d, WGS-84); never hand-rolled: the per-step
+form evaluates pymap3d's own formulas in floats and gives its numbers to the last bit."""
 
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pymap3d
+
+_WGS84 = pymap3d.Ellipsoid.from_name("wgs84")
 
 
 @dataclass(frozen=True)
@@ -35,15 +39,28 @@ class GeodeticOrigin:
         return np.stack(np.broadcast_arrays(lat, lon, alt), axis=-1).astype(float)
 
     @functools.cached_property
-    def _ecef_m(self) -> tuple[float, float, float]:
-        return pymap3d.geodetic2ecef(self.lat_deg, self.lon_deg, self.alt_amsl_m)
+    def _enu_frame(self) -> tuple[float, ...]:
+        """The origin's ECEF and the sines and cosines of its latitude and longitude, as pymap3d computes them."""
+        x0, y0, z0 = pymap3d.geodetic2ecef(self.lat_deg, self.lon_deg, self.alt_amsl_m)
+        lat0, lon0 = np.radians(self.lat_deg), np.radians(self.lon_deg)
+        return tuple(float(v) for v in (x0, y0, z0, np.sin(lat0), np.cos(lat0), np.sin(lon0), np.cos(lon0)))
 
     def point_to_enu(self, lat_deg: float, lon_deg: float, alt_amsl_m: float) -> tuple[float, float, float]:
-        """One geodetic point → (east, north, up) metres."""
-        x, y, z = pymap3d.geodetic2ecef(lat_deg, lon_deg, alt_amsl_m)
-        x0, y0, z0 = self._ecef_m
-        e, n, u = pymap3d.uvw2enu(x - x0, y - y0, z - z0, self.lat_deg, self.lon_deg)
-        return float(e), float(n), float(u)
+        """One geodetic point → (east, north, up) metres: pymap3d.geodetic2enu's formulas and operation order
+        (WGS-84) in plain floats, since the simulator and the autopilot convert at every step and pymap3d's numpy
+        calls on scalars cost ten times the arithmetic. The same numbers to the last bit (math's sin and cos are
+        libm's, as numpy's are; the hypotenuse stays numpy's, whose libm hypot math.hypot is not): pinned by
+        tests/sim/test_geodesy_per_step.py."""
+        a, b = _WGS84.semimajor_axis, _WGS84.semiminor_axis
+        lat, lon = math.radians(lat_deg), math.radians(lon_deg)
+        cos_lat, sin_lat = math.cos(lat), math.sin(lat)
+        n = a**2 / float(np.hypot(a * cos_lat, b * sin_lat))
+        x0, y0, z0, sin_lat0, cos_lat0, sin_lon0, cos_lon0 = self._enu_frame
+        u = (n + alt_amsl_m) * cos_lat * math.cos(lon) - x0
+        v = (n + alt_amsl_m) * cos_lat * math.sin(lon) - y0
+        w = (n * (b / a) ** 2 + alt_amsl_m) * sin_lat - z0
+        t = cos_lon0 * u + sin_lon0 * v
+        return (-sin_lon0 * u + cos_lon0 * v, -sin_lat0 * t + cos_lat0 * w, cos_lat0 * t + sin_lat0 * w)
 
     def point_to_geodetic(self, east_m: float, north_m: float, up_m: float) -> tuple[float, float, float]:
         """One ENU point → (lat_deg, lon_deg, alt_amsl_m)."""
