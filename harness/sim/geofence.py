@@ -7,7 +7,8 @@ the fence (and when), not just whether the autopilot noticed.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import shapely
@@ -27,6 +28,32 @@ class Breach:
     limit: str
     """"polygon" (left the inclusion polygon), "max_altitude" (above the ceiling) or "no-fly zone NAME"
     (entered that exclusion polygon)."""
+
+
+class _SideOfBoundary:
+    """Whether a point is in a polygon (`test`: shapely's contains_xy or intersects_xy), asked of the exact test
+    only once the point has left the disk about the last point asked whose radius is that point's distance to
+    the boundary: inside that disk the answer cannot change. The aircraft moves 0.6 m per exchange, so a fence
+    hundreds of metres away is tested about once per hundred exchanges, not at every one, and every answer is
+    the exact test's."""
+
+    def __init__(self, polygon: shapely.Polygon, test: Callable[[shapely.Polygon, float, float], bool]) -> None:
+        self._polygon, self._test = polygon, test
+        self._boundary = polygon.boundary
+        shapely.prepare(polygon)
+        self._x = self._y = math.nan
+        self._clear2 = -1.0
+        self._answer = False
+
+    def __call__(self, x: float, y: float) -> bool:
+        dx, dy = x - self._x, y - self._y
+        if dx * dx + dy * dy < self._clear2:
+            return self._answer
+        self._answer = bool(self._test(self._polygon, x, y))
+        # the distance less a margin for its rounding and for the disk test's
+        clear = shapely.distance(self._boundary, shapely.Point(x, y)) * (1.0 - 1e-9) - 1e-6
+        self._x, self._y, self._clear2 = x, y, clear * clear if clear > 0.0 else -1.0
+        return self._answer
 
 
 @dataclass
@@ -49,10 +76,9 @@ class GeofenceMonitor:
         self._poly = shapely.Polygon(self.polygon_en_m)
         if not self._poly.is_valid:
             raise InputError("the fence polygon is not simple (it crosses itself)")
-        shapely.prepare(self._poly)
-        self._zones = {f"no-fly zone {name}": shapely.Polygon(v) for name, v in self.exclusions_en_m}
-        for zone in self._zones.values():
-            shapely.prepare(zone)
+        self._inside = _SideOfBoundary(self._poly, shapely.contains_xy)
+        self._zones = {f"no-fly zone {name}": _SideOfBoundary(shapely.Polygon(v), shapely.intersects_xy)
+                       for name, v in self.exclusions_en_m}
         self._outside = {"polygon": False, "max_altitude": False} | dict.fromkeys(self._zones, False)
 
     @classmethod
@@ -77,9 +103,9 @@ class GeofenceMonitor:
     def check_enu(self, time_s: float, east_m: float, north_m: float, up_m: float) -> list[Breach]:
         """New breaches at this position (empty while inside, or while still outside)."""
         now = {
-            "polygon": not shapely.contains_xy(self._poly, east_m, north_m),
+            "polygon": not self._inside(east_m, north_m),
             "max_altitude": up_m > self.max_alt_m,
-        } | {limit: shapely.intersects_xy(zone, east_m, north_m) for limit, zone in self._zones.items()}
+        } | {limit: zone(east_m, north_m) for limit, zone in self._zones.items()}
         new = [Breach(time_s, east_m, north_m, up_m, limit)
                for limit, out in now.items() if out and not self._outside[limit]]
         self._outside = now

@@ -110,6 +110,31 @@ def test_geofence_from_latlon_matches_the_enu_square():
     assert [b.limit for b in fence.check(1.0, lat, lon, HOME.alt_amsl_m + 10.0)] == ["polygon"]
 
 
+def test_geofence_answers_as_the_exact_test_at_every_step_of_a_weaving_track():
+    """A track weaving in and out of the fence and through a no-fly zone, 0.6 m per step (an exchange at 15 m/s),
+    with hops that land exactly on the boundary: every step's breaches are those of shapely's exact test."""
+    import shapely
+
+    zone = [(20.0, 20.0), (60.0, 20.0), (60.0, 60.0), (20.0, 60.0)]
+    fence = GeofenceMonitor(SQUARE, 120.0, HOME, [("barn", zone)])
+    square, barn = shapely.Polygon(SQUARE), shapely.Polygon(zone)
+    rng = np.random.default_rng(7)
+    t = np.arange(6000) * 0.04
+    east = 20.0 + 100.0 * np.sin(t / 9.0) + rng.normal(0.0, 0.2, t.size)
+    north = 40.0 + 35.0 * np.sin(t / 2.3)
+    east[::500], north[::500] = 100.0, 40.0  # on the fence's edge: inside neither the square nor the barn
+    was = {"polygon": False, "max_altitude": False, "no-fly zone barn": False}
+    expected_all = []
+    for i, (e, n) in enumerate(zip(east.tolist(), north.tolist(), strict=True)):
+        now = {"polygon": not shapely.contains_xy(square, e, n), "max_altitude": False,
+               "no-fly zone barn": bool(shapely.intersects_xy(barn, e, n))}
+        expected = [limit for limit, out in now.items() if out and not was[limit]]
+        was = now
+        expected_all += expected
+        assert [b.limit for b in fence.check_enu(float(i), e, n, 50.0)] == expected, f"step {i} at ({e}, {n})"
+    assert expected_all.count("polygon") >= 5 and expected_all.count("no-fly zone barn") >= 5
+
+
 def test_simulator_reports_fence_breach_from_true_state(make_sim, autopilot_for):
     from harness.sim.server import FenceSpec
 
