@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from harness.mavwire import FramePacker
+from harness.mavwire import FramePacker, FrameReader
 from harness.sim.actuators import SurfaceCommands, surfaces_from_controls
 from harness.sim.fdm import FDM_DT_S, FdmState, MajaFdm
 from harness.sim.geofence import Breach, GeofenceMonitor
@@ -154,8 +154,7 @@ class Simulator:
         self._hil_sensor = FramePacker(mavlink2.MAVLink_hil_sensor_message, self._mav)
         self._hil_gps = FramePacker(mavlink2.MAVLink_hil_gps_message, self._mav)
         self._hil_state = FramePacker(mavlink2.MAVLink_hil_state_quaternion_message, self._mav)
-        self._rx = mavlink2.MAVLink(None)
-        self._rx.robust_parsing = True
+        self._rx = FrameReader(mavlink2.MAVLink_hil_actuator_controls_message)
         self._pending_controls: deque = deque()
         self._subscribers: list[Callable[[TruthSample], None]] = []
         self._event_queues: list[queue.Queue] = []
@@ -485,8 +484,8 @@ class Simulator:
             _i16(ax), _i16(ay), _i16(az)))
         self._send(b"".join(out))
 
-    def _wait_controls(self, timeout_s: float):
-        """The next HIL_ACTUATOR_CONTROLS, waiting at most `timeout_s` of wall time (None if none)."""
+    def _wait_controls(self, timeout_s: float) -> tuple | None:
+        """The fields of the next HIL_ACTUATOR_CONTROLS, waiting at most `timeout_s` of wall time (None if none)."""
         assert self._conn is not None
         deadline = time.monotonic() + timeout_s
         while True:
@@ -506,12 +505,11 @@ class Simulator:
                 continue
             if not data:
                 raise ConnectionError("connection closed by the autopilot")
-            for m in self._rx.parse_buffer(data) or ():
-                if m.get_msgId() == mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
-                    self._pending_controls.append(m)
+            self._pending_controls.extend(self._rx.feed(data))
 
-    def _apply_controls(self, msg) -> None:
-        cmd = surfaces_from_controls(msg.controls, msg.mode)
+    def _apply_controls(self, fields: tuple) -> None:
+        _time_usec, controls, mode, _flags = fields
+        cmd = surfaces_from_controls(controls, mode)
         if cmd.armed != self._commands.armed:
             self._emit("armed" if cmd.armed else "disarmed",
                        "autopilot armed" if cmd.armed else "autopilot disarmed")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from harness.mavwire import FramePacker
+from harness.mavwire import FramePacker, FrameReader
 from harness.sim.actuators import surfaces_from_controls
 from harness.sim.server import BASE_PORT, SimulatorTimeout
 
@@ -141,6 +141,39 @@ def test_the_links_frames_are_byte_for_byte_pymavlinks(message, fields):
         values = [[float(x) for x in v] if isinstance(v, list) else v.item() if hasattr(v, "item") else v
                   for v in values]
         assert packer.pack(*values) == message(*values).pack(mav), (k, values)
+
+
+def test_the_simulator_reads_the_answers_as_pymavlink_does_from_a_stream_cut_anywhere():
+    """HIL_ACTUATOR_CONTROLS in MAVLink 2 (also signed) and 1, among a HEARTBEAT, junk bytes, a frame with a bad CRC
+    and a zeroed one (payload cut to one byte), arriving in pieces split at random: the reader gives exactly the
+    frames pymavlink's robust parser accepts, with its values."""
+    rng = np.random.default_rng(11)
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    frames = []
+    for k in range(120):
+        controls = [0.0] * 16 if k % 17 == 0 else [float(np.float32(x)) for x in rng.uniform(-1, 1, 16)]
+        msg = mavlink2.MAVLink_hil_actuator_controls_message(int(rng.integers(2**40)), controls, 129, 1)
+        frame = bytearray(msg.pack(mav, force_mavlink1=k % 9 == 4))
+        if k % 11 == 3:
+            frame[-1] ^= 0xFF  # bad CRC: dropped by both
+        if k % 13 == 5:
+            frame[2] |= 1  # a signed frame: 13 signature bytes after the CRC (the CRC does not cover the flags)
+            frame[-2:] = mavlink2.x25crc(bytes(frame[1:-2]) + bytes([msg.crc_extra])).crc.to_bytes(2, "little")
+            frame += bytes(13)
+        frames.append(bytes(frame))
+        if k % 7 == 0:
+            frames.append(mavlink2.MAVLink_heartbeat_message(1, 12, 0, 0, 0, 3).pack(mav))
+        if k % 10 == 6:
+            frames.append(bytes(rng.integers(0, 256, 7, dtype=np.uint8)).replace(b"\xfd", b"").replace(b"\xfe", b""))
+    stream = b"".join(frames)
+    parser = mavlink2.MAVLink(None)
+    parser.robust_parsing = True
+    expected = [(m.time_usec, tuple(m.controls), m.mode, m.flags) for m in parser.parse_buffer(stream) or ()
+                if m.get_msgId() == mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS]
+    reader = FrameReader(mavlink2.MAVLink_hil_actuator_controls_message)
+    cuts = sorted(rng.integers(0, len(stream), 300).tolist())
+    got = [f for a, b in itertools.pairwise([0, *cuts, len(stream)]) for f in reader.feed(stream[a:b])]
+    assert len(expected) > 100 and got == expected
 
 
 def test_actuator_map_follows_px4_rascal_indices_and_bridge_signs():
