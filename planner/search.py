@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 from shapely.geometry.base import BaseGeometry
 
 from planner.avoid import KeepOuts
+from planner.blocks import DubinsBlocks
 from planner.dubins import length_matrix, pair_lengths
 from planner.errors import InputError
 from planner.geometry import Pose
@@ -40,7 +41,6 @@ from planner.gtsp import (
     Tour,
     build_instance,
     cells_of,
-    cost_matrix,
     matching_bound,
     solve_exact,
     solve_lkh,
@@ -141,6 +141,12 @@ class Problem:
     """Per region, the area to image (region − holes − no-fly zones) where the region is not convex, has
     holes or meets a keep-out (segments by `polygon_segments`); None where the thesis's segments serve."""
     keep_outs: KeepOuts | None = None
+    blocks: DubinsBlocks = field(init=False, compare=False, repr=False)
+    """The Dubins blocks of this problem's combinations, kept between them (`instance`); a copy made by
+    `dataclasses.replace` starts empty, since its segments may differ."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "blocks", DubinsBlocks(self.start, self.end, self.turn_radius_m))
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, no_reentry: bool, options: SolverOptions) -> Problem:
@@ -166,7 +172,11 @@ class Problem:
 
     def region_segments(self, region: int, heading: float) -> RegionSegments:
         """One region's segments for heading ρ: the thesis's, planner/strips.py's with `optimize_strips`, or
-        `polygon_segments` for a region with a target."""
+        `polygon_segments` for a region with a target. Kept with the blocks: a search asks for the same region
+        and heading many times."""
+        return self.blocks.cache.get(("segments", region, heading), lambda: self._region_segments(region, heading))
+
+    def _region_segments(self, region: int, heading: float) -> RegionSegments:
         if self.targets and self.targets[region] is not None:
             keep = self.keep_outs.tested if self.keep_outs is not None else None
             segs = _polygon_segments(region, self.targets[region], keep, heading, self.footprint_m,
@@ -181,10 +191,13 @@ class Problem:
         return region_segments(region, self.regions[region], heading, self.footprint_m)
 
     def instance(self, headings: Iterable[float]) -> tuple[Instance, np.ndarray]:
-        """A combination's GTSP and its cost matrix; with keep-outs each connection avoids them (+inf where
-        none can)."""
-        inst = build_instance(self.segments(headings), Pose(*self.start), Pose(*self.end))
-        d = cost_matrix(inst, self.turn_radius_m)
+        """A combination's GTSP and its cost matrix (`gtsp.cost_matrix`, from the blocks this problem keeps:
+        a combination that shares headings with one before reuses their blocks); with keep-outs each connection
+        avoids them (+inf where none can)."""
+        headings = tuple(headings)
+        segments = self.segments(headings)
+        inst = build_instance(segments, Pose(*self.start), Pose(*self.end))
+        d = self.blocks.matrix(list(enumerate(headings)), segments)
         if self.keep_outs is not None:
             d = self.keep_outs.costs(np.vstack([inst.exits, inst.start.as_array()]),
                                      np.vstack([inst.entries, inst.end.as_array()]), d)
@@ -214,7 +227,14 @@ class Problem:
 
     def solve_below(self, headings: tuple[float, ...], below: float) -> tuple[float, Tour] | None:
         """`solve`, or None without solving when the combination's endpoint-matching bound shows it cannot be
-        shorter than `below` (the matrix and the bound cost a fraction of an LKH solve)."""
+        shorter than `below` (the matrix and the bound cost a fraction of an LKH solve). A cheaper bound below
+        that one (`DubinsBlocks.endpoint_bound`: no block between regions) answers first where it can, so the
+        answer is the same; not with keep-outs, whose +inf connections the matching bound counts as 0."""
+        if self.keep_outs is None:
+            segments = self.segments(headings)
+            coverage = float(np.concatenate([s.lengths for s in segments]).sum())
+            if (coverage + self.blocks.endpoint_bound(list(enumerate(headings)), segments)) * (1 - ROUNDING) >= below:
+                return None
         inst, d = self.instance(headings)
         coverage = float(inst.segment_lengths.sum())
         if coverage + matching_bound(d) >= below:
@@ -261,6 +281,10 @@ _SOLVE: dict[Solver, Callable[[Problem, np.ndarray, np.ndarray], Tour]] = {
     Solver.AUTO: _auto, Solver.LKH: _lkh, Solver.EXACT: _held_karp, Solver.ILP: _ilp,
 }
 
+
+ROUNDING = 1e-9
+"""Relative slack for bounds compared across different sums of the same lengths (another order, a Dubins path
+that is a straight line): far above float rounding over a thousand terms, far below any length that matters."""
 
 CLEARANCE_TURN_RADII = 1.1
 """How far a segment cut by a keep-out ends before it, in turning radii: a 90° turn away takes one."""
