@@ -5,7 +5,9 @@ another, with its start row and end column) and, for each ordered pair of region
 cells to the second's. A block depends only on its regions' headings, so a search that moves one region's
 heading at a time (the descent) computes afresh only the blocks that touch that region: 15 of 64 at 8 regions.
 `length_matrix` is elementwise, so a block is bit for bit the same part of the whole matrix
-(tests/planner/test_blocks.py), and plans do not change.
+(tests/planner/test_blocks.py), and plans do not change. (The bounded search's `search._Blocks` holds every
+region at every grid heading at once, for its bounds over all combinations; these are for combinations visited
+one at a time.)
 """
 
 from __future__ import annotations
