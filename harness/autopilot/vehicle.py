@@ -23,6 +23,7 @@ from typing import ClassVar
 from pymavlink.dialects.v20 import common as mavlink
 
 from harness.autopilot import mission as mp
+from harness.autopilot.battery import SitlBattery
 from harness.autopilot.control import State
 from harness.autopilot.failsafe import Failsafe
 from harness.autopilot.modes import MainMode, NavMode, custom_mode, from_px4, split_custom_mode
@@ -87,9 +88,6 @@ DL_LOSS_WALL_S = 3.0
 """The datalink failsafe also needs this much wall-clock silence: MAVSDK's heartbeat runs at 1 Hz of wall time,
 so a simulation at 10× real time would otherwise lose a ground station that is there."""
 FORCE_MAGIC = 21196
-# Battery assumption (not measured): current = 0.5 A avionics + 25 A * throttle^1.5 for a 3S pack.
-BAT_IDLE_A = 0.5
-BAT_FULL_A = 25.0
 
 
 @dataclass(frozen=True)
@@ -176,12 +174,9 @@ class Vehicle:
         slow wander and all, so the embedded autopilot navigates on truth plus this error, not on truth alone."""
         self._boot_wall = wall_clock()
         self._q = (1.0, 0.0, 0.0, 0.0)
-        self._bat_mah = 0.0
-        self._bat_amps = BAT_IDLE_A
-        self._bat_sim_drain = 0.0
-        """Fraction of the pack drained by PX4's simulated-battery rule (SIM_BAT_DRAIN, SIM_BAT_MIN_PCT) on top
-        of the current model: how a battery fault is injected, as into PX4 SITL."""
-        self._last_bat_t: float | None = None
+        self.battery = SitlBattery(params)
+        """PX4 SITL's simulated pack and PX4's estimate of it: a battery fault is injected through its
+        SIM_BAT_DRAIN and SIM_BAT_MIN_PCT, as into PX4 SITL."""
         self._expect_state = False
         self.steps = 0
         self.running = True
@@ -289,11 +284,11 @@ class Vehicle:
             nav.state.t = t
             self._sim_t = t
             self._sim_wall = self._wall()
-            self.failsafe.update(t, self._gcs_quiet_s(t), nav, self._battery_fraction())
+            self.failsafe.update(t, self._gcs_quiet_s(t), nav, self.battery.warning_charge)
             out = nav.step(nav.state) if nav.state.valid else nav.out
             self.sim.send_controls(time_usec, out, nav.armed and not nav.terminated)
             self.steps += 1
-            self._battery(t, out.throttle if nav.armed else 0.0)
+            self.battery.update(t, nav.armed, out.throttle if nav.armed else 0.0)
             self._streams(t)
 
     def _gcs_quiet_s(self, t: float) -> float | None:
@@ -302,17 +297,6 @@ class Vehicle:
         if self._gcs_heard_t is None:
             return None
         return t - self._gcs_heard_t if self._wall() - self._gcs_heard_wall >= DL_LOSS_WALL_S else 0.0
-
-    def _battery(self, t: float, throttle: float) -> None:
-        if self._last_bat_t is not None and t > self._last_bat_t:
-            amps = BAT_IDLE_A + BAT_FULL_A * max(throttle, 0.0) ** 1.5
-            self._bat_mah += amps * (t - self._last_bat_t) / 3.6
-            drain_s = self.params["SIM_BAT_DRAIN"]
-            if drain_s > 0 and self.nav.armed:  # PX4's battery simulator: 100 % per SIM_BAT_DRAIN s, to the floor
-                above = self._battery_fraction() - self.params["SIM_BAT_MIN_PCT"] / 100.0
-                self._bat_sim_drain += min(max(above, 0.0), (t - self._last_bat_t) / drain_s)
-        self._last_bat_t = t
-        self._bat_amps = BAT_IDLE_A + BAT_FULL_A * max(throttle, 0.0) ** 1.5
 
     # ------------------------------------------------------------------ telemetry
     def _streams(self, t: float) -> None:
@@ -372,7 +356,7 @@ class Vehicle:
         health = SENSORS if sim_ok else 0
         if self.nav.prearm_ok(self.gcs_ok()) is None:
             health |= PREARM
-        mv, ca, rem = self._battery_values()
+        mv, ca, rem = self.battery.sys_status_fields()
         return mavlink.MAVLink_sys_status_message(
             SENSORS | PREARM, SENSORS | PREARM, health, 0, mv, ca, rem, 0, 0, 0, 0, 0, 0
         )
@@ -418,19 +402,7 @@ class Vehicle:
         )
 
     def _battery_status(self, t: float):
-        mv, ca, rem = self._battery_values()
-        cells = [mv] + [65535] * 9
-        return mavlink.MAVLink_battery_status_message(
-            0,
-            mavlink.MAV_BATTERY_FUNCTION_ALL,
-            mavlink.MAV_BATTERY_TYPE_LIPO,
-            32767,
-            cells,
-            ca,
-            int(self._bat_mah),
-            -1,
-            rem,
-        )
+        return self.battery.battery_status()
 
     def _home_z(self) -> float:
         nav = self.nav
@@ -536,19 +508,6 @@ class Vehicle:
         mavlink.MAVLINK_MSG_ID_ALTITUDE: _altitude,
     }
     """Telemetry: message id → builder (how often each is sent: DEFAULT_INTERVALS_S and SET_MESSAGE_INTERVAL)."""
-
-    def _battery_fraction(self) -> float:
-        cap = max(self.params["BAT1_CAPACITY"], 1.0)
-        return max(0.0, 1.0 - self._bat_mah / cap - self._bat_sim_drain)
-
-    def _battery_values(self) -> tuple[int, int, int]:
-        frac = self._battery_fraction()
-        v_cell = (
-            self.params["BAT1_V_EMPTY"] + (self.params["BAT1_V_CHARGED"] - self.params["BAT1_V_EMPTY"]) * frac
-        )
-        mv = round(v_cell * self.params["BAT1_N_CELLS"] * 1000)
-        amps = self._bat_amps
-        return mv, round(amps * 100), round(frac * 100)
 
     # ------------------------------------------------------------------ ground-station side
     def _on_gcs(self) -> None:
