@@ -50,6 +50,8 @@ class GcsLinkProxy:
         self.heard: list[Heard] = []
         self.battery_pct: float | None = None
         """The vehicle's last BATTERY_STATUS battery_remaining, percent."""
+        self.battery_charge_state = mavlink.MAV_BATTERY_CHARGE_STATE_UNDEFINED
+        """The vehicle's last BATTERY_STATUS charge_state: its battery warning."""
         self._mode: int | None = None
         self._parsers = {"up": mavlink.MAVLink(None), "down": mavlink.MAVLink(None)}
         for parser in self._parsers.values():
@@ -137,5 +139,7 @@ class GcsLinkProxy:
                 self.heard.append(Heard(self.sim_time(), "mode", msg.custom_mode))
             elif kind == "STATUSTEXT":
                 self.heard.append(Heard(self.sim_time(), "text", msg.text))
-            elif kind == "BATTERY_STATUS" and msg.battery_remaining >= 0:
-                self.battery_pct = float(msg.battery_remaining)
+            elif kind == "BATTERY_STATUS":
+                self.battery_charge_state = msg.charge_state
+                if msg.battery_remaining >= 0:
+                    self.battery_pct = float(msg.battery_remaining)

@@ -32,6 +32,7 @@ from typing import Protocol
 
 import numpy as np
 
+from harness.autopilot.battery import CHARGE_STATES, settling_floor
 from harness.autopilot.modes import mavsdk_name
 from harness.autopilot.params import ParamStore, write_with_overrides
 from harness.flight.faults import BATTERY_KINDS, Fault, resolve_faults
@@ -80,6 +81,9 @@ SYNC_ATTEMPTS = 5
 """Round trips tried per tick on a lossy link before the ground station gives up on it."""
 BATTERY_DRAIN_S = 5.0
 """SIM_BAT_DRAIN of a battery fault: 100 % of charge in 5 s, so the pack reaches its new floor within seconds."""
+BATTERY_FAULTS = {"battery-low": (1, "BAT_LOW_THR", "BAT_CRIT_THR"),
+                  "battery-critical": (2, "BAT_CRIT_THR", "BAT_EMERGEN_THR")}
+"""Battery fault → the battery_status warning it must reach (1 low, 2 critical) and the thresholds around it."""
 SILENT_PACE = 1.0
 """While the link is silent and the vehicle has not yet said it lost the ground station, the sim clock runs at
 most at real time: the embedded autopilot's datalink failsafe wants wall-clock silence as well (MAVSDK's
@@ -254,7 +258,10 @@ class Flight:
         self._stalls_seen = 0
         self._sitl: Sitl | None = None
         self._battery_requests: list[str] = []
-        self._battery_thresholds = (0.15, 0.07, 0.05)
+        self._battery_floors: dict[str, float] = {}
+        """Battery fault → the SIM_BAT_MIN_PCT that keeps PX4's estimate between its thresholds."""
+        self._battery_hold: str | None = None
+        """The battery fault whose pack drains to empty until the vehicle reports its warning."""
         self.faults = list(options.faults)
         self.proxy: GcsLinkProxy | None = None
         self._pending = list(self.faults)
@@ -292,7 +299,8 @@ class Flight:
         )
         flown = ParamStore(params)  # what the embedded autopilot flies with; PX4 has the same names
         self._loiter_radius_m = flown["NAV_LOITER_RAD"]
-        self._battery_thresholds = (flown["BAT_LOW_THR"], flown["BAT_CRIT_THR"], flown["BAT_EMERGEN_THR"])
+        self._battery_floors = {kind: 100.0 * settling_floor((flown[upper] + flown[lower]) / 2, flown)
+                                for kind, (_, upper, lower) in BATTERY_FAULTS.items()}
         wall0 = time.monotonic()
         reason, completed = "not started", False
         outcome = None
@@ -488,20 +496,33 @@ class Flight:
             self.proxy.loss = f.value if on else 0.0
 
     async def _drain_battery(self, system, writer: FlightLogWriter) -> None:
-        """Battery faults through the simulated battery, as a user does in PX4 SITL: SIM_BAT_MIN_PCT set between
-        the thresholds of the asked-for warning (low: between BAT_LOW_THR and BAT_CRIT_THR) and SIM_BAT_DRAIN to
-        BATTERY_DRAIN_S, so that the pack drains there within seconds."""
+        """Battery faults through the simulated battery, as a user does in PX4 SITL, in two steps. PX4 estimates
+        the charge from the simulated voltage through a filter that lags it by tens of seconds (see
+        harness/autopilot/battery.py), so a floor between the thresholds is reached late or, with the voltage
+        raised by PX4's load compensation, never. First SIM_BAT_MIN_PCT 0 and SIM_BAT_DRAIN BATTERY_DRAIN_S: the
+        pack empties and the estimate falls as fast as PX4 lets it; once the vehicle's BATTERY_STATUS reports the
+        asked-for warning, SIM_BAT_MIN_PCT rises to where the estimate settles between that warning's thresholds
+        (low: between BAT_LOW_THR and BAT_CRIT_THR), so that it goes no further (critical: no emergency)."""
         from mavsdk.asyncio.plugins.param.param import ParamAsync
 
-        low, critical, emergency = self._battery_thresholds
         while self._battery_requests:
             kind = self._battery_requests.pop(0)
-            floor = (low + critical) / 2 if kind == "battery-low" else (critical + emergency) / 2
             params = ParamAsync(system)
             await again_on_timeout(functools.partial(params.set_param_float, "SIM_BAT_DRAIN", BATTERY_DRAIN_S))
-            await again_on_timeout(functools.partial(params.set_param_float, "SIM_BAT_MIN_PCT", 100.0 * floor))
-            self._event(writer, "gcs", f"{kind}: SIM_BAT_MIN_PCT {100 * floor:.1f} %, SIM_BAT_DRAIN "
-                                       f"{BATTERY_DRAIN_S:g} s (the simulated battery)")
+            await again_on_timeout(functools.partial(params.set_param_float, "SIM_BAT_MIN_PCT", 0.0))
+            self._battery_hold = kind
+            self._event(writer, "gcs", f"{kind}: SIM_BAT_MIN_PCT 0 %, SIM_BAT_DRAIN {BATTERY_DRAIN_S:g} s until "
+                                       "the vehicle reports the warning (the simulated battery)")
+        kind = self._battery_hold
+        if kind is None or self.proxy is None:
+            return
+        reported = self.proxy.battery_charge_state
+        if CHARGE_STATES[BATTERY_FAULTS[kind][0]] <= reported <= CHARGE_STATES[-1]:
+            self._battery_hold = None
+            floor = self._battery_floors[kind]
+            await again_on_timeout(functools.partial(ParamAsync(system).set_param_float, "SIM_BAT_MIN_PCT", floor))
+            self._event(writer, "gcs", f"{kind}: warning reported (charge state {reported}); SIM_BAT_MIN_PCT "
+                                       f"{floor:.1f} %, where the estimate settles between the thresholds")
 
     def _drain_heard(self, writer: FlightLogWriter) -> None:
         """What the vehicle transmitted (heard on its side of the link) into the log's events."""
