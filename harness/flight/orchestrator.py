@@ -80,7 +80,7 @@ AIRBORNE_AGL_M = 10.0
 SYNC_ATTEMPTS = 5
 """Round trips tried per tick on a lossy link before the ground station gives up on it."""
 BATTERY_DRAIN_S = 5.0
-"""SIM_BAT_DRAIN of a battery fault: 100 % of charge in 5 s, so the pack reaches its new floor within seconds."""
+"""SIM_BAT_DRAIN of a battery fault: 100 % of charge in 5 s, so the simulated pack empties within seconds."""
 BATTERY_FAULTS = {"battery-low": (1, "BAT_LOW_THR", "BAT_CRIT_THR"),
                   "battery-critical": (2, "BAT_CRIT_THR", "BAT_EMERGEN_THR")}
 """Battery fault → the battery_status warning it must reach (1 low, 2 critical) and the thresholds around it."""

@@ -123,25 +123,61 @@ def test_card_a_silence_shorter_than_com_dl_loss_t_triggers_no_failsafe(lossy_li
 
 
 @pytest.fixture(scope="module")
-def battery_critical_at_farthest(tmp_path_factory):
-    return fly_with_faults(tmp_path_factory.mktemp("bat"), "battery-low@item=3", "battery-critical@farthest")
+def battery_critical_early(tmp_path_factory):
+    return fly_with_faults(tmp_path_factory.mktemp("bat"), "battery-critical@item=1")
 
 
-def test_card_battery_low_warns_and_battery_critical_returns_home(battery_critical_at_farthest):
-    """PX4 (COM_LOW_BAT_ACT 3 in maja.params): below BAT_LOW_THR only "Low battery level, return advised";
-    below BAT_CRIT_THR "Critical battery level, land now" and Return, first COM_FAIL_ACT_T in Hold."""
-    _, result = battery_critical_at_farthest
-    low, critical = result.score.failsafe
+def px4_warning_times(log, drained_t: float) -> dict[int, float]:
+    """When PX4 SITL's battery would warn on this flight, worked out afresh from PX4's formulas over the flown
+    throttle: battery_simulator's charge (1 until armed, then -1 per SIM_BAT_DRAIN s down to SIM_BAT_MIN_PCT;
+    from `drained_t`, the harness's fault, 5 s and 0 %), its pack voltage, Battery's 1 s voltage filter, the
+    reading raised by throttle · BAT1_V_LOAD_DROP, and the capacity-fused estimate moving toward the reading at
+    0.03 · (1 - reading) per second (3e-4 · (1 - reading) per 10 ms). Warning level → first sim time below it."""
+    p = FLOWN
+    cells, empty, full = p["BAT1_N_CELLS"], p["BAT1_V_EMPTY"], p["BAT1_V_CHARGED"]
+    armed_t = stamp_s(next(e for e in log.events if e["name"] == "armed"))
+    truth = log.messages["/sim/truth"]
+    charge, filtered, estimate = 1.0, cells * full, 1.0
+    drain_s, floor = p["SIM_BAT_DRAIN"], p["SIM_BAT_MIN_PCT"] / 100
+    warned: dict[int, float] = {}
+    for a, b in itertools.pairwise(truth):
+        t, dt = b["time_s"], b["time_s"] - a["time_s"]
+        if t >= drained_t:
+            drain_s, floor = 5.0, 0.0
+        if t > armed_t:
+            charge = max(charge - dt / drain_s, floor)
+        filtered += (cells * (empty + (full - empty) * charge) - filtered) * dt / 1.0
+        reading = min(max((filtered / cells + b["throttle"] * p["BAT1_V_LOAD_DROP"] - empty) / (full - empty), 0), 1)
+        estimate += 0.03 * (1 - reading) * (reading - estimate) * dt
+        for level, name in ((1, "BAT_LOW_THR"), (2, "BAT_CRIT_THR")):
+            if estimate < p[name]:
+                warned.setdefault(level, t)
+    return warned
+
+
+def test_card_battery_critical_warns_low_then_critical_when_px4s_estimate_does_and_returns_home(
+        battery_critical_early):
+    """PX4 (COM_LOW_BAT_ACT 3 in maja.params): the simulated pack empties from the fault on; PX4's estimate
+    lags it, so "Low battery level, return advised" (no action) and "Critical battery level, land now" come tens
+    of seconds later, each when PX4's formulas say; critical: Hold for COM_FAIL_ACT_T, then Return. The harness
+    then raises the floor so that the estimate settles between BAT_CRIT_THR and BAT_EMERGEN_THR: no emergency."""
+    _, result = battery_critical_early
+    (critical,) = result.score.failsafe
     assert FLOWN["COM_LOW_BAT_ACT"] == 3
-    low_texts = [t["text"] for t in low["status_texts"] if t["t_s"] < critical["fault_t_s"]]
-    assert "Low battery level, return advised" in low_texts
-    assert [m["mode"] for m in low["reaction_modes"] if m["t_s"] < critical["fault_t_s"]] == []
+    log = read_log(result.log_path)
+    drained = next(e for e in log.events if e["name"] == "gcs" and "SIM_BAT_MIN_PCT 0 %" in e["message"])
+    expected = px4_warning_times(log, stamp_s(drained))
+    texts = {t["text"]: t["t_s"] for t in critical["status_texts"]}
+    low_t, critical_t = texts["Low battery level, return advised"], texts["Critical battery level, land now"]
+    assert low_t - critical["fault_t_s"] > 20 and critical_t - low_t > 10  # the estimate's lag, as PX4's
+    assert low_t == pytest.approx(expected[1], abs=1.5)  # PX4 reads new parameters at most once a second
+    assert critical_t == pytest.approx(expected[2], abs=1.5)
+    assert [m["mode"] for m in critical["reaction_modes"] if m["t_s"] < critical_t] == []
     assert [m["mode"] for m in critical["reaction_modes"]] == ["HOLD", "RETURN_TO_LAUNCH"]
-    hold, back = (m["after_s"] for m in critical["reaction_modes"])
-    assert back - hold == pytest.approx(FLOWN["COM_FAIL_ACT_T"], abs=0.2)
-    assert hold < 5.0  # the simulated pack drains to its new floor within seconds
-    assert "Critical battery level, land now" in [t["text"] for t in critical["status_texts"]]
-    assert critical["battery_left_pct"] < 100 * FLOWN["BAT_CRIT_THR"]
+    hold, back = (m["t_s"] for m in critical["reaction_modes"])
+    assert hold - critical_t < 1.5 and back - hold == pytest.approx(FLOWN["COM_FAIL_ACT_T"], abs=0.2)
+    assert "Emergency battery level, land immediately" not in texts
+    assert 100 * FLOWN["BAT_EMERGEN_THR"] < critical["battery_left_pct"] < 100 * FLOWN["BAT_CRIT_THR"]
     assert result.failsafe_outcome == "home" and critical["fence_breaches_after_fault"] == 0
 
 
