@@ -181,6 +181,26 @@ def test_card_battery_critical_warns_low_then_critical_when_px4s_estimate_does_a
     assert result.failsafe_outcome == "home" and critical["fence_breaches_after_fault"] == 0
 
 
+@pytest.fixture(scope="module")
+def battery_low_early(tmp_path_factory):
+    return fly_with_faults(tmp_path_factory.mktemp("batlow"), "battery-low@item=1")
+
+
+def test_card_battery_low_only_warns_when_px4s_estimate_does_and_settles_above_critical(battery_low_early):
+    """PX4: below BAT_LOW_THR "Low battery level, return advised" and no action; the harness then raises the floor
+    so that the estimate settles between BAT_LOW_THR and BAT_CRIT_THR, and the mission flies to its end."""
+    _, result = battery_low_early
+    (low,) = result.score.failsafe
+    log = read_log(result.log_path)
+    drained = next(e for e in log.events if e["name"] == "gcs" and "SIM_BAT_MIN_PCT 0 %" in e["message"])
+    texts = {t["text"]: t["t_s"] for t in low["status_texts"]}
+    assert texts["Low battery level, return advised"] == pytest.approx(
+        px4_warning_times(log, stamp_s(drained))[1], abs=1.5)
+    assert "Critical battery level, land now" not in texts and low["reaction_modes"] == []
+    assert result.completed and result.score.mission_finished
+    assert 100 * FLOWN["BAT_CRIT_THR"] < low["battery_left_pct"] < 100 * FLOWN["BAT_LOW_THR"]
+
+
 @pytest.mark.parametrize(("spec", "fragment"), [
     ("engine-fire@10", "unknown fault kind 'engine-fire'"),
     ("packet-loss=1@0", "P must be in [0, 1)"),
