@@ -78,6 +78,10 @@ def print_failsafe(console: Console, entries: list[dict]) -> None:
         table.add_column("", style="bold")
         table.add_column("")
         table.add_row("fault at", f"{e['fault_t_s']:.1f} s (flying {e['mode_at_fault'] or 'unknown'})")
+        if e.get("injection") is not None:
+            table.add_row("MAV_CMD_INJECT_FAILURE", injection_text(e["injection"]))
+        if e.get("recovery") is not None:
+            table.add_row("… FAILURE_TYPE_OK", injection_text(e["recovery"]))
         modes = " → ".join(f"{m['mode']} after {m['after_s']:.1f} s" for m in e["reaction_modes"]) or "none"
         table.add_row("reaction", modes)
         table.add_row("reached home / landed", f"{'yes' if e['reached_home'] else 'no'} / "
@@ -89,3 +93,10 @@ def print_failsafe(console: Console, entries: list[dict]) -> None:
         table.add_row("log complete", f"{'yes' if e.get('log_complete') else 'no'} "
                                       f"({e.get('log_truth_records')} of {e.get('truth_samples_flown')} truth records)")
         console.print(table)
+
+
+def injection_text(answer: dict) -> str:
+    """A sensor fault's MAV_CMD_INJECT_FAILURE and what the autopilot answered (a refusal said as one)."""
+    result = answer["mav_result"] or "no answer"
+    refused = "" if result == "MAV_RESULT_ACCEPTED" else " — NOT injected"
+    return f"{answer['unit']} {answer['type']}: {result} (MAVSDK {answer['mavsdk_result']}){refused}"

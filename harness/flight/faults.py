@@ -13,6 +13,7 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
 
 from planner.errors import InputError
 
@@ -22,8 +23,15 @@ BATTERY_KINDS = ("battery-low", "battery-critical")
 KINDS = (*SENSOR_KINDS, *LINK_KINDS, *BATTERY_KINDS, "sim-stall")
 VALUED = {"packet-loss": "P", "sim-stall": "S"}
 """Kinds that take `=VALUE`, and the value's name."""
-BUILT = ("datalink-loss", "packet-loss", "sim-stall", "battery-low", "battery-critical")
-"""Kinds this harness can inject today; the others are refused with a one-line error."""
+SENSOR_FAILURES = {
+    "gps-off": (mavlink.FAILURE_UNIT_SENSOR_GPS, mavlink.FAILURE_TYPE_OFF),
+    "gps-stuck": (mavlink.FAILURE_UNIT_SENSOR_GPS, mavlink.FAILURE_TYPE_STUCK),
+    "airspeed-off": (mavlink.FAILURE_UNIT_SENSOR_AIRSPEED, mavlink.FAILURE_TYPE_OFF),
+    "baro-off": (mavlink.FAILURE_UNIT_SENSOR_BARO, mavlink.FAILURE_TYPE_OFF),
+    "mag-off": (mavlink.FAILURE_UNIT_SENSOR_MAG, mavlink.FAILURE_TYPE_OFF),
+}
+"""Sensor kind → (FAILURE_UNIT, FAILURE_TYPE) of the MAV_CMD_INJECT_FAILURE that MAVSDK's Failure plugin sends
+(instance 0: every instance); its end sends FAILURE_TYPE_OK for the same unit."""
 SIM_STALL_MAX_S = 50.0
 """Longest stall: the orchestrator gives a simulator whose clock stands still 60 s of wall time up."""
 _SPEC = re.compile(r"^(?P<kind>[a-z-]+)(?:=(?P<value>[^@]*))?@(?P<at>[^+]+)(?:\+(?P<dur>.+))?$")
@@ -89,8 +97,6 @@ def parse_fault(spec: str) -> Fault:
         at_s = _number(at, "T (sim seconds, farthest or item=N)", spec)
         if at_s < 0.0:
             raise InputError(f"--fault {spec}: T must be >= 0 s of sim time, got {at_s:g}")
-    if kind not in BUILT:
-        raise InputError(f"--fault {spec}: {kind} is not injected by this harness yet (built: {', '.join(BUILT)})")
     return Fault(kind, at_s, at_item, duration, value, spec.strip())
 
 

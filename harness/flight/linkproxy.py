@@ -48,6 +48,9 @@ class GcsLinkProxy:
         """MAVLink messages offered to the link, by (direction, message type), whether they got through or not:
         what shows a protocol retrying (the same MISSION_ITEM_INT sent again after a loss)."""
         self.heard: list[Heard] = []
+        self.command_acks: list[tuple[float, int, int]] = []
+        """(sim time, command, MAV_RESULT) of each COMMAND_ACK the vehicle transmitted: a command's answer as sent,
+        also where MAVSDK reports it differently or not at all."""
         self.battery_pct: float | None = None
         """The vehicle's last BATTERY_STATUS battery_remaining, percent."""
         self._mode: int | None = None
@@ -137,5 +140,7 @@ class GcsLinkProxy:
                 self.heard.append(Heard(self.sim_time(), "mode", msg.custom_mode))
             elif kind == "STATUSTEXT":
                 self.heard.append(Heard(self.sim_time(), "text", msg.text))
+            elif kind == "COMMAND_ACK":
+                self.command_acks.append((self.sim_time(), msg.command, msg.result))
             elif kind == "BATTERY_STATUS" and msg.battery_remaining >= 0:
                 self.battery_pct = float(msg.battery_remaining)

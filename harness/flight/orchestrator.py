@@ -31,10 +31,11 @@ from pathlib import Path
 from typing import Protocol
 
 import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
 
 from harness.autopilot.modes import mavsdk_name
 from harness.autopilot.params import ParamStore, write_with_overrides
-from harness.flight.faults import BATTERY_KINDS, Fault, resolve_faults
+from harness.flight.faults import BATTERY_KINDS, SENSOR_FAILURES, Fault, resolve_faults
 from harness.flight.gcs import (
     again_on_timeout,
     ground_station,
@@ -85,6 +86,9 @@ SILENT_PACE = 1.0
 most at real time: the embedded autopilot's datalink failsafe wants wall-clock silence as well (MAVSDK's
 heartbeat is wall-paced), and at real time its sim-clock COM_DL_LOSS_T is the one that decides, the same at
 any machine speed."""
+FAILURE_INJECTION_PARAM = "SYS_FAILURE_EN"
+"""Set to 1 for a flight with a sensor fault only (PX4 denies MAV_CMD_INJECT_FAILURE without it; a real aircraft's
+parameters must not have it); an explicit --param wins, so that the refusal can be flown."""
 LOSSY_TICK_S = 3.0
 """Sim time between the ground station's looks while packets are being lost: each look is a round trip that
 MAVSDK retries on its wall-clock timeout; well inside COM_DL_LOSS_T, so the vehicle still hears it."""
@@ -254,6 +258,7 @@ class Flight:
         self._stalls_seen = 0
         self._sitl: Sitl | None = None
         self._battery_requests: list[str] = []
+        self._failure_requests: list[tuple[Fault, bool, dict]] = []
         self._battery_thresholds = (0.15, 0.07, 0.05)
         self.faults = list(options.faults)
         self.proxy: GcsLinkProxy | None = None
@@ -273,8 +278,11 @@ class Flight:
         log_path = stem.with_suffix(".mcap")
         o = self.options
         params = MAJA_PARAMS
-        if o.param_overrides:
-            params = write_with_overrides(MAJA_PARAMS, dict(o.param_overrides), stem.with_suffix(".params"),
+        overrides = dict(o.param_overrides)
+        if any(f.kind in SENSOR_FAILURES for f in self.faults):
+            overrides = {FAILURE_INJECTION_PARAM: 1, **overrides}
+        if overrides:
+            params = write_with_overrides(MAJA_PARAMS, overrides, stem.with_suffix(".params"),
                                           check_names=self.autopilot == "embedded")
         origin = self.plan.origin
         home = home_from_scenario(self.scenario)
@@ -467,18 +475,20 @@ class Flight:
                 self._pending.remove(f)
                 entry = {"kind": f.kind, "text": f.text, "t_s": t,
                          "end_s": t + f.duration_s if f.duration_s is not None else None}
-                self._set_fault(f, True)
+                self._set_fault(f, True, entry)
                 self._active.append((f, entry))
                 self.faults_begun.append(entry)
                 self._event(writer, "fault", f"fault injected: {f.text}", "warning", fault=f.kind)
         for f, entry in list(self._active):
             if entry["end_s"] is not None and t >= entry["end_s"] - 1e-6:
                 self._active.remove((f, entry))
-                self._set_fault(f, False)
+                self._set_fault(f, False, entry)
                 self._event(writer, "fault_end", f"fault ended: {f.text}", fault=f.kind)
 
-    def _set_fault(self, f: Fault, on: bool) -> None:
-        if f.kind == "sim-stall" and on:
+    def _set_fault(self, f: Fault, on: bool, entry: dict) -> None:
+        if f.kind in SENSOR_FAILURES:
+            self._failure_requests.append((f, on, entry))
+        elif f.kind == "sim-stall" and on:
             self._sitl.simulator.stall(f.value)
         elif f.kind in BATTERY_KINDS and on:
             self._battery_requests.append(f.kind)
@@ -486,6 +496,35 @@ class Flight:
             self.proxy.silent = on
         elif f.kind == "packet-loss":
             self.proxy.loss = f.value if on else 0.0
+
+    async def _inject_failures(self, system, writer: FlightLogWriter) -> None:
+        """Sensor faults through MAVSDK's Failure plugin, as a user injects them into PX4 SITL: MAV_CMD_INJECT_FAILURE
+        with the kind's unit and type (FAILURE_TYPE_OK when the fault ends). The autopilot's answer, the MAV_RESULT
+        of its COMMAND_ACK as heard on the link (and MAVSDK's reading of it), goes into the fault's entry as
+        `injection` (`recovery` for the OK); a refusal is logged as a warning, and the flight goes on."""
+        from mavsdk.asyncio.plugins.failure.failure import FailureAsync
+        from mavsdk.plugins.failure import FailureError, FailureType, FailureUnit
+
+        while self._failure_requests:
+            f, on, entry = self._failure_requests.pop(0)
+            unit, kind = SENSOR_FAILURES[f.kind]
+            kind = kind if on else mavlink.FAILURE_TYPE_OK
+            heard_before = len(self.proxy.command_acks)
+            try:
+                await FailureAsync(system).inject(FailureUnit(unit), FailureType(kind), 0)
+                mavsdk_result = "SUCCESS"
+            except FailureError as exc:
+                mavsdk_result = exc.result.name
+            acks = [(t, r) for t, c, r in self.proxy.command_acks[heard_before:] if c == mavlink.MAV_CMD_INJECT_FAILURE]
+            result = mavlink.enums["MAV_RESULT"][acks[-1][1]].name if acks else None
+            answer = {"unit": mavlink.enums["FAILURE_UNIT"][unit].name,
+                      "type": mavlink.enums["FAILURE_TYPE"][kind].name, "mav_result": result,
+                      "mavsdk_result": mavsdk_result, "t_s": acks[-1][0] if acks else None}
+            entry["injection" if on else "recovery"] = answer
+            accepted = result == "MAV_RESULT_ACCEPTED"
+            self._event(writer, "failure_injection", f"MAV_CMD_INJECT_FAILURE {answer['unit']} {answer['type']} "
+                                                     f"({f.text}): {result or 'no answer'} (MAVSDK {mavsdk_result})",
+                        "info" if accepted else "warning", fault=f.kind, mav_result=result)
 
     async def _drain_battery(self, system, writer: FlightLogWriter) -> None:
         """Battery faults through the simulated battery, as a user does in PX4 SITL: SIM_BAT_MIN_PCT set between
@@ -572,6 +611,7 @@ class Flight:
                 state["current"] = max(state["current"], p.current)
                 self._update_faults(writer, state["reached"])
                 await self._drain_battery(system, writer)
+                await self._inject_failures(system, writer)
                 xte = None
                 if self._latest is not None:
                     s = self._latest.state

@@ -35,10 +35,12 @@ if TYPE_CHECKING:
     from harness.sim.server import TruthSample
 
 EVENT_KINDS = ("mode", "armed", "disarmed", "item_reached", "mission_finished", "fence_breach", "timeout",
-               "error", "gcs", "fault", "fault_end", "vehicle_mode", "vehicle_text", "failsafe_end", "sim_stall")
+               "error", "gcs", "fault", "fault_end", "failure_injection", "vehicle_mode", "vehicle_text", "failsafe_end",
+               "sim_stall")
 """Event names on /events (foxglove.Log `name`); "item_reached" carries data.seq, which the score reads;
 "gcs" is what the ground station did or was told (parameters set, MAVSDK's own warnings); "fault" and
-"fault_end" an injected fault's start and end; "vehicle_mode" and "vehicle_text" what the vehicle transmitted
+"fault_end" an injected fault's start and end; "failure_injection" a sensor fault's MAV_CMD_INJECT_FAILURE and
+the MAV_RESULT the vehicle answered (data.mav_result); "vehicle_mode" and "vehicle_text" what the vehicle transmitted
 (heard on its side of the ground-station link, also while the ground station hears nothing)."""
 CHUNK_SIZE = 32 * 1024
 DECIMATION = 25

@@ -58,5 +58,7 @@ def failsafe_section(faults: list[dict[str, Any]], modes: list[tuple[float, str]
             "fence_breaches_after_fault": fence_breaches(fence, rest),
             "battery_left_pct": battery_pct,
             "stall_wall_s": f.get("stall_wall_s"),
+            "injection": f.get("injection"),
+            "recovery": f.get("recovery"),
         })
     return out
