@@ -14,6 +14,13 @@ waits and stays in the navigator).
 Battery: below BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR of charge PX4's warnings rise (never fall while
 armed); COM_LOW_BAT_ACT turns critical into Return (1, 3) or Land (2) and emergency into Land (2, 3) or
 Return (1), delayed in Hold the same way; low only warns.
+
+Position accuracy (estimatorCheck.cpp, failsafe.cpp): while the position is dead-reckoned (GPS lost) its
+horizontal accuracy eph grows; above COM_POS_LOW_EPH "Local position estimate has low accuracy" and, flying
+Mission or Hold, Return, delayed in Hold the same way and cleared when the accuracy comes back (the vehicle
+resumes its mode); above 0.9 × (or 10 m below) 2.5 × COM_POS_FS_EPH "Estimated position error is approaching the
+failsafe threshold". Beyond 2.5 × COM_POS_FS_EPH PX4 declares the global position invalid and descends
+(Descend, FW_GPSF_LT / FW_GPSF_R): not built here (see docs/FAILSAFES.md, Limits).
 """
 
 from __future__ import annotations
@@ -59,12 +66,18 @@ class Failsafe:
         self._resume: NavMode | None = None
         self.battery_warning = BATTERY_NONE
         """PX4's battery_status warning: it only rises while armed."""
+        self.position_accuracy_low = False
+        self._position_warned = False
+        self._accuracy_action = False
+        """Whether the failsafe mode now in force is the low position accuracy's Return (it clears with it)."""
 
-    def update(self, t: float, gcs_quiet_s: float | None, nav, battery_fraction: float = 1.0) -> None:
+    def update(self, t: float, gcs_quiet_s: float | None, nav, battery_fraction: float = 1.0,
+               eph_m: float | None = None) -> None:
         """`gcs_quiet_s`: sim seconds since the ground station was last heard (None: never heard, not
         monitored, as PX4 before the first GCS heartbeat); `nav` the Navigator it acts on; `battery_fraction`
-        the pack's remaining charge."""
+        the pack's remaining charge; `eph_m` the dead-reckoned position's horizontal accuracy (None: GPS-aided)."""
         self._battery(t, battery_fraction, nav)
+        self._position_accuracy(t, eph_m, nav)
         if nav.fence_action is not None:
             mode, nav.fence_action = nav.fence_action, None
             self._trigger_mode(t, mode, nav)
@@ -111,6 +124,31 @@ class Failsafe:
         mode = BATTERY_ACTIONS.get((level, act))
         if mode is not None and not nav.landed and nav.mode != mode and nav.mode != NavMode.LAND:
             self._trigger_mode(t, mode, nav)
+
+    def _position_accuracy(self, t: float, eph_m: float | None, nav) -> None:
+        """COM_POS_LOW_EPH's warning and Return, cleared when the accuracy comes back; the warning near
+        2.5 × COM_POS_FS_EPH (estimatorCheck.cpp: lowPositionAccuracy, setModeRequirementFlags)."""
+        low_eph, fs_eph = self.p["COM_POS_LOW_EPH"], 2.5 * self.p["COM_POS_FS_EPH"]
+        low = eph_m is not None and low_eph > 0 and eph_m > low_eph
+        if low and not self.position_accuracy_low:
+            self.position_accuracy_low = True
+            if nav.armed:
+                self._notify(mav.MAV_SEVERITY_WARNING, "Local position estimate has low accuracy")
+            if nav.armed and not nav.landed and nav.mode in (NavMode.MISSION, NavMode.HOLD) and self.action is None:
+                self._trigger_mode(t, NavMode.RTL, nav)
+                self._accuracy_action = True
+        elif not low and self.position_accuracy_low:
+            self.position_accuracy_low = False
+            if self._accuracy_action and (self._pending is not None or self.action is not None):
+                self._pending = self.action = None
+                if self._resume is not None:
+                    nav.set_mode(self._resume, "failsafe cleared")
+            self._accuracy_action = False
+        if eph_m is not None and not self._position_warned and eph_m > max(0.9 * fs_eph, fs_eph - 10.0):
+            self._position_warned = True
+            self._notify(mav.MAV_SEVERITY_CRITICAL, "Estimated position error is approaching the failsafe threshold")
+        elif eph_m is None:
+            self._position_warned = False
 
     def _trigger(self, t: float, act: int, nav) -> None:
         if act == NAV_DLL_TERMINATE:

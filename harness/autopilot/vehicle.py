@@ -34,6 +34,7 @@ from harness.autopilot.params import (
     decode_wire,
     encode_wire,
 )
+from harness.autopilot.sensorfail import SensorFailures, dead_reckoning_eph_m
 from harness.autopilot.simlink import SimLink, state_from_hil
 
 GCS_BASE_PORT = 14540
@@ -174,6 +175,10 @@ class Vehicle:
         self._gps_error = (0.0, 0.0, 0.0)
         """GPS fix minus truth (lat_deg, lon_deg, alt_m) at the last fix: PX4's EKF position follows the GPS,
         slow wander and all, so the embedded autopilot navigates on truth plus this error, not on truth alone."""
+        self.sensor_failures = SensorFailures()
+        """What MAV_CMD_INJECT_FAILURE switched off: those sensor messages from the simulator are not taken."""
+        self._gps_lost_t: float | None = None
+        """Sim time the GPS failed at: from then on the position is dead-reckoned (on the last fix's error)."""
         self._boot_wall = wall_clock()
         self._q = (1.0, 0.0, 0.0, 0.0)
         self._bat_mah = 0.0
@@ -279,7 +284,7 @@ class Vehicle:
                 self._truth_geo = (value[8] * 1e-7, value[9] * 1e-7, value[10] * 1e-3)
                 self._q = value[1:5]
                 self._expect_state = True
-            elif kind == "HIL_GPS":
+            elif kind == "HIL_GPS" and not self.sensor_failures.gps_off:
                 self._gps = value
                 if self._truth_geo is not None:
                     lat, lon, alt = self._truth_geo
@@ -289,7 +294,8 @@ class Vehicle:
             nav.state.t = t
             self._sim_t = t
             self._sim_wall = self._wall()
-            self.failsafe.update(t, self._gcs_quiet_s(t), nav, self._battery_fraction())
+            eph = dead_reckoning_eph_m(t - self._gps_lost_t) if self._gps_lost_t is not None else None
+            self.failsafe.update(t, self._gcs_quiet_s(t), nav, self._battery_fraction(), eph)
             out = nav.step(nav.state) if nav.state.valid else nav.out
             self.sim.send_controls(time_usec, out, nav.armed and not nav.terminated)
             self.steps += 1
@@ -484,7 +490,10 @@ class Vehicle:
 
     @needs_state
     def _gps_raw_int(self, t: float):
-        """The simulator's last HIL_GPS as it came, or a 3D fix at the state's position before the first."""
+        """The simulator's last HIL_GPS as it came, or a 3D fix at the state's position before the first; nothing
+        while the GPS is failed (PX4 sends GPS_RAW_INT only when a GPS report comes in)."""
+        if self.sensor_failures.gps_off:
+            return None
         g = self._gps
         if g is not None:
             return mavlink.MAVLink_gps_raw_int_message(
@@ -765,6 +774,18 @@ class Vehicle:
         self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
         self._send(built)
 
+    def _inject_failure(self, msg, a: CommandArgs) -> None:
+        """MAV_CMD_INJECT_FAILURE (param1 unit, param2 type) as PX4 answers it: DENIED unless SYS_FAILURE_EN = 1
+        (mavlink_receiver.cpp), else what its simulator interface answers (`SensorFailures.inject`)."""
+        if round(self.params["SYS_FAILURE_EN"]) != 1:
+            self._ack(msg, mavlink.MAV_RESULT_DENIED)
+            return
+        failures = self.sensor_failures
+        result = failures.inject(round(a.p1), round(a.p2))
+        if failures.gps_off != (self._gps_lost_t is not None):
+            self._gps_lost_t = self._sim_t if failures.gps_off else None  # the clock is held at the command's tick
+        self._ack(msg, result)
+
     def _request_autopilot_capabilities(self, msg, a: CommandArgs) -> None:
         self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
         self._send(self._autopilot_version())
@@ -786,6 +807,7 @@ class Vehicle:
         mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: _set_message_interval,
         mavlink.MAV_CMD_REQUEST_MESSAGE: _request_message,
         mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _request_autopilot_capabilities,
+        mavlink.MAV_CMD_INJECT_FAILURE: _inject_failure,
     }
     """COMMAND_LONG / COMMAND_INT: MAV_CMD → handler; a new command is a handler and its row."""
 

@@ -35,8 +35,8 @@ if TYPE_CHECKING:
     from harness.sim.server import TruthSample
 
 EVENT_KINDS = ("mode", "armed", "disarmed", "item_reached", "mission_finished", "fence_breach", "timeout",
-               "error", "gcs", "fault", "fault_end", "failure_injection", "vehicle_mode", "vehicle_text", "failsafe_end",
-               "sim_stall")
+               "error", "gcs", "fault", "fault_end", "failure_injection", "vehicle_mode", "vehicle_text",
+               "failsafe_end", "sim_stall")
 """Event names on /events (foxglove.Log `name`); "item_reached" carries data.seq, which the score reads;
 "gcs" is what the ground station did or was told (parameters set, MAVSDK's own warnings); "fault" and
 "fault_end" an injected fault's start and end; "failure_injection" a sensor fault's MAV_CMD_INJECT_FAILURE and
