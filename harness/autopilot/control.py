@@ -134,6 +134,10 @@ class Tecs:
     def __init__(self, p) -> None:
         self.configure(p)
         self.reset()
+        self.airspeed_enabled = True
+        """False once the airspeed sensor is declared failed: PX4's airspeed-less TECS (TECS.cpp, enable_airspeed):
+        the speed taken as its set-point, no speed weight on pitch, no throttle integration, only a positive
+        integrator kept."""
 
     def configure(self, p) -> None:
         """Cache parameters as plain floats (SI); called again whenever a parameter changes."""
@@ -177,15 +181,17 @@ class Tecs:
         thr_force: float | None = None,
     ) -> tuple[float, float]:
         """(pitch set-point rad, throttle 0..1) for height h_sp (m) and true airspeed tas_sp (m/s)."""
+        tas_sp = clamp(tas_sp, self.as_min, self.as_max)
+        if not self.airspeed_enabled:
+            tas, self.tas_dot, self.last_tas = tas_sp, 0.0, None
         tas = max(tas, 0.1)
         if self.last_tas is not None and dt > 0:
             self.tas_dot += (((tas - self.last_tas) / dt) - self.tas_dot) * min(dt / 0.5, 1.0)
         self.last_tas = tas
-        tas_sp = clamp(tas_sp, self.as_min, self.as_max)
         h_dot_sp = clamp((h_sp - h) / self.alt_tc, -self.sink_max, self.climb_max)
         tas_dot_sp = clamp((tas_sp - tas) / self.tas_tc, -0.5 * G, 0.5 * G)
         underspeed = tas < self.as_min
-        w_s = 2.0 if underspeed else self.spdweight
+        w_s = (2.0 if underspeed else self.spdweight) if self.airspeed_enabled else 0.0
         w_h = 2.0 - w_s
         ste_rate_sp = G * h_dot_sp + tas * tas_dot_sp
         ste_rate = G * h_dot + tas * self.tas_dot
@@ -199,8 +205,10 @@ class Tecs:
         else:
             thr_ff = self.thr_trim + (self.thr_trim - self.thr_min) * ste_ff / -ste_min
         ste_err = ste_rate_sp - ste_rate
-        self.thr_integ = clamp(self.thr_integ + ste_err * self.i_thr * to_thr * dt, -0.5, 0.5)
-        throttle = thr_ff + ste_err * self.thr_damp * to_thr + self.thr_integ
+        if self.airspeed_enabled:
+            self.thr_integ = clamp(self.thr_integ + ste_err * self.i_thr * to_thr * dt, -0.5, 0.5)
+        throttle = thr_ff + ste_err * self.thr_damp * to_thr + (self.thr_integ if self.airspeed_enabled
+                                                                 else max(0.0, self.thr_integ))
         if underspeed:
             throttle = self.thr_max
         if thr_force is not None:

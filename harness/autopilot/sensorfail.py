@@ -25,6 +25,11 @@ APPLIED = {
     mav.FAILURE_UNIT_SENSOR_MAG: (OFF, STUCK, OK),
 }
 """Unit → the failure types PX4's simulator_mavlink applies to it (and this autopilot too)."""
+AIRSPEED_TIMEOUT_S = 1.0
+"""PX4's airspeed selector declares the airspeed invalid 1 s after its last measurement (airspeed_selector_main.cpp)
+and, flying, says "Airspeed sensor failure detected. Return to launch (RTL) is advised."; with ASPD_FS_T_START -1
+(its default) it never takes the sensor back in flight."""
+AIRSPEED_FAILED_TEXT = "Airspeed sensor failure detected. Return to launch (RTL) is advised."
 
 
 @dataclass

@@ -34,7 +34,12 @@ from harness.autopilot.params import (
     decode_wire,
     encode_wire,
 )
-from harness.autopilot.sensorfail import SensorFailures, dead_reckoning_eph_m
+from harness.autopilot.sensorfail import (
+    AIRSPEED_FAILED_TEXT,
+    AIRSPEED_TIMEOUT_S,
+    SensorFailures,
+    dead_reckoning_eph_m,
+)
 from harness.autopilot.simlink import SimLink, state_from_hil
 
 GCS_BASE_PORT = 14540
@@ -179,6 +184,8 @@ class Vehicle:
         """What MAV_CMD_INJECT_FAILURE switched off: those sensor messages from the simulator are not taken."""
         self._gps_lost_t: float | None = None
         """Sim time the GPS failed at: from then on the position is dead-reckoned (on the last fix's error)."""
+        self._airspeed_lost_t: float | None = None
+        """Sim time the airspeed sensor failed at: AIRSPEED_TIMEOUT_S later the airspeed-less TECS flies."""
         self._boot_wall = wall_clock()
         self._q = (1.0, 0.0, 0.0, 0.0)
         self._bat_mah = 0.0
@@ -294,6 +301,7 @@ class Vehicle:
             nav.state.t = t
             self._sim_t = t
             self._sim_wall = self._wall()
+            self._airspeed_check(t)
             eph = dead_reckoning_eph_m(t - self._gps_lost_t) if self._gps_lost_t is not None else None
             self.failsafe.update(t, self._gcs_quiet_s(t), nav, self._battery_fraction(), eph)
             out = nav.step(nav.state) if nav.state.valid else nav.out
@@ -301,6 +309,18 @@ class Vehicle:
             self.steps += 1
             self._battery(t, out.throttle if nav.armed else 0.0)
             self._streams(t)
+
+    def _airspeed_check(self, t: float) -> None:
+        """PX4's airspeed selector: AIRSPEED_TIMEOUT_S without a measurement and the airspeed is invalid for good;
+        the controllers then take FW_AIRSPD_TRIM as the airspeed (fw_att_control's best guess) and TECS flies
+        without it."""
+        nav = self.nav
+        lost = self._airspeed_lost_t
+        if lost is not None and nav.tecs.airspeed_enabled and t - lost >= AIRSPEED_TIMEOUT_S:
+            nav.tecs.airspeed_enabled = False
+            self._statustext(mavlink.MAV_SEVERITY_CRITICAL, AIRSPEED_FAILED_TEXT)
+        if not nav.tecs.airspeed_enabled:
+            nav.state.airspeed = self.params["FW_AIRSPD_TRIM"]
 
     def _gcs_quiet_s(self, t: float) -> float | None:
         """Sim seconds the ground station has been silent, counted only once it is also DL_LOSS_WALL_S silent in
@@ -784,6 +804,10 @@ class Vehicle:
         result = failures.inject(round(a.p1), round(a.p2))
         if failures.gps_off != (self._gps_lost_t is not None):
             self._gps_lost_t = self._sim_t if failures.gps_off else None  # the clock is held at the command's tick
+        if failures.airspeed_off and self._airspeed_lost_t is None:
+            self._airspeed_lost_t = self._sim_t
+        elif not failures.airspeed_off and self.nav.tecs.airspeed_enabled:
+            self._airspeed_lost_t = None  # back before it was declared failed
         self._ack(msg, result)
 
     def _request_autopilot_capabilities(self, msg, a: CommandArgs) -> None:
