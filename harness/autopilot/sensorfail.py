@@ -30,6 +30,8 @@ AIRSPEED_TIMEOUT_S = 1.0
 and, flying, says "Airspeed sensor failure detected. Return to launch (RTL) is advised."; with ASPD_FS_T_START -1
 (its default) it never takes the sensor back in flight."""
 AIRSPEED_FAILED_TEXT = "Airspeed sensor failure detected. Return to launch (RTL) is advised."
+AIRSPEED_INVALID_TEXT = "Preflight Fail: Airspeed invalid"
+"""What the commander's health check (airspeedCheck.cpp) then says of the invalid airspeed, also in flight."""
 
 
 @dataclass

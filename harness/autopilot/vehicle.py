@@ -36,6 +36,7 @@ from harness.autopilot.params import (
 )
 from harness.autopilot.sensorfail import (
     AIRSPEED_FAILED_TEXT,
+    AIRSPEED_INVALID_TEXT,
     AIRSPEED_TIMEOUT_S,
     SensorFailures,
     dead_reckoning_eph_m,
@@ -319,6 +320,7 @@ class Vehicle:
         if lost is not None and nav.tecs.airspeed_enabled and t - lost >= AIRSPEED_TIMEOUT_S:
             nav.tecs.airspeed_enabled = False
             self._statustext(mavlink.MAV_SEVERITY_CRITICAL, AIRSPEED_FAILED_TEXT)
+            self._statustext(mavlink.MAV_SEVERITY_CRITICAL, AIRSPEED_INVALID_TEXT)
         if not nav.tecs.airspeed_enabled:
             nav.state.airspeed = self.params["FW_AIRSPD_TRIM"]
 
