@@ -4,10 +4,11 @@ JSBSim and MAVSDK), each reaction asserted as PX4's commander documents it; and 
 import itertools
 
 import pytest
+from pymavlink.dialects.v20 import common as mavlink
 
 from harness.autopilot.params import ParamStore, param_values
 from harness.cli import main
-from harness.flight.faults import parse_fault
+from harness.flight.faults import SENSOR_FAILURES, SENSOR_KINDS, parse_fault
 from harness.flight.orchestrator import Flight, FlightOptions, flight_faults
 from harness.flight.sitl import MAJA_PARAMS, AutopilotChoice
 from harness.log import read_log
@@ -25,12 +26,13 @@ ONE_STRIP_FIELD = [[60, 130], [260, 200], [240, 260], [40, 190]]
 """About 200 m × 60 m: one strip, a 1.2 km mission."""
 
 
-def fly_with_faults(tmp_path, *specs: str, field=SMALL_FIELD):
+def fly_with_faults(tmp_path, *specs: str, field=SMALL_FIELD, params: dict[str, float] | None = None):
     scenario = load_scenario(small_field_scenario(tmp_path, field))
     plan = plan_scenario(scenario)
     mission, fence = mission_for_scenario(scenario, plan)
     faults = flight_faults([parse_fault(s) for s in specs], mission, plan, MAJA)
-    options = FlightOptions(autopilot=AutopilotChoice(instance=free_instance()), faults=tuple(faults))
+    options = FlightOptions(autopilot=AutopilotChoice(instance=free_instance()), faults=tuple(faults),
+                            param_overrides=params or {})
     flight = Flight(scenario, plan, mission, fence, tmp_path, options)
     return flight, flight.run()
 
@@ -154,6 +156,8 @@ def test_card_battery_low_warns_and_battery_critical_returns_home(battery_critic
     ("datalink-loss@item=999", "beyond the flight"),
     ("datalink-loss@soon", "T (sim seconds, farthest or item=N) must be a number"),
     ("datalink-loss", "--fault takes KIND@T[+S]"),
+    ("gps-off=1@10", "gps-off takes no value"),
+    ("mag-off@item=999", "beyond the flight"),
 ])
 def test_bad_fault_input_is_one_line_and_exit_2(capsys, monkeypatch, spec, fragment):
     monkeypatch.setenv("HARNESS_PLAN_CACHE", "off")
@@ -162,8 +166,13 @@ def test_bad_fault_input_is_one_line_and_exit_2(capsys, monkeypatch, spec, fragm
     assert len(err) == 1 and fragment in err[0]
 
 
-def test_a_fault_kind_not_built_yet_is_refused_not_ignored():
-    with pytest.raises(InputError, match="not injected by this harness yet"):
-        parse_fault("gps-off@farthest")
+def test_every_sensor_kind_is_a_failure_unit_and_type_of_mav_cmd_inject_failure():
+    assert {k: SENSOR_FAILURES[parse_fault(f"{k}@farthest").kind] for k in SENSOR_KINDS} == {
+        "gps-off": (mavlink.FAILURE_UNIT_SENSOR_GPS, mavlink.FAILURE_TYPE_OFF),
+        "gps-stuck": (mavlink.FAILURE_UNIT_SENSOR_GPS, mavlink.FAILURE_TYPE_STUCK),
+        "airspeed-off": (mavlink.FAILURE_UNIT_SENSOR_AIRSPEED, mavlink.FAILURE_TYPE_OFF),
+        "baro-off": (mavlink.FAILURE_UNIT_SENSOR_BARO, mavlink.FAILURE_TYPE_OFF),
+        "mag-off": (mavlink.FAILURE_UNIT_SENSOR_MAG, mavlink.FAILURE_TYPE_OFF),
+    }
     with pytest.raises(InputError, match="sim-stall S must be in"):
         parse_fault("sim-stall=0@10")
