@@ -32,6 +32,21 @@ and, flying, says "Airspeed sensor failure detected. Return to launch (RTL) is a
 AIRSPEED_FAILED_TEXT = "Airspeed sensor failure detected. Return to launch (RTL) is advised."
 AIRSPEED_INVALID_TEXT = "Preflight Fail: Airspeed invalid"
 """What the commander's health check (airspeedCheck.cpp) then says of the invalid airspeed, also in flight."""
+SENSOR_TIMEOUT_S = 0.3
+"""PX4's sensor voters (VehicleAirData.cpp, VehicleMagnetometer.cpp: SENSOR_TIMEOUT) fail a baro or mag that has sent
+nothing for 300 ms and say so ("BARO #0 failed:  TIMEOUT!", an emergency) at most every FAILOVER_REPEAT_S while it
+stays failed; the commander's health check adds "Preflight Fail: No valid data from ..." once, HEALTH_TEXT_S after
+the sensor fell silent."""
+FAILOVER_REPEAT_S = 3.0
+HEALTH_TEXT_S = 1.1
+"""When PX4's health check said it in PX4's flights (baro off: 1.1 s; airspeed off: 1.2 s), on the commander's
+own cycle."""
+TIMEOUT_TEXTS = {
+    "baro": ("BARO #0 failed:  TIMEOUT!", "Preflight Fail: No valid data from Baro 0"),
+    "mag": ("MAG #0 failed:  TIMEOUT!", "Preflight Fail: No valid data from Compass 0"),
+}
+"""Sensor → (the voter's failover text, the health check's text), as PX4 words them (baroCheck.cpp,
+magnetometerCheck.cpp)."""
 
 
 @dataclass
@@ -44,6 +59,10 @@ class SensorFailures:
     baro_stuck: bool = False
     mag_off: bool = False
     mag_stuck: bool = False
+
+    def timed_out(self) -> list[str]:
+        """The sensors (TIMEOUT_TEXTS' keys) that send nothing now."""
+        return [name for name, off in (("baro", self.baro_off), ("mag", self.mag_off)) if off]
 
     def inject(self, unit: int, kind: int) -> int:
         """Apply MAV_CMD_INJECT_FAILURE's unit and type (instance: all); the MAV_RESULT PX4's simulator answers."""

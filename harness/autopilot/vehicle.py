@@ -38,6 +38,10 @@ from harness.autopilot.sensorfail import (
     AIRSPEED_FAILED_TEXT,
     AIRSPEED_INVALID_TEXT,
     AIRSPEED_TIMEOUT_S,
+    FAILOVER_REPEAT_S,
+    HEALTH_TEXT_S,
+    SENSOR_TIMEOUT_S,
+    TIMEOUT_TEXTS,
     SensorFailures,
     dead_reckoning_eph_m,
 )
@@ -187,6 +191,10 @@ class Vehicle:
         """Sim time the GPS failed at: from then on the position is dead-reckoned (on the last fix's error)."""
         self._airspeed_lost_t: float | None = None
         """Sim time the airspeed sensor failed at: AIRSPEED_TIMEOUT_S later the airspeed-less TECS flies."""
+        self._timeouts: dict[str, float] = {}
+        """Baro or mag off → sim time of its next failover text."""
+        self._health_due: dict[str, float | None] = {}
+        """Baro or mag off → sim time of the health check's text (None: said)."""
         self._boot_wall = wall_clock()
         self._q = (1.0, 0.0, 0.0, 0.0)
         self._bat_mah = 0.0
@@ -303,6 +311,7 @@ class Vehicle:
             self._sim_t = t
             self._sim_wall = self._wall()
             self._airspeed_check(t)
+            self._sensor_timeouts(t)
             eph = dead_reckoning_eph_m(t - self._gps_lost_t) if self._gps_lost_t is not None else None
             self.failsafe.update(t, self._gcs_quiet_s(t), nav, self._battery_fraction(), eph)
             out = nav.step(nav.state) if nav.state.valid else nav.out
@@ -323,6 +332,20 @@ class Vehicle:
             self._statustext(mavlink.MAV_SEVERITY_CRITICAL, AIRSPEED_INVALID_TEXT)
         if not nav.tecs.airspeed_enabled:
             nav.state.airspeed = self.params["FW_AIRSPD_TRIM"]
+
+    def _sensor_timeouts(self, t: float) -> None:
+        """A baro or mag that sends nothing: PX4's voter says it failed SENSOR_TIMEOUT_S later and again every
+        FAILOVER_REPEAT_S, the health check once at HEALTH_TEXT_S; nothing else (height and heading come from the
+        simulator's state here, from GPS and the EKF in PX4)."""
+        for name, due in self._timeouts.items():
+            failover, health = TIMEOUT_TEXTS[name]
+            if t >= due:
+                self._statustext(mavlink.MAV_SEVERITY_EMERGENCY, failover)
+                self._timeouts[name] = t + FAILOVER_REPEAT_S
+            health_due = self._health_due[name]
+            if health_due is not None and t >= health_due:
+                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, health)
+                self._health_due[name] = None
 
     def _gcs_quiet_s(self, t: float) -> float | None:
         """Sim seconds the ground station has been silent, counted only once it is also DL_LOSS_WALL_S silent in
@@ -810,6 +833,9 @@ class Vehicle:
             self._airspeed_lost_t = self._sim_t
         elif not failures.airspeed_off and self.nav.tecs.airspeed_enabled:
             self._airspeed_lost_t = None  # back before it was declared failed
+        off = failures.timed_out()
+        self._timeouts = {name: self._timeouts.get(name, self._sim_t + SENSOR_TIMEOUT_S) for name in off}
+        self._health_due = {name: self._health_due.get(name, self._sim_t + HEALTH_TEXT_S) for name in off}
         self._ack(msg, result)
 
     def _request_autopilot_capabilities(self, msg, a: CommandArgs) -> None:

@@ -2,10 +2,20 @@
 autopilot (real JSBSim and MAVSDK), each answer and reaction asserted as PX4 gives it (the PX4 source named in
 each card; PX4's own flights of the same faults are in docs/FAILSAFES.md)."""
 
+import itertools
+
 import pytest
 
 from harness.autopilot.params import ParamStore
-from harness.autopilot.sensorfail import AIRSPEED_FAILED_TEXT, AIRSPEED_INVALID_TEXT, dead_reckoning_eph_m
+from harness.autopilot.sensorfail import (
+    AIRSPEED_FAILED_TEXT,
+    AIRSPEED_INVALID_TEXT,
+    FAILOVER_REPEAT_S,
+    HEALTH_TEXT_S,
+    SENSOR_TIMEOUT_S,
+    TIMEOUT_TEXTS,
+    dead_reckoning_eph_m,
+)
 from harness.flight.orchestrator import FAILURE_INJECTION_PARAM
 from harness.flight.sitl import MAJA_PARAMS
 from harness.log import read_log
@@ -88,3 +98,40 @@ def test_card_without_sys_failure_en_the_injection_is_denied_reported_and_nothin
     warned = [e for e in log.events if e["name"] == "failure_injection"]
     assert len(warned) == 1 and "MAV_RESULT_DENIED" in warned[0]["message"] and warned[0]["level"] == 3
     assert fs["reaction_modes"] == [] and result.completed and result.score.mission_finished
+
+
+@pytest.fixture(scope="module")
+def baro_mag_and_a_stuck_gps(tmp_path_factory):
+    return fly_with_faults(tmp_path_factory.mktemp("baro"), "baro-off@item=2", "mag-off@item=3", "gps-stuck@item=4",
+                           field=ONE_STRIP_FIELD)
+
+
+def test_card_baro_and_mag_off_are_reported_failed_and_change_nothing_else(baro_mag_and_a_stuck_gps):
+    """PX4: simulator_mavlink.cpp accepts BARO OFF and MAG OFF; the sensor voters (VehicleAirData.cpp,
+    VehicleMagnetometer.cpp) fail the silent sensor after 300 ms ("BARO #0 failed:  TIMEOUT!", again at most every
+    3 s), the health checks say "No valid data" once (1.1 s after, in PX4's flight); EKF2 flies on on GPS height
+    and heading: no mode change."""
+    _, result = baro_mag_and_a_stuck_gps
+    baro, mag, _ = result.score.failsafe
+    for entry, sensor in ((baro, "baro"), (mag, "mag")):
+        assert entry["injection"]["mav_result"] == "MAV_RESULT_ACCEPTED"
+        failover, health = TIMEOUT_TEXTS[sensor]
+        said = [t["t_s"] - entry["fault_t_s"] for t in entry["status_texts"] if t["text"] == failover]
+        assert said[0] == pytest.approx(SENSOR_TIMEOUT_S, abs=0.1)
+        assert all(b - a >= FAILOVER_REPEAT_S - 0.05 for a, b in itertools.pairwise(said))
+        told = [t["t_s"] - entry["fault_t_s"] for t in entry["status_texts"] if t["text"] == health]
+        assert len(told) == 1 and told[0] == pytest.approx(HEALTH_TEXT_S, abs=0.1)
+    assert {m["mode"] for e in result.score.failsafe for m in e["reaction_modes"]} == set()
+    assert result.completed and result.score.mission_finished
+
+
+def test_card_gps_stuck_is_unsupported_as_in_px4_sitl_and_reported(baro_mag_and_a_stuck_gps):
+    """PX4: simulator_mavlink.cpp handles the GPS unit but only OFF and OK: STUCK is answered
+    MAV_RESULT_UNSUPPORTED; the harness reports it as not injected (a warning in the log)."""
+    _, result = baro_mag_and_a_stuck_gps
+    stuck = result.score.failsafe[2]
+    assert stuck["injection"]["mav_result"] == "MAV_RESULT_UNSUPPORTED"
+    assert stuck["injection"]["mavsdk_result"] == "UNSUPPORTED"
+    log = read_log(result.log_path)
+    assert any(e["name"] == "failure_injection" and "UNSUPPORTED" in e["message"] and e["level"] == 3
+               for e in log.events)
