@@ -118,7 +118,7 @@ def test_card_baro_and_mag_off_are_reported_failed_and_change_nothing_else(baro_
         failover, health = TIMEOUT_TEXTS[sensor]
         said = [t["t_s"] - entry["fault_t_s"] for t in entry["status_texts"] if t["text"] == failover]
         assert said[0] == pytest.approx(SENSOR_TIMEOUT_S, abs=0.1)
-        assert all(b - a >= FAILOVER_REPEAT_S - 0.05 for a, b in itertools.pairwise(said))
+        assert all(b - a >= FAILOVER_REPEAT_S - 0.1 for a, b in itertools.pairwise(said))  # stamped as heard: ±0.05 s
         told = [t["t_s"] - entry["fault_t_s"] for t in entry["status_texts"] if t["text"] == health]
         assert len(told) == 1 and told[0] == pytest.approx(HEALTH_TEXT_S, abs=0.1)
     assert {m["mode"] for e in result.score.failsafe for m in e["reaction_modes"]} == set()
