@@ -3,6 +3,7 @@ autopilot (real JSBSim and MAVSDK), each answer and reaction asserted as PX4 giv
 each card; PX4's own flights of the same faults are in docs/FAILSAFES.md)."""
 
 import itertools
+import statistics
 
 import pytest
 
@@ -118,7 +119,8 @@ def test_card_baro_and_mag_off_are_reported_failed_and_change_nothing_else(baro_
         failover, health = TIMEOUT_TEXTS[sensor]
         said = [t["t_s"] - entry["fault_t_s"] for t in entry["status_texts"] if t["text"] == failover]
         assert said[0] == pytest.approx(SENSOR_TIMEOUT_S, abs=0.1)
-        assert all(b - a >= FAILOVER_REPEAT_S - 0.1 for a, b in itertools.pairwise(said))  # stamped as heard: ±0.05 s
+        gaps = [b - a for a, b in itertools.pairwise(said)]
+        assert len(gaps) >= 3 and statistics.median(gaps) == pytest.approx(FAILOVER_REPEAT_S, abs=0.1)  # as heard
         told = [t["t_s"] - entry["fault_t_s"] for t in entry["status_texts"] if t["text"] == health]
         assert len(told) == 1 and told[0] == pytest.approx(HEALTH_TEXT_S, abs=0.1)
     assert {m["mode"] for e in result.score.failsafe for m in e["reaction_modes"]} == set()
