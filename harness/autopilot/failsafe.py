@@ -16,11 +16,12 @@ armed); COM_LOW_BAT_ACT turns critical into Return (1, 3) or Land (2) and emerge
 Return (1), delayed in Hold the same way; low only warns.
 
 Position accuracy (estimatorCheck.cpp, failsafe.cpp): while the position is dead-reckoned (GPS lost) its
-horizontal accuracy eph grows; above COM_POS_LOW_EPH "Local position estimate has low accuracy" and, flying
-Mission or Hold, Return, delayed in Hold the same way and cleared when the accuracy comes back (the vehicle
-resumes its mode); above 0.9 × (or 10 m below) 2.5 × COM_POS_FS_EPH "Estimated position error is approaching the
-failsafe threshold". Beyond 2.5 × COM_POS_FS_EPH PX4 declares the global position invalid and descends
-(Descend, FW_GPSF_LT / FW_GPSF_R): not built here (see docs/FAILSAFES.md, Limits).
+horizontal accuracy eph grows; above COM_POS_LOW_EPH, flying Mission or Hold, Return (PX4's "Local position
+estimate has low accuracy" is a MAVLink event, not a STATUSTEXT: its flight sent none), delayed in Hold the same
+way and cleared when the accuracy comes back (the vehicle resumes its mode); above 0.9 × (or 10 m below)
+2.5 × COM_POS_FS_EPH "Estimated position error is approaching the failsafe threshold". Beyond 2.5 × COM_POS_FS_EPH
+PX4 declares the global position invalid and descends (Descend, FW_GPSF_LT / FW_GPSF_R): not built here (see
+docs/FAILSAFES.md, Limits).
 """
 
 from __future__ import annotations
@@ -126,14 +127,12 @@ class Failsafe:
             self._trigger_mode(t, mode, nav)
 
     def _position_accuracy(self, t: float, eph_m: float | None, nav) -> None:
-        """COM_POS_LOW_EPH's warning and Return, cleared when the accuracy comes back; the warning near
+        """COM_POS_LOW_EPH's Return, cleared when the accuracy comes back; the warning near
         2.5 × COM_POS_FS_EPH (estimatorCheck.cpp: lowPositionAccuracy, setModeRequirementFlags)."""
         low_eph, fs_eph = self.p["COM_POS_LOW_EPH"], 2.5 * self.p["COM_POS_FS_EPH"]
         low = eph_m is not None and low_eph > 0 and eph_m > low_eph
         if low and not self.position_accuracy_low:
-            self.position_accuracy_low = True
-            if nav.armed:
-                self._notify(mav.MAV_SEVERITY_WARNING, "Local position estimate has low accuracy")
+            self.position_accuracy_low = True  # PX4 says "Local position estimate has low accuracy" as an event only
             if nav.armed and not nav.landed and nav.mode in (NavMode.MISSION, NavMode.HOLD) and self.action is None:
                 self._trigger_mode(t, NavMode.RTL, nav)
                 self._accuracy_action = True

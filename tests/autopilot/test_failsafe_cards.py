@@ -112,8 +112,8 @@ def test_card_a_geofence_breach_holds_com_fail_act_t_before_return_or_land_and_h
 
 
 def test_card_a_dead_reckoned_position_past_com_pos_low_eph_returns_from_hold_and_resumes_when_it_clears(tmp_path):
-    """PX4 (estimatorCheck.cpp, failsafe.cpp): eph above COM_POS_LOW_EPH in Mission or Hold → "Local position
-    estimate has low accuracy", Return after COM_FAIL_ACT_T in Hold; cleared (WhenConditionClears) the mode flown
+    """PX4 (estimatorCheck.cpp, failsafe.cpp): eph above COM_POS_LOW_EPH in Mission or Hold → Return after
+    COM_FAIL_ACT_T in Hold; cleared (WhenConditionClears) the mode flown
     comes back. Near 2.5 × COM_POS_FS_EPH the approaching-threshold warning, once."""
     nav, fs, texts = flying(tmp_path)
     nav.set_mode(NavMode.HOLD)
@@ -127,7 +127,7 @@ def test_card_a_dead_reckoned_position_past_com_pos_low_eph_returns_from_hold_an
     assert [m for _, m in modes] == [NavMode.HOLD, NavMode.RTL, NavMode.HOLD]
     assert modes[1][0] == pytest.approx(1.0 + fs.p["COM_FAIL_ACT_T"], abs=0.05)
     assert modes[2][0] == pytest.approx(11.0, abs=0.05)  # the GPS back: failsafe cleared
-    assert texts.count("Local position estimate has low accuracy") == 1
+    assert texts.count("Failsafe activated, entering Hold for 5 seconds") == 1
     fs.update(t, 0.0, nav, 1.0, 2.5 * fs_eph - 5.0)
     fs.update(t + 0.04, 0.0, nav, 1.0, 2.5 * fs_eph - 4.0)
     assert texts.count("Estimated position error is approaching the failsafe threshold") == 1

@@ -42,8 +42,8 @@ def test_card_gps_off_is_accepted_and_the_position_is_dead_reckoned_until_its_ac
         gps_lost_for_a_minute):
     """PX4: simulator_mavlink.cpp accepts GPS OFF (MAV_RESULT_ACCEPTED) and passes no HIL_GPS on; EKF2 dead-reckons on
     airspeed and sideslip and its eph grows (the growth measured in PX4's flight); above COM_POS_LOW_EPH
-    estimatorCheck.cpp says "Local position estimate has low accuracy" and failsafe.cpp returns from Mission (RTL,
-    first COM_FAIL_ACT_T in Hold); the GPS back (FAILURE_TYPE_OK), the condition clears and the mission resumes."""
+    (estimatorCheck.cpp) failsafe.cpp returns from Mission (RTL, first COM_FAIL_ACT_T in Hold: "Failsafe activated,
+    entering Hold for 5 seconds"); the GPS back (FAILURE_TYPE_OK), the condition clears and the mission resumes."""
     _, result = gps_lost_for_a_minute
     fs = result.score.failsafe[0]
     assert fs["injection"]["mav_result"] == "MAV_RESULT_ACCEPTED" and fs["injection"]["type"] == "FAILURE_TYPE_OFF"
@@ -55,7 +55,7 @@ def test_card_gps_off_is_accepted_and_the_position_is_dead_reckoned_until_its_ac
     assert modes[1][1] - modes[0][1] == pytest.approx(FLOWN["COM_FAIL_ACT_T"], abs=0.2)
     assert modes[2][1] == pytest.approx(60.0, abs=0.2)  # resumed as the GPS came back
     texts = texts_after(fs)
-    assert "Local position estimate has low accuracy" in texts
+    assert "Failsafe activated, entering Hold for 5 seconds" in texts
     assert "Estimated position error is approaching the failsafe threshold" not in texts  # 2.5 × COM_POS_FS_EPH away
     assert result.completed and result.score.mission_finished
     assert fs["fence_breaches_after_fault"] == 0
