@@ -36,6 +36,17 @@ from harness.autopilot.params import (
     decode_wire,
     encode_wire,
 )
+from harness.autopilot.sensorfail import (
+    AIRSPEED_FAILED_TEXT,
+    AIRSPEED_INVALID_TEXT,
+    AIRSPEED_TIMEOUT_S,
+    FAILOVER_REPEAT_S,
+    HEALTH_TEXT_S,
+    SENSOR_TIMEOUT_S,
+    TIMEOUT_TEXTS,
+    SensorFailures,
+    dead_reckoning_eph_m,
+)
 from harness.autopilot.simlink import SimLink, state_from_hil
 
 GCS_BASE_PORT = 14540
@@ -177,6 +188,16 @@ class Vehicle:
         self._gps_error = (0.0, 0.0, 0.0)
         """GPS fix minus truth (lat_deg, lon_deg, alt_m) at the last fix: PX4's EKF position follows the GPS,
         slow wander and all, so the embedded autopilot navigates on truth plus this error, not on truth alone."""
+        self.sensor_failures = SensorFailures()
+        """What MAV_CMD_INJECT_FAILURE switched off: those sensor messages from the simulator are not taken."""
+        self._gps_lost_t: float | None = None
+        """Sim time the GPS failed at: from then on the position is dead-reckoned (on the last fix's error)."""
+        self._airspeed_lost_t: float | None = None
+        """Sim time the airspeed sensor failed at: AIRSPEED_TIMEOUT_S later the airspeed-less TECS flies."""
+        self._timeouts: dict[str, float] = {}
+        """Baro or mag off → sim time of its next failover text."""
+        self._health_due: dict[str, float | None] = {}
+        """Baro or mag off → sim time of the health check's text (None: said)."""
         self._boot_wall = wall_clock()
         self._q = (1.0, 0.0, 0.0, 0.0)
         self.battery = SitlBattery(params)
@@ -284,7 +305,7 @@ class Vehicle:
                 self._truth_geo = (value[8] * 1e-7, value[9] * 1e-7, value[10] * 1e-3)
                 self._q = value[1:5]
                 self._expect_state = True
-            elif kind == "HIL_GPS":
+            elif kind == "HIL_GPS" and not self.sensor_failures.gps_off:
                 self._gps = value
                 if self._truth_geo is not None:
                     lat, lon, alt = self._truth_geo
@@ -294,12 +315,42 @@ class Vehicle:
             nav.state.t = t
             self._sim_t = t
             self._sim_wall = self._wall()
-            self.failsafe.update(t, self._gcs_quiet_s(t), nav, self.battery.warning_charge)
+            self._airspeed_check(t)
+            self._sensor_timeouts(t)
+            eph = dead_reckoning_eph_m(t - self._gps_lost_t) if self._gps_lost_t is not None else None
+            self.failsafe.update(t, self._gcs_quiet_s(t), nav, self.battery.warning_charge, eph)
             out = nav.step(nav.state) if nav.state.valid else nav.out
             self.sim.send_controls(time_usec, out, nav.armed and not nav.terminated)
             self.steps += 1
             self.battery.update(t, nav.armed, out.throttle if nav.armed else 0.0)
             self._streams(t)
+
+    def _airspeed_check(self, t: float) -> None:
+        """PX4's airspeed selector: AIRSPEED_TIMEOUT_S without a measurement and the airspeed is invalid for good;
+        the controllers then take FW_AIRSPD_TRIM as the airspeed (fw_att_control's best guess) and TECS flies
+        without it."""
+        nav = self.nav
+        lost = self._airspeed_lost_t
+        if lost is not None and nav.tecs.airspeed_enabled and t - lost >= AIRSPEED_TIMEOUT_S:
+            nav.tecs.airspeed_enabled = False
+            self._statustext(mavlink.MAV_SEVERITY_CRITICAL, AIRSPEED_FAILED_TEXT)
+            self._statustext(mavlink.MAV_SEVERITY_CRITICAL, AIRSPEED_INVALID_TEXT)
+        if not nav.tecs.airspeed_enabled:
+            nav.state.airspeed = self.params["FW_AIRSPD_TRIM"]
+
+    def _sensor_timeouts(self, t: float) -> None:
+        """A baro or mag that sends nothing: PX4's voter says it failed SENSOR_TIMEOUT_S later and again every
+        FAILOVER_REPEAT_S, the health check once at HEALTH_TEXT_S; nothing else (height and heading come from the
+        simulator's state here, from GPS and the EKF in PX4)."""
+        for name, due in self._timeouts.items():
+            failover, health = TIMEOUT_TEXTS[name]
+            if t >= due:
+                self._statustext(mavlink.MAV_SEVERITY_EMERGENCY, failover)
+                self._timeouts[name] = t + FAILOVER_REPEAT_S
+            health_due = self._health_due[name]
+            if health_due is not None and t >= health_due:
+                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, health)
+                self._health_due[name] = None
 
     def _gcs_quiet_s(self, t: float) -> float | None:
         """Sim seconds the ground station has been silent, counted only once it is also DL_LOSS_WALL_S silent in
@@ -466,7 +517,10 @@ class Vehicle:
 
     @needs_state
     def _gps_raw_int(self, t: float):
-        """The simulator's last HIL_GPS as it came, or a 3D fix at the state's position before the first."""
+        """The simulator's last HIL_GPS as it came, or a 3D fix at the state's position before the first; nothing
+        while the GPS is failed (PX4 sends GPS_RAW_INT only when a GPS report comes in)."""
+        if self.sensor_failures.gps_off:
+            return None
         g = self._gps
         if g is not None:
             return mavlink.MAVLink_gps_raw_int_message(
@@ -756,6 +810,25 @@ class Vehicle:
         self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
         self._send(built)
 
+    def _inject_failure(self, msg, a: CommandArgs) -> None:
+        """MAV_CMD_INJECT_FAILURE (param1 unit, param2 type) as PX4 answers it: DENIED unless SYS_FAILURE_EN = 1
+        (mavlink_receiver.cpp), else what its simulator interface answers (`SensorFailures.inject`)."""
+        if round(self.params["SYS_FAILURE_EN"]) != 1:
+            self._ack(msg, mavlink.MAV_RESULT_DENIED)
+            return
+        failures = self.sensor_failures
+        result = failures.inject(round(a.p1), round(a.p2))
+        if failures.gps_off != (self._gps_lost_t is not None):
+            self._gps_lost_t = self._sim_t if failures.gps_off else None  # the clock is held at the command's tick
+        if failures.airspeed_off and self._airspeed_lost_t is None:
+            self._airspeed_lost_t = self._sim_t
+        elif not failures.airspeed_off and self.nav.tecs.airspeed_enabled:
+            self._airspeed_lost_t = None  # back before it was declared failed
+        off = failures.timed_out()
+        self._timeouts = {name: self._timeouts.get(name, self._sim_t + SENSOR_TIMEOUT_S) for name in off}
+        self._health_due = {name: self._health_due.get(name, self._sim_t + HEALTH_TEXT_S) for name in off}
+        self._ack(msg, result)
+
     def _request_autopilot_capabilities(self, msg, a: CommandArgs) -> None:
         self._ack(msg, mavlink.MAV_RESULT_ACCEPTED)
         self._send(self._autopilot_version())
@@ -777,6 +850,7 @@ class Vehicle:
         mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: _set_message_interval,
         mavlink.MAV_CMD_REQUEST_MESSAGE: _request_message,
         mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _request_autopilot_capabilities,
+        mavlink.MAV_CMD_INJECT_FAILURE: _inject_failure,
     }
     """COMMAND_LONG / COMMAND_INT: MAV_CMD → handler; a new command is a handler and its row."""
 
