@@ -113,7 +113,9 @@ def flight_checks(flights: list[PreflightFlight], battery_wh: float, reserve: fl
 
 def failsafe_checks(flights: list[PreflightFlight], reserve: float) -> list[Check]:
     """A fault at its point must end with the aircraft home (returned and holding, or landed there), no fence
-    breach after the fault, and — unless the fault is the battery's own — the reserve left."""
+    breach after the fault, and — unless the fault is the battery's own — the reserve left. A GPS loss asks for
+    PX4's GPS-failure behaviour without a breach: on dead reckoning PX4 flies on (the mission may finish) until its
+    position accuracy passes COM_POS_LOW_EPH, then returns (docs/FAILSAFES.md); either way inside the fence."""
     src = "SITL failsafe flights (the fault injected as harness fly --fault)"
     out = []
     for f in flights:
@@ -122,7 +124,8 @@ def failsafe_checks(flights: list[PreflightFlight], reserve: float) -> list[Chec
             out.append(Check("failsafes", name, f"no reaction scored ({f.row.reason})", "home, no breach", NO_GO, src))
             continue
         fs = fault_reaction(f.row)
-        if f.completed and fs["reaction_mode"] is None:  # e.g. a short mission whose farthest item is near its end
+        gps_fault = f.fault.startswith("gps-")
+        if f.completed and fs["reaction_mode"] is None and not gps_fault:  # e.g. the farthest item near the end
             ended = f.metric("flight_time_s") - float(fs["fault_t_s"] or 0.0)
             out.append(Check("failsafes", name, f"no reaction: the mission ended {ended:.0f} s after the fault",
                              "home, no breach", NA, src,
@@ -133,14 +136,19 @@ def failsafe_checks(flights: list[PreflightFlight], reserve: float) -> list[Chec
         battery_fault = f.fault.startswith("battery-")
         reserve_ok = battery_fault or (left is not None and left >= 100.0 * reserve)
         home = bool(fs["reached_home"])
+        finished = gps_fault and f.completed  # flew the mission out on dead reckoning, as PX4 does
         mode = fs["reaction_mode"] or "no mode change"
         after = fs["time_to_reaction_s"]
+        where = ("mission finished on dead reckoning, "
+                 f"{f.metric('flight_time_s') - float(fs['fault_t_s'] or 0.0):.0f} s after the loss") if finished \
+            else f"{'home' if home else 'not home'} ({f.row.reason})"
         value = (f"{mode}" + (f" {after:.1f} s after the fault" if after is not None else "")
-                 + f"; {'home' if home else 'not home'} ({f.row.reason}); {breaches} fence breaches after it"
+                 + f"; {where}; {breaches} fence breaches after it"
                  + ("" if left is None else f"; {left:.0f} % battery left"))
-        threshold = "home, no breach" + ("" if battery_fault else f", ≥ {reserve:.0%} battery left")
-        good = home and breaches == 0 and reserve_ok
-        note = ("" if good else "the aircraft did not get home" if not home
+        threshold = ("mission finished or home" if gps_fault else "home") + ", no breach" + (
+            "" if battery_fault else f", ≥ {reserve:.0%} battery left")
+        good = (home or finished) and breaches == 0 and reserve_ok
+        note = ("" if good else "the aircraft did not get home" if not (home or finished)
                 else "it crossed the fence after the fault" if breaches else "it came home below the reserve")
         out.append(Check("failsafes", name, value, threshold, GO if good else NO_GO, src, note))
     return out

@@ -76,17 +76,24 @@ def test_card_scenario1_in_calm_air_is_go_with_a_self_contained_report_and_fails
     assert png.startswith(b"\x89PNG")
     assert "| GO | flights: all flights complete" in (out / "preflight.md").read_text()
     assert read_qgc_plan(out / "preflight.plan").items, "the .plan to load into QGroundControl"
-    # datalink loss and critical battery at the farthest point: Hold, then Return, home inside the fence
+    # datalink loss and critical battery at the farthest point: Hold, then Return, home inside the fence; a GPS loss
+    # there: dead reckoning, the mission flown out, or once the position accuracy passes COM_POS_LOW_EPH a Return
+    # home, inside the fence either way
     faults = {f["fault"]: f for f in report["flights"] if f["fault"] != "none"}
-    assert set(faults) == {"datalink-loss@farthest", "battery-critical@farthest"}
+    assert set(faults) == {"datalink-loss@farthest", "battery-critical@farthest", "gps-off@farthest"}
+    gps = faults.pop("gps-off@farthest")
+    assert gps["completed"] or gps["score"]["failsafe.0.reached_home"], gps["reason"]
+    assert gps["score"]["failsafe.0.reaction_mode"] in (None, "RETURN_TO_LAUNCH")
+    assert gps["score"]["failsafe.0.fence_breaches_after_fault"] == 0
     for fault, f in faults.items():
         assert f["status"] == "failsafe", f["reason"]
         fs = {k.removeprefix("failsafe.0."): v for k, v in f["score"].items() if k.startswith("failsafe.0.")}
         assert fs["reaction_mode"] == "RETURN_TO_LAUNCH" and fs["first_reaction_mode"] == "HOLD", fault
         assert fs["reached_home"] and fs["fence_breaches_after_fault"] == 0 and fs["log_complete"]
     checks = {c["name"]: c for c in report["checks"] if c["group"] == "failsafes"}
-    assert set(checks) == {f"{fault} (wind from 270°)" for fault in faults}
+    assert set(checks) == {f"{fault} (wind from 270°)" for fault in [*faults, "gps-off@farthest"]}
     assert all(c["verdict"] == "go" for c in checks.values()), checks
+    print("GPS loss at the farthest point:", checks["gps-off@farthest (wind from 270°)"]["value"])
     datalink = checks["datalink-loss@farthest (wind from 270°)"]["value"]
     assert float(re.search(r"(\d+) % battery left", datalink)[1]) >= 30, "the reserve is left after the return"
 
@@ -204,9 +211,13 @@ def test_card_qgc_survey_plan_is_preflighted_end_to_end(tmp_path, capsys):
     assert checks["turn radius"]["value"] == "75 m" and checks["turn radius"]["verdict"] == "go"
     (flight,) = [f for f in report["flights"] if f["fault"] == "none"]
     assert flight["completed"] and flight["score"]["coverage_ratio.regions.survey 1"] >= 0.99
-    # its farthest item is near its end: the mission ends before a failsafe could act, which is said, not passed
-    failsafes = [c for c in report["checks"] if c["group"] == "failsafes"]
-    assert len(failsafes) == 2 and all(c["verdict"] == "n/a" and "ended" in c["value"] for c in failsafes)
+    # its farthest item is near its end: the mission ends before a return could come, which is said, not passed;
+    # the GPS loss is flown out on dead reckoning, which is what it asks
+    failsafes = {c["name"].split(" ")[0]: c for c in report["checks"] if c["group"] == "failsafes"}
+    assert len(failsafes) == 3
+    assert all(failsafes[f]["verdict"] == "n/a" and "ended" in failsafes[f]["value"]
+               for f in ("datalink-loss@farthest", "battery-critical@farthest"))
+    assert failsafes["gps-off@farthest"]["verdict"] == "go"
 
 
 def test_thresholds_file_with_a_missing_key_is_bad_input(plan1, tmp_path, capsys):
@@ -238,18 +249,26 @@ def test_a_qgc_plans_exclusion_polygon_is_its_fences_no_fly_zone(tmp_path):
 
 
 def test_a_failsafe_flight_that_breaches_the_fence_or_does_not_get_home_is_no_go(tmp_path):
-    def flight(fault: str, outcome: str | None, **reaction) -> PreflightFlight:
+    def flight(fault: str, outcome: str | None, completed: bool = False, **reaction) -> PreflightFlight:
         metrics = {f"failsafe.0.{k}": v for k, v in {"reaction_mode": "RETURN_TO_LAUNCH", "time_to_reaction_s": 15.0,
                                                      "reached_home": True, "fence_breaches_after_fault": 0,
                                                      "battery_left_pct": 80.0, **reaction}.items()}
-        row = Row(FlightSpec("scenario1", 5, 270, fault=fault), False, "ended", metrics, 1.0, "x.mcap", outcome)
+        row = Row(FlightSpec("scenario1", 5, 270, fault=fault), completed, "ended", metrics, 1.0, "x.mcap", outcome)
         return PreflightFlight(row, tmp_path / "x.mcap")
+
+    def gps_loss(completed: bool, **reaction) -> PreflightFlight:
+        """No reaction (PX4 flies on, dead reckoning); completed: the mission flown out."""
+        return flight("gps-off@farthest", None, completed, reaction_mode=None, time_to_reaction_s=None,
+                      reached_home=False, **reaction)
 
     checks = failsafe_checks([flight("datalink-loss@farthest", "home"),
                               flight("datalink-loss@item=3", "home", fence_breaches_after_fault=2),
                               flight("datalink-loss@item=4", None, reached_home=False),
                               flight("datalink-loss@item=5", "home", battery_left_pct=12.0),
-                              flight("battery-critical@farthest", "home", battery_left_pct=9.0)], reserve=0.3)
+                              flight("battery-critical@farthest", "home", battery_left_pct=9.0),
+                              gps_loss(True), gps_loss(True, fence_breaches_after_fault=1), gps_loss(False)],
+                             reserve=0.3)
     assert [(c.verdict, c.note) for c in checks] == [
         ("go", ""), ("no-go", "it crossed the fence after the fault"), ("no-go", "the aircraft did not get home"),
-        ("no-go", "it came home below the reserve"), ("go", "")]
+        ("no-go", "it came home below the reserve"), ("go", ""),
+        ("go", ""), ("no-go", "it crossed the fence after the fault"), ("no-go", "the aircraft did not get home")]
