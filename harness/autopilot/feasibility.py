@@ -71,7 +71,8 @@ NOT_A_POSITION = frozenset({
 VTOL_COMMANDS = frozenset({C.MAV_CMD_NAV_VTOL_TAKEOFF, C.MAV_CMD_NAV_VTOL_LAND, C.MAV_CMD_DO_VTOL_TRANSITION})
 RANGE_WARNING_S = 3.0
 """GEOFENCE_RANGE_WARNING_LIMIT (geofence.h): the distance and altitude notices repeat at most this often."""
-GF_ACTION_RTL = 3
+FLT_EPSILON = 1.2e-7
+"""PX4 compares float parameters and altitudes against FLT_EPSILON."""
 INFO, CRITICAL = mav.MAV_SEVERITY_INFO, mav.MAV_SEVERITY_CRITICAL
 EARTH_RADIUS_M = 6371000.0
 """CONSTANTS_RADIUS_OF_EARTH, PX4's get_distance_to_next_waypoint."""
@@ -145,8 +146,10 @@ def check_mission(items: list[mp.Item], at: Situation, p: ParamStore, t: float, 
     if at.home is None:
         notify(INFO, "Not yet ready for mission, no position lock.")
         return False
-    failed = not _Checker(at, p, console).run([PxItem.of(it) for it in items])
-    return not (failed | (not _geofence_ok(items, at, p, t, notices, notify)))
+    px_items = [PxItem.of(it) for it in items]
+    feasible = _Checker(at, p, console).run(px_items)
+    fenced = _geofence_ok(px_items, at, p, t, notices, notify)  # run whatever the checker said, as in PX4
+    return feasible and fenced
 
 
 class _Checker:
@@ -221,7 +224,7 @@ class _Checker:
     def _takeoff(self, item: PxItem, i: int, last: int) -> bool:
         if item.nav_cmd in (C.MAV_CMD_NAV_TAKEOFF, C.MAV_CMD_NAV_VTOL_TAKEOFF):
             above_home = item.altitude if item.altitude_is_relative else item.altitude - self.home_alt
-            if above_home < 1.2e-7:  # FLT_EPSILON
+            if above_home < FLT_EPSILON:
                 self.say("Mission rejected: Takeoff altitude below home altitude!")
                 return False
             self.has_takeoff = True
@@ -264,7 +267,7 @@ class _Checker:
         if item.nav_cmd != C.MAV_CMD_NAV_LAND or i == 0 or prev is None or not prev.has_position:
             return True
         approach_m = self._alt_amsl(prev) - self._alt_amsl(item)
-        if approach_m < 1.2e-7:
+        if approach_m < FLT_EPSILON:
             self.say("Mission rejected: the approach waypoint must be above the landing point.")
             return False
         if prev.nav_cmd == C.MAV_CMD_NAV_LOITER_TO_ALT:
@@ -312,32 +315,33 @@ class _Checker:
         return True
 
 
-def _geofence_ok(items: list[mp.Item], at: Situation, p: ParamStore, t: float, notices: RangeNotices,
+def _geofence_ok(items: list[PxItem], at: Situation, p: ParamStore, t: float, notices: RangeNotices,
                  notify: Callable[[int, str], None]) -> bool:
     """MissionFeasibilityChecker::checkGeofence: every positional item inside the fence. Geofence::check counts
-    points outside against GF_COUNT; at PX4's default (−1, not a parameter here) the first one is a violation."""
+    points outside against GF_COUNT; at PX4's default (−1, not a parameter here) the first one is a violation. Home
+    is known here (`check_mission` stops before without it), so PX4's "Geofence requires valid home" cannot come."""
     max_hor, max_ver = p["GF_MAX_HOR_DIST"], p["GF_MAX_VER_DIST"]
-    home_required = max_hor > 1.2e-7 or max_ver > 1.2e-7 or round(p["GF_ACTION"]) == GF_ACTION_RTL
     hlat, hlon, halt = at.home
     origin = at.origin
-    for i, it in enumerate(items):
-        item = PxItem.of(it)
-        if not item.has_position or origin is None:
+    if origin is None:
+        return True
+    home_xy = origin.point_to_enu(hlat, hlon, origin.alt_amsl_m)[:2]
+    for i, item in enumerate(items):
+        if not item.has_position:
             continue
         alt = item.altitude + halt if item.altitude_is_relative else item.altitude
-        x, y, _ = origin.point_to_enu(item.lat, item.lon, origin.alt_amsl_m)
-        hx, hy, _ = origin.point_to_enu(hlat, hlon, origin.alt_amsl_m)
         inside = True
-        if home_required and max_hor > 1.2e-7 and distance_m(item.lat, item.lon, hlat, hlon) > max_hor:
+        if max_hor > FLT_EPSILON and distance_m(item.lat, item.lon, hlat, hlon) > max_hor:
             if notices.due("horizontal", t):
                 notify(CRITICAL, f"Maximum distance from home reached ({max_hor:.5f})")
             inside = False
-        if inside and home_required and max_ver > 1.2e-7 and alt - halt > max_ver:
+        if inside and max_ver > FLT_EPSILON and alt - halt > max_ver:
             if notices.due("vertical", t):
                 notify(CRITICAL, f"Maximum altitude above home reached ({max_ver:.5f})")
             inside = False
-        if inside and at.fence.violation(x, y, 0.0, (hx, hy), 0.0, 0.0) is not None:
-            inside = False
+        if inside:
+            x, y, _ = origin.point_to_enu(item.lat, item.lon, origin.alt_amsl_m)
+            inside = at.fence.violation(x, y, 0.0, home_xy, 0.0, 0.0) is None
         if not inside:
             notify(CRITICAL, f"Geofence violation for waypoint {i + 1}")
             return False

@@ -125,8 +125,8 @@ def failsafe_checks(flights: list[PreflightFlight], reserve: float) -> list[Chec
             continue
         fs = fault_reaction(f.row)
         gps_fault = f.fault.startswith("gps-")
+        ended = f.metric("flight_time_s") - float(fs["fault_t_s"] or 0.0)  # sim s from the fault to the end
         if f.completed and fs["reaction_mode"] is None and not gps_fault:  # e.g. the farthest item near the end
-            ended = f.metric("flight_time_s") - float(fs["fault_t_s"] or 0.0)
             out.append(Check("failsafes", name, f"no reaction: the mission ended {ended:.0f} s after the fault",
                              "home, no breach", NA, src,
                              "the mission's end came before the failsafe's reaction; not tested on this mission"))
@@ -139,9 +139,8 @@ def failsafe_checks(flights: list[PreflightFlight], reserve: float) -> list[Chec
         finished = gps_fault and f.completed  # flew the mission out on dead reckoning, as PX4 does
         mode = fs["reaction_mode"] or "no mode change"
         after = fs["time_to_reaction_s"]
-        where = ("mission finished on dead reckoning, "
-                 f"{f.metric('flight_time_s') - float(fs['fault_t_s'] or 0.0):.0f} s after the loss") if finished \
-            else f"{'home' if home else 'not home'} ({f.row.reason})"
+        where = (f"mission finished on dead reckoning, {ended:.0f} s after the loss" if finished
+                 else f"{'home' if home else 'not home'} ({f.row.reason})")
         value = (f"{mode}" + (f" {after:.1f} s after the fault" if after is not None else "")
                  + f"; {where}; {breaches} fence breaches after it"
                  + ("" if left is None else f"; {left:.0f} % battery left"))
