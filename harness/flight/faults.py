@@ -17,12 +17,6 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from planner.errors import InputError
 
-SENSOR_KINDS = ("gps-off", "gps-stuck", "airspeed-off", "baro-off", "mag-off")
-LINK_KINDS = ("datalink-loss", "packet-loss")
-BATTERY_KINDS = ("battery-low", "battery-critical")
-KINDS = (*SENSOR_KINDS, *LINK_KINDS, *BATTERY_KINDS, "sim-stall")
-VALUED = {"packet-loss": "P", "sim-stall": "S"}
-"""Kinds that take `=VALUE`, and the value's name."""
 SENSOR_FAILURES = {
     "gps-off": (mavlink.FAILURE_UNIT_SENSOR_GPS, mavlink.FAILURE_TYPE_OFF),
     "gps-stuck": (mavlink.FAILURE_UNIT_SENSOR_GPS, mavlink.FAILURE_TYPE_STUCK),
@@ -32,6 +26,12 @@ SENSOR_FAILURES = {
 }
 """Sensor kind → (FAILURE_UNIT, FAILURE_TYPE) of the MAV_CMD_INJECT_FAILURE that MAVSDK's Failure plugin sends
 (instance 0: every instance); its end sends FAILURE_TYPE_OK for the same unit."""
+SENSOR_KINDS = tuple(SENSOR_FAILURES)
+LINK_KINDS = ("datalink-loss", "packet-loss")
+BATTERY_KINDS = ("battery-low", "battery-critical")
+KINDS = (*SENSOR_KINDS, *LINK_KINDS, *BATTERY_KINDS, "sim-stall")
+VALUED = {"packet-loss": "P", "sim-stall": "S"}
+"""Kinds that take `=VALUE`, and the value's name."""
 SIM_STALL_MAX_S = 50.0
 """Longest stall: the orchestrator gives a simulator whose clock stands still 60 s of wall time up."""
 _SPEC = re.compile(r"^(?P<kind>[a-z-]+)(?:=(?P<value>[^@]*))?@(?P<at>[^+]+)(?:\+(?P<dur>.+))?$")
