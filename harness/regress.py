@@ -58,7 +58,7 @@ def load_matrix(path: Path, extra_params: dict[str, float] | None = None) -> Mat
         specs = matrix(scenarios, [float(w) for w in f.get("wind_m_s", [0])],
                        [float(d) for d in f.get("wind_dir_deg", [270])], list(f.get("turbulence", ["none"])),
                        [int(s) for s in f.get("seeds", [1])], list(f.get("gust", ["none"])),
-                       str(f.get("autopilot", "embedded")), params)
+                       (str(f.get("autopilot", "embedded")),), params)
         metrics = {}
         for pattern, t in doc["tolerances"].items():
             tol = Tolerance(float(t.get("abs", 0.0)), float(t.get("rel", 0.0)), str(t.get("worse", "higher")))

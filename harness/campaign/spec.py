@@ -84,18 +84,18 @@ class FlightSpec:
 
 def matrix(scenarios: Sequence[str], winds_m_s: Sequence[float] = (0.0,), dirs_deg: Sequence[float] = (270.0,),
            turbulences: Sequence[str] = ("none",), seeds: Sequence[int] = (1,), gusts: Sequence[str] = ("none",),
-           autopilot: str = "embedded", params: dict[str, float] | None = None,
+           autopilots: Sequence[str] = ("embedded",), params: dict[str, float] | None = None,
            faults: Sequence[str] = ("none",)) -> list[FlightSpec]:
-    """The cartesian product scenarios × wind × direction × turbulence × gust × fault × seeds, in that order; a
-    calm flight is flown once (direction CALM_DIR_DEG), not once per direction."""
+    """The cartesian product scenarios × wind × direction × turbulence × gust × fault × seeds × autopilots, in
+    that order; a calm flight is flown once (direction CALM_DIR_DEG), not once per direction."""
     if not scenarios:
         raise InputError("a campaign needs at least one scenario")
     overrides = tuple((params or {}).items())
     specs: list[FlightSpec] = []
     for scenario, wind in itertools.product(scenarios, winds_m_s):
         directions = (CALM_DIR_DEG,) if wind == 0 else dirs_deg
-        for direction, turbulence, gust, fault, seed in itertools.product(directions, turbulences, gusts, faults,
-                                                                          seeds):
+        for direction, turbulence, gust, fault, seed, autopilot in itertools.product(
+                directions, turbulences, gusts, faults, seeds, autopilots):
             specs.append(FlightSpec(scenario, float(wind), float(direction), turbulence, gust, int(seed),
                                     autopilot, overrides, fault))
     return list(dict.fromkeys(specs))

@@ -290,7 +290,7 @@ def engine_from_args(args: argparse.Namespace) -> dict:
         raise InputError("--address is a Ray cluster's address: it needs --engine ray")
     if not args.flight_timeout > 0:
         raise InputError(f"--flight-timeout must be > 0 s, got {args.flight_timeout:g}")
-    build = px4_build_from(args.px4_build) if args.autopilot == "px4" else None
+    build = px4_build_from(args.px4_build) if "px4" in args.autopilots else None
     if args.engine == "ray":
         from harness.campaign.ray_engine import import_ray
 

@@ -14,6 +14,7 @@ from rich.table import Table
 from harness.autopilot.params import check_override_names
 from harness.campaign import FlightSpec, Row, matrix, parse_values, plot_campaign
 from harness.campaign.campaign import fly_campaign
+from harness.campaign.fidelity import ConditionFidelity, fidelity_report
 from harness.campaign.flight import check_flyable
 from harness.campaign.report import fault_reaction, write_json
 from harness.commands.args import (
@@ -26,10 +27,12 @@ from harness.commands.args import (
     param_overrides_from_args,
     plan_from_args,
 )
+from harness.compare import FIDELITY_GOAL, FIDELITY_METRICS, within_goal
 from harness.console import report_console
 from harness.flight.sitl import EXCHANGE_RATE_HZ, MAJA_PARAMS
 from harness.mission.source import FlyableMission
 from harness.sim.wind import TURBULENCE_LEVELS
+from planner.errors import InputError
 from planner.scenario import load_scenario
 
 SUMMARY_COLUMNS = (("xte_segments_rms_m", "XTE seg RMS m"), ("xte_segments_p95_m", "XTE seg p95 m"),
@@ -65,21 +68,31 @@ def add_matrix_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--seeds", default="1", metavar="LIST", help="seeds of turbulence and sensor noise (default 1), "
                                                                 "e.g. 1:5")
     a = p.add_argument_group("autopilot")
-    a.add_argument("--autopilot", choices=tuple(EXCHANGE_RATE_HZ), default="embedded",
-                   help="embedded (default) or px4 (real PX4 SITL, --px4-build)")
+    a.add_argument("--autopilot", default="embedded", metavar="LIST",
+                   help="embedded (default), px4 (real PX4 SITL, --px4-build) or embedded,px4: both fly every "
+                        "flight, and DIR/fidelity.md compares them (the embedded autopilot's fidelity to PX4)")
     add_px4_build_argument(a)
     add_param_argument(a)
 
 
+def autopilot_list(text: str) -> tuple[str, ...]:
+    names = tuple(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+    unknown = [n for n in names if n not in EXCHANGE_RATE_HZ]
+    if unknown or not names:
+        raise InputError(f"autopilots are {', '.join(EXCHANGE_RATE_HZ)} (comma-separated), "
+                                         f"not {text!r}")
+    return names
+
+
 def specs_from_args(args: argparse.Namespace, scenarios: list[str]) -> list[FlightSpec]:
-    if args.autopilot == "embedded":
+    if "embedded" in args.autopilots:
         check_override_names(MAJA_PARAMS, param_overrides_from_args(args))
     turbulences = [t.strip() for t in args.turbulence.split(",") if t.strip()]
     gusts = [g.strip() for g in args.gust.split(",") if g.strip()]
     faults = [f.strip() for f in args.fault.split(",") if f.strip()]
     return matrix(scenarios, parse_values(args.wind, "wind"), parse_values(args.wind_dir, "wind-dir", wrap=360.0),
                   turbulences, [int(s) for s in parse_values(args.seeds, "seeds", integer=True)], gusts,
-                  args.autopilot, param_overrides_from_args(args), faults)
+                  args.autopilots, param_overrides_from_args(args), faults)
 
 
 def plan_all(args: argparse.Namespace, names: list[str], err: Console) -> dict[str, FlyableMission]:
@@ -93,6 +106,7 @@ def plan_all(args: argparse.Namespace, names: list[str], err: Console) -> dict[s
 
 def run(args: argparse.Namespace) -> int:
     console, err = report_console(), Console(stderr=True)
+    args.autopilots = autopilot_list(args.autopilot)
     for spec in specs_from_args(args, [load_scenario(name).name for name in args.scenarios]):
         check_flyable(spec)  # before anything is planned
     options = engine_from_args(args)
@@ -101,18 +115,31 @@ def run(args: argparse.Namespace) -> int:
     rows, run_info = fly_campaign(options, specs, plans, args.out, err)
     settings = {"scenarios": list(plans), "wind_m_s": args.wind, "wind_dir_deg": args.wind_dir,
                 "turbulence": args.turbulence, "gust": args.gust, "fault": args.fault, "seeds": args.seeds,
-                "autopilot": args.autopilot,
+                "autopilots": list(args.autopilots),
                 "params": param_overrides_from_args(args), "flights": len(specs),
                 "plans": {n: {"total_length_m": p.plan.total_length_m, "headings_deg":
                               p.plan.to_dict(ds=1e9)["headings_deg"]} for n, p in plans.items()}}
     write_json(args.out / "campaign.json", rows, settings, run_info)
     plots = plot_campaign(rows, args.out) if rows else []
     print_campaign(console, rows, run_info)
+    fidelity = fidelity_report(rows, args.out, {n: p.plan.turn_radius_m for n, p in plans.items()})
+    print_fidelity(console, fidelity, args.out / "fidelity.md")
     console.print(f"campaign: {args.out / 'campaign.csv'}, {args.out / 'campaign.json'}, "
                   f"plots {', '.join(p.name for p in plots)}; flight logs in {args.out / 'flights'}")
     if run_info["interrupted"]:
         raise KeyboardInterrupt
     return 0
+
+
+def print_fidelity(console: Console, report: list[ConditionFidelity], table: Path) -> None:
+    """Per condition flown by both autopilots: within the goal, or which metrics are beyond it."""
+    for c in report:
+        beyond = [f"{FIDELITY_METRICS[k]} {100 * v:+.0f} %" for k, v in c.relative.items() if not within_goal(v)]
+        verdict = "[green]within[/]" if not beyond else "[red]beyond[/]: " + ", ".join(beyond)
+        console.print(f"fidelity to PX4, {c.condition.label} (seeds {','.join(map(str, c.seeds))}): {verdict}; "
+                      f"embedded track from PX4's RMS {c.deviation['rms_m']:.1f} m")
+    if report:
+        console.print(f"fidelity to PX4 ({100 * FIDELITY_GOAL:.0f} % goal): {table} and {table.with_suffix('.json')}")
 
 
 def print_campaign(console: Console, rows: list[Row], run_info: dict) -> None:

@@ -19,11 +19,19 @@ from harness.commands.args import (
     param_overrides_from_args,
     prepare,
 )
-from harness.compare import AUTOPILOTS, FIDELITY_GOAL, FIDELITY_METRICS, compare_flights, fidelity
+from harness.compare import (
+    AUTOPILOTS,
+    FIDELITY_GOAL,
+    FIDELITY_METRICS,
+    Comparison,
+    compare_flights,
+    fidelity,
+    relative_difference,
+    within_goal,
+)
 from harness.console import fly_with_progress
 from harness.flight.orchestrator import Flight, FlightOptions
 from harness.flight.sitl import AutopilotChoice
-from harness.score import Score
 from harness.score.console import format_value
 
 ROWS = (
@@ -55,7 +63,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def print_comparison(console: Console, name: str, scores: dict[str, Score]) -> None:
+def print_comparison(console: Console, name: str, comparison: Comparison) -> None:
+    scores = comparison.scores
     table = Table(title=f"{name}: embedded autopilot vs PX4 SITL")
     table.add_column("")
     for autopilot in scores:
@@ -67,14 +76,25 @@ def print_comparison(console: Console, name: str, scores: dict[str, Score]) -> N
                   f"{100 * (first.coverage_ratio['overall'] - second.coverage_ratio['overall']):+.2f} pt")
     for key, label, unit in ROWS:
         a, b = getattr(first, key), getattr(second, key)
-        diff = f"{100 * (a - b) / b:+.0f} %" if a is not None and b and math.isfinite(a) and math.isfinite(b) else ""
-        table.add_row(label, format_value(a, unit), format_value(b, unit), diff)
+        rel = relative_difference(a, b) if a is not None and b is not None else math.nan
+        table.add_row(label, format_value(a, unit), format_value(b, unit),
+                      f"{100 * rel:+.0f} %" if math.isfinite(rel) else "")
     table.add_row("fence breaches", *(str(s.fence_breaches) for s in scores.values()), "")
     console.print(table)
-    for key, rel in fidelity(first, second).items():
-        ok = math.isfinite(rel) and abs(rel) <= FIDELITY_GOAL
-        console.print(f"fidelity {FIDELITY_METRICS[key]}: {100 * rel:+.0f} % of PX4's "
-                      f"({'within' if ok else 'beyond'} the {100 * FIDELITY_GOAL:.0f} % goal)")
+    rel = fidelity(comparison.values["embedded"], comparison.values["px4"])
+    fid = Table(title=f"fidelity to PX4 (goal: each within {100 * FIDELITY_GOAL:.0f} % of PX4's)")
+    for column in ("", "embedded", "px4", "embedded − PX4", ""):
+        fid.add_column(column, justify="left" if not column else "right")
+    for key, label in FIDELITY_METRICS.items():
+        unit = "s" if key.endswith("_s") else "m"
+        fid.add_row(label, *(format_value(comparison.values[a][key], unit) for a in AUTOPILOTS),
+                    f"{100 * rel[key]:+.0f} %" if math.isfinite(rel[key]) else "—",
+                    "within" if within_goal(rel[key]) else "[red]beyond[/]")
+    console.print(fid)
+    d = comparison.deviation
+    console.print(f"embedded track from PX4's over the whole flight (takeoff roll to the end): RMS "
+                  f"{format_value(d['rms_m'], 'm')}, p95 {format_value(d['p95_m'], 'm')}, max "
+                  f"{format_value(d['max_m'], 'm')} ({100 * d['matched_ratio']:.0f} % of the samples matched)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -91,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         flights.append(Flight(scenario, plan, mission, fence, args.out, options, label=label, observers=observers))
     comparison = compare_flights(flights, lambda f: fly_with_progress(err, f, f"{scenario.name}: {f.autopilot}"),
                                  args.out)
-    print_comparison(console, scenario.name, comparison.scores)
+    print_comparison(console, scenario.name, comparison)
     console.print(f"comparison: {comparison.json_path} and {comparison.png_path}; logs "
                   f"{', '.join(str(r.log_path) for r in comparison.results.values())}")
     return 0

@@ -53,7 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="flights at a time (default 2)")
     add_engine_arguments(p)
     add_param_argument(p)
-    p.set_defaults(run=run, autopilot=None, px4_build=None)
+    p.set_defaults(run=run, autopilots=(), px4_build=None)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     m = load_matrix(args.matrix, param_overrides_from_args(args))
     baselines_path = args.baselines or m.baselines
     old = load_baselines(baselines_path)
-    args.autopilot = m.specs[0].autopilot
+    args.autopilots = tuple(dict.fromkeys(s.autopilot for s in m.specs))
     plans = {name: plan_once(name) for name in dict.fromkeys(s.scenario for s in m.specs)}
     rows, run_info = fly_campaign(engine_from_args(args), m.specs, plans, args.out, err, resume=False)
     if run_info["interrupted"]:

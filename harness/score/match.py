@@ -83,6 +83,23 @@ class PlanReference:
         p = np.vstack(pts)
         return cls(np.concatenate(s_parts), p[:, :2], p[:, 2], np.concatenate(segs).astype(int))
 
+    @classmethod
+    def along(cls, xy_m: np.ndarray, ds: float = REFERENCE_SPACING_M) -> PlanReference:
+        """A polyline (another flight's track, say) as the reference, resampled every `ds` of its arc length and
+        all of it a turn (segment −1): repeated points (a standstill) vanish, and a `ProgressMatcher` on it
+        keeps a track's samples from matching another pass where the polyline crosses itself."""
+        xy_m = np.asarray(xy_m, dtype=float)[:, :2]
+        step = np.hypot(*np.diff(xy_m, axis=0).T)
+        keep = np.concatenate([[True], step > 1e-9])
+        xy_m, s_vertex = xy_m[keep], np.concatenate([[0.0], np.cumsum(step[step > 1e-9])])
+        if len(xy_m) < 2:
+            raise ValueError("a reference polyline needs two distinct points")
+        s = np.arange(0.0, s_vertex[-1], ds)
+        xy = np.column_stack([np.interp(s, s_vertex, xy_m[:, 0]), np.interp(s, s_vertex, xy_m[:, 1])])
+        leg = np.clip(np.searchsorted(s_vertex, s, side="right") - 1, 0, len(xy_m) - 2)
+        d = xy_m[leg + 1] - xy_m[leg]
+        return cls(s, xy, np.arctan2(d[:, 1], d[:, 0]), np.full(len(s), -1))
+
 
 @dataclass(frozen=True)
 class Match:

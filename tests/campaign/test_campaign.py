@@ -44,6 +44,13 @@ def test_matrix_is_the_cartesian_product_with_calm_flown_once():
     assert {s.wind_dir_deg for s in specs if s.wind_m_s == 0} == {0.0}
 
 
+def test_both_autopilots_fly_every_flight_of_the_matrix_when_the_campaign_compares_them():
+    specs = matrix(["scenario1"], [0, 5], [135, 270], autopilots=("embedded", "px4"))
+    assert [s.label for s in specs] == ["scenario1-w0-d0-none-s1", "scenario1-w0-d0-none-s1-px4",
+                                        "scenario1-w5-d135-none-s1", "scenario1-w5-d135-none-s1-px4",
+                                        "scenario1-w5-d270-none-s1", "scenario1-w5-d270-none-s1-px4"]
+
+
 def test_a_spec_survives_its_row_file_and_overrides_change_its_key_not_its_label():
     plain = FlightSpec("scenario1", 5, 270, seed=3)
     tuned = FlightSpec("scenario1", 5, 270, seed=3, params=(("NPFG_PERIOD", 25.0),))
@@ -83,6 +90,8 @@ def test_bad_matrix_values_are_one_line_errors(capsys):
     expect_error(capsys, "--param NO_SUCH_PARAM: no such parameter", "campaign", "scenario1", "--param",
                  "NO_SUCH_PARAM=1")
     expect_error(capsys, "unknown fault kind 'engine-fire'", "campaign", "scenario1", "--fault", "none,engine-fire@9")
+    expect_error(capsys, "autopilots are embedded, px4 (comma-separated), not 'embedded,ardupilot'", "campaign",
+                 "scenario1", "--autopilot", "embedded,ardupilot")
     expect_error(capsys, "is beyond the flight", "campaign", "scenario1", "--heading-step", "15", "--no-plan-cache",
                  "--fault",
                  "datalink-loss@99999", "--out", "/nonexistent/never-written")

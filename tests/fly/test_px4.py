@@ -104,3 +104,23 @@ def test_card_real_px4_flies_scenario1_through_the_harness_and_keeps_its_ulog(tm
 def test_autopilot_process_refuses_an_unknown_autopilot():
     with pytest.raises(InputError, match="unknown autopilot 'ardupilot'"):
         AutopilotProcess("ardupilot", 0)
+
+
+@pytest.mark.skipif(not PX4_BUILD, reason="needs a PX4 SITL build in HARNESS_PX4_BUILD")
+def test_card_compare_flies_scenario1_on_both_autopilots_and_reports_every_fidelity_metric(tmp_path, capsys):
+    import json
+
+    from harness.compare import FIDELITY_METRICS
+
+    assert main(["compare", "scenario1", "--instance", "4", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "fidelity to PX4" in out and "embedded track from PX4's over the whole flight" in out
+    report = json.loads(next(tmp_path.glob("scenario1-compare-*.json")).read_text())
+    assert set(report["fidelity"]) == set(FIDELITY_METRICS)
+    for autopilot in ("embedded", "px4"):
+        values = report["fidelity_values"][autopilot]
+        # the whole flight (takeoff roll to the end) is the path and the climb-out, never the time before arming
+        assert values["path_time_s"] < values["whole_flight_time_s"] < report["scores"][autopilot]["flight_time_s"]
+    deviation = report["embedded_track_from_px4_track"]
+    assert deviation["matched_ratio"] > 0.9
+    assert deviation["p95_m"] < 50.0  # the same mission: apart by tens of metres in the climb-out at most
