@@ -30,18 +30,18 @@ FIDELITY_METRICS = {
     "whole_flight_time_s": "whole-flight time",
 }
 """What the embedded autopilot must reproduce of PX4's flights (issue 14: each within FIDELITY_GOAL of PX4's).
-The whole-flight time runs from the start of the takeoff roll to the end of the log (`whole_flight_time_s`):
-the log's own span also holds the time on the ground before arming, which depends on how soon the ground
-station arms, not on the autopilot's flying."""
+The whole-flight time runs from the start of the takeoff (the first throttle) to the end of the log
+(`whole_flight_time_s`): the log's own span also holds the time on the ground before arming, which depends on
+how soon the ground station arms, not on the autopilot's flying."""
 FIDELITY_GOAL = 0.15
-MOVING_M_S = 1.0
-"""Ground speed above which the aircraft has begun its takeoff roll (at rest it reads ~0, GPS noise aside:
-the truth has none)."""
+THROTTLE_ON = 0.01
+"""Throttle above which the takeoff has begun. Not the ground speed: in 5 m/s of wind the unbraked aircraft
+already rolls on the runway before it is armed."""
 
 
 def whole_flight(track: Track) -> slice:
-    """The samples from the start of the takeoff roll to the end of the log (all of them if it never moved)."""
-    moving = np.flatnonzero(track.ground_speed_m_s > MOVING_M_S)
+    """The samples from the takeoff's first throttle to the end of the log (all of them if it never had any)."""
+    moving = np.flatnonzero(track.throttle > THROTTLE_ON)
     return slice(int(moving[0]) if moving.size else 0, len(track))
 
 
@@ -51,7 +51,7 @@ def whole_flight_time_s(track: Track) -> float:
 
 
 def track_deviation(reference: Track, track: Track, window_m: float) -> dict[str, float]:
-    """How far `track` flew from `reference` over the whole flight, takeoff roll included: each sample's
+    """How far `track` flew from `reference` over the whole flight, from its takeoff on: each sample's
     horizontal cross-track distance from the reference's polyline, matched progress-aware (`window_m` ahead,
     as the plan's matcher: π·R keeps a sample off another pass of a self-crossing track). RMS, p95 and max
     over the matched samples, and the fraction of samples matched (matching starts within the matcher's

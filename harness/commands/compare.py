@@ -92,7 +92,7 @@ def print_comparison(console: Console, name: str, comparison: Comparison) -> Non
                     "within" if within_goal(rel[key]) else "[red]beyond[/]")
     console.print(fid)
     d = comparison.deviation
-    console.print(f"embedded track from PX4's over the whole flight (takeoff roll to the end): RMS "
+    console.print(f"embedded track from PX4's over the whole flight (from the takeoff on): RMS "
                   f"{format_value(d['rms_m'], 'm')}, p95 {format_value(d['p95_m'], 'm')}, max "
                   f"{format_value(d['max_m'], 'm')} ({100 * d['matched_ratio']:.0f} % of the samples matched)")
 

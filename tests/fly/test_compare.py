@@ -28,17 +28,21 @@ ORIGIN = GeodeticOrigin(47.0, 8.0, 400.0)
 WINDOW_M = math.pi * 85.0
 
 
-def track(enu_m: np.ndarray, rest_s: float = 0.0, speed_m_s: float = 15.0) -> Track:
-    """A truth track along the polyline at `speed_m_s`, after `rest_s` standing at its first point."""
+def track(enu_m: np.ndarray, rest_s: float = 0.0, speed_m_s: float = 15.0, drift_m_s: float = 0.0) -> Track:
+    """A truth track along the polyline at `speed_m_s`, after `rest_s` at its first point at no throttle,
+    drifting east at `drift_m_s` meanwhile (an unbraked aircraft in wind)."""
     enu_m = np.asarray(enu_m, dtype=float)
     step = np.hypot(*np.diff(enu_m[:, :2], axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(step)])
     t = np.arange(0.0, s[-1] / speed_m_s, 0.2)
     pts = np.column_stack([np.interp(t * speed_m_s, s, enu_m[:, i]) for i in range(3)])
+    throttle = np.full(len(t), 0.5)
     if rest_s:
         still = np.repeat(pts[:1], round(rest_s / 0.2), axis=0)
+        still[:, 0] += drift_m_s * (np.arange(len(still)) * 0.2 - rest_s)
         pts, t = np.vstack([still, pts]), np.concatenate([np.arange(len(still)) * 0.2, rest_s + t])
-    return Track.from_truth(truth_samples(ORIGIN, t, pts), ORIGIN)
+        throttle = np.concatenate([np.zeros(len(still)), throttle])
+    return Track.from_truth(truth_samples(ORIGIN, t, pts, throttle=throttle), ORIGIN)
 
 
 def figure_eight(offset_m: float = 0.0) -> np.ndarray:
@@ -73,10 +77,12 @@ def test_a_track_beside_a_self_crossing_reference_keeps_its_offset_where_the_ref
     assert d["matched_ratio"] > 1.0 - (END_M + 5.0) / 1885.0
 
 
-def test_the_whole_flight_starts_with_the_takeoff_roll_not_at_the_first_sample():
-    """Time on the ground before arming depends on the ground station, not on how the autopilot flies."""
+def test_the_whole_flight_starts_with_the_takeoffs_throttle_not_at_the_first_sample():
+    """Time on the ground before arming depends on the ground station, not on how the autopilot flies; and
+    in wind the aircraft rolls before it is armed, so moving is not yet flying."""
     line = np.array([[0.0, 0.0, 0.0], [1500.0, 0.0, 0.0]])
     assert whole_flight_time_s(track(line, rest_s=30.0)) == pytest.approx(100.0, abs=0.3)
+    assert whole_flight_time_s(track(line, rest_s=30.0, drift_m_s=2.0)) == pytest.approx(100.0, abs=0.3)
     assert whole_flight_time_s(track(line)) == pytest.approx(100.0, abs=0.3)
 
 

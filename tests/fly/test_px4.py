@@ -119,7 +119,7 @@ def test_card_compare_flies_scenario1_on_both_autopilots_and_reports_every_fidel
     assert set(report["fidelity"]) == set(FIDELITY_METRICS)
     for autopilot in ("embedded", "px4"):
         values = report["fidelity_values"][autopilot]
-        # the whole flight (takeoff roll to the end) is the path and the climb-out, never the time before arming
+        # the whole flight (from the takeoff to the end) is the path and the climb-out, not the time before arming
         assert values["path_time_s"] < values["whole_flight_time_s"] < report["scores"][autopilot]["flight_time_s"]
     deviation = report["embedded_track_from_px4_track"]
     assert deviation["matched_ratio"] > 0.9
