@@ -5,10 +5,12 @@
   track error grows, as in NPFG; PX4's wind-excess logic is not modelled). In calm air and close to
   the path the track error obeys e'' + 2 zeta w e' + w^2 e = 0 with w = 2 pi / NPFG_PERIOD.
 - `Tecs`: total-energy control (PX4's TECS): throttle from the specific total energy rate, pitch
-  from the specific energy balance rate (FW_T_* names).
+  from the specific energy balance rate (FW_T_* names); its set-point is a calibrated airspeed, limited
+  by FW_AIRSPD_MIN / _MAX and flown as the true airspeed it means here (times eas2tas), as in PX4.
 - `AttitudeControl`: PX4's fw_att_control cascade: attitude error / FW_R_TC, FW_P_TC gives body rate
   set-points (with the coordinated-turn yaw rate), then rate loops with P, I and feed-forward
-  scaled by FW_AIRSPD_TRIM / airspeed like PX4 (P and I by its square).
+  scaled by FW_AIRSPD_TRIM / calibrated airspeed like PX4 (P and I by its square; the coordinated-turn
+  yaw rate, too, takes the calibrated airspeed, as fw_att_control does).
 
 Angles inside are radians: roll/pitch are the body Euler angles (roll right, nose up positive),
 courses are ENU (counter-clockwise from east); parameters arrive in PX4's units (degrees).
@@ -51,6 +53,14 @@ class State:
     q: float = 0.0
     r: float = 0.0
     airspeed: float = 0.0  # true airspeed, m/s
+    airspeed_cas: float = 0.0
+    """Calibrated airspeed, m/s: what PX4's controllers regulate and scale with (airspeed_validated's
+    calibrated_airspeed_m_s); the airspeed set-points (FW_AIRSPD_*) are calibrated."""
+
+    @property
+    def eas2tas(self) -> float:
+        """True over calibrated airspeed, as fw_pos_control forms it (1 without a calibrated airspeed)."""
+        return clamp(self.airspeed / self.airspeed_cas, 0.9, 2.0) if self.airspeed_cas > 0.0 else 1.0
     lat_deg: float = 0.0
     lon_deg: float = 0.0
     alt_m: float = 0.0  # AMSL
@@ -174,14 +184,16 @@ class Tecs:
         h_dot: float,
         tas: float,
         h_sp: float,
-        tas_sp: float,
+        cas_sp: float,
         roll: float,
         dt: float,
         pitch_min: float | None = None,
         thr_force: float | None = None,
+        eas2tas: float = 1.0,
     ) -> tuple[float, float]:
-        """(pitch set-point rad, throttle 0..1) for height h_sp (m) and true airspeed tas_sp (m/s)."""
-        tas_sp = clamp(tas_sp, self.as_min, self.as_max)
+        """(pitch set-point rad, throttle 0..1) for height h_sp (m) and calibrated airspeed cas_sp (m/s), at
+        true airspeed tas (m/s)."""
+        tas_sp = clamp(cas_sp, self.as_min, self.as_max) * eas2tas
         if not self.airspeed_enabled:
             tas, self.tas_dot, self.last_tas = tas_sp, 0.0, None
         tas = max(tas, 0.1)
@@ -190,7 +202,7 @@ class Tecs:
         self.last_tas = tas
         h_dot_sp = clamp((h_sp - h) / self.alt_tc, -self.sink_max, self.climb_max)
         tas_dot_sp = clamp((tas_sp - tas) / self.tas_tc, -0.5 * G, 0.5 * G)
-        underspeed = tas < self.as_min
+        underspeed = tas < self.as_min * eas2tas
         w_s = (2.0 if underspeed else self.spdweight) if self.airspeed_enabled else 0.0
         w_h = 2.0 - w_s
         ste_rate_sp = G * h_dot_sp + tas * tas_dot_sp
@@ -276,14 +288,14 @@ class AttitudeControl:
         yaw_rate_extra: float = 0.0,
     ) -> tuple[float, float, float]:
         """Normalised (roll, pitch, yaw) torque commands in [-1, 1]: + rolls right, pitches up, yaws right."""
-        tas = clamp(s.airspeed, self.as_min, self.as_max)
-        scale = self.as_trim / tas
+        cas = clamp(s.airspeed_cas, self.as_min, self.as_max)
+        scale = self.as_trim / cas
         roll, pitch = s.roll, s.pitch
         sr, cr = math.sin(roll), math.cos(roll)
         sp, cp = math.sin(pitch), math.cos(pitch)
         roll_rate = clamp((roll_sp - roll) / self.r_tc, -self.r_rmax, self.r_rmax)
         pitch_rate = clamp((pitch_sp - pitch) / self.p_tc, -self.p_rmax_neg, self.p_rmax_pos)
-        yaw_rate = G * math.tan(clamp(roll, -1.2, 1.2)) * cp / tas + yaw_rate_extra
+        yaw_rate = G * math.tan(clamp(roll, -1.2, 1.2)) * cp / cas + yaw_rate_extra
         p_sp = roll_rate - sp * yaw_rate
         q_sp = cr * pitch_rate + cp * sr * yaw_rate
         r_sp = -sr * pitch_rate + cr * cp * yaw_rate

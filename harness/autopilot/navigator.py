@@ -362,17 +362,18 @@ class Navigator:
         s: State,
         course_rate: float,
         z_sp: float,
-        tas_sp: float,
+        cas_sp: float,
         dt: float,
         pitch_min: float | None = None,
         thr_force: float | None = None,
         pitch_force: float | None = None,
     ) -> None:
-        """Course rate → roll, TECS → pitch and throttle (or the forced ones), attitude loops → surfaces."""
+        """Course rate → roll, TECS → pitch and throttle (or the forced ones), attitude loops → surfaces;
+        `cas_sp` is a calibrated airspeed, as PX4's airspeed set-points are."""
         roll_lim = math.radians(self.p["FW_R_LIM"])
         roll_sp = roll_for_course_rate(course_rate, math.hypot(s.ve, s.vn), roll_lim)
         pitch_sp, thr = self.tecs.update(
-            s.z, s.vu, s.airspeed, z_sp, tas_sp, s.roll, dt, pitch_min, thr_force
+            s.z, s.vu, s.airspeed, z_sp, cas_sp, s.roll, dt, pitch_min, thr_force, s.eas2tas
         )
         if pitch_force is not None:
             pitch_sp = pitch_force

@@ -60,7 +60,7 @@ def state_from_hil(fields: tuple, origin: GeodeticOrigin, s: State,
                    position_error: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
     """Fill s (ENU, radians, SI) from HIL_STATE_QUATERNION's unpacked fields (NED, cm/s, degE7, mm), its
     position shifted by `position_error` (lat_deg, lon_deg, alt_m: the navigation error to fly with)."""
-    _t, w, x, y, z, p, q, r, lat, lon, alt, vx, vy, vz, _ias, tas, _ax, _ay, _az = fields
+    _t, w, x, y, z, p, q, r, lat, lon, alt, vx, vy, vz, ias, tas, _ax, _ay, _az = fields
     s.roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     s.pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
     yaw_ned = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
@@ -71,6 +71,7 @@ def state_from_hil(fields: tuple, origin: GeodeticOrigin, s: State,
     s.x, s.y, s.z = origin.point_to_enu(s.lat_deg, s.lon_deg, s.alt_m)
     s.vn, s.ve, s.vu = vx * 0.01, vy * 0.01, -vz * 0.01
     s.airspeed = tas * 0.01
+    s.airspeed_cas = ias * 0.01
     s.valid = True
 
 

@@ -336,7 +336,7 @@ class Vehicle:
             self._statustext(mavlink.MAV_SEVERITY_CRITICAL, AIRSPEED_FAILED_TEXT)
             self._statustext(mavlink.MAV_SEVERITY_CRITICAL, AIRSPEED_INVALID_TEXT)
         if not nav.tecs.airspeed_enabled:
-            nav.state.airspeed = self.params["FW_AIRSPD_TRIM"]
+            nav.state.airspeed = nav.state.airspeed_cas = self.params["FW_AIRSPD_TRIM"]
 
     def _sensor_timeouts(self, t: float) -> None:
         """A baro or mag that sends nothing: PX4's voter says it failed SENSOR_TIMEOUT_S later and again every
@@ -507,7 +507,7 @@ class Vehicle:
     def _vfr_hud(self, t: float):
         s = self.nav.state
         return mavlink.MAVLink_vfr_hud_message(
-            s.airspeed,
+            s.airspeed_cas,
             math.hypot(s.ve, s.vn),
             round(heading_deg(s)) % 360,
             round(self.nav.out.throttle * 100),

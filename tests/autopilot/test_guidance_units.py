@@ -98,9 +98,23 @@ def test_card_tecs_at_trim_holds_trim_throttle_and_level_pitch_and_climbs_on_dem
     assert thr > p["FW_THR_TRIM"] and 0.0 < pitch <= math.radians(p["FW_P_LIM_MAX"])
 
 
+def test_card_tecs_flies_the_calibrated_set_point_as_the_true_airspeed_it_means_aloft():
+    """PX4's FW_AIRSPD_* are calibrated airspeeds; fw_pos_control hands TECS the true airspeed set-point
+    (times eas2tas): 15 m/s calibrated at eas2tas 1.02 is 15.3 m/s true, so 15.0 true is too slow there."""
+    p = ParamStore()
+    tecs = Tecs(p)
+    pitch, thr = tecs.update(100.0, 0.0, 15.3, 100.0, 15.0, 0.0, 0.02, eas2tas=1.02)
+    assert pitch == pytest.approx(0.0, abs=1e-9) and thr == pytest.approx(p["FW_THR_TRIM"])
+    tecs.reset()
+    _, thr = tecs.update(100.0, 0.0, 15.0, 100.0, 15.0, 0.0, 0.02, eas2tas=1.02)
+    assert thr > p["FW_THR_TRIM"]
+    assert State(airspeed=15.3, airspeed_cas=15.0).eas2tas == pytest.approx(1.02)
+    assert State(airspeed=15.3).eas2tas == 1.0  # no calibrated airspeed: as PX4, 1
+
+
 def test_card_attitude_loops_are_quiet_at_the_setpoint_and_roll_the_right_way():
     att = AttitudeControl(ParamStore())
-    s = State(airspeed=15.0, valid=True)
+    s = State(airspeed=15.0, airspeed_cas=15.0, valid=True)
     assert att.update(s, 0.0, 0.0, 0.02, True) == (0.0, 0.0, 0.0)
     roll_u, pitch_u, _ = att.update(s, math.radians(20), math.radians(5), 0.02, True)
     assert roll_u > 0 and pitch_u > 0
@@ -147,7 +161,7 @@ def test_card_hil_state_quaternion_becomes_enu_radians():
     state_from_hil(msg, THESIS_AIRFIELD, s)
     assert s.heading == pytest.approx(0.0, abs=1e-6)  # ENU: east is 0 (float32 quaternion)
     assert (s.ve, s.vn, s.vu) == pytest.approx((15.0, 0.0, 1.0))
-    assert s.z == pytest.approx(100.0, abs=0.01) and s.airspeed == 15.0
+    assert s.z == pytest.approx(100.0, abs=0.01) and s.airspeed == 15.0 and s.airspeed_cas == 15.0
 
 
 def test_card_px4_custom_modes():

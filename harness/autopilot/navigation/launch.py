@@ -59,7 +59,7 @@ class Launch(NavigatorMode):
         if s.z - nav.ground_z >= p["FW_CLMBOUT_DIFF"]:
             self.climbed_out = True
         bx, by = line.ahead(1000.0)
-        if nav.landed and s.airspeed < p["FW_TKO_AIRSPD"]:  # ground roll: wings level, rudder on the course
+        if nav.landed and s.airspeed_cas < p["FW_TKO_AIRSPD"]:  # ground roll: wings level, rudder on the course
             heading_err = wrap_pi(line.course - s.heading)
             out = nav.out
             out.roll, out.pitch, _ = nav.att.update(s, 0.0, math.radians(p["RWTO_PSP"]), dt, integrate=False)
