@@ -56,6 +56,17 @@ NAMES = {
 }
 
 
+NAV_STATE_NAMES = {
+    NavMode.MANUAL: "MANUAL",
+    NavMode.TAKEOFF: "AUTO_TAKEOFF",
+    NavMode.HOLD: "AUTO_LOITER",
+    NavMode.MISSION: "AUTO_MISSION",
+    NavMode.RTL: "AUTO_RTL",
+    NavMode.LAND: "AUTO_LAND",
+}
+"""PX4's names of its navigation states (commander's mode_util::nav_state_names), as its mode refusals say them."""
+
+
 MAVSDK_NAMES = {
     (MainMode.AUTO, AutoMode.TAKEOFF): "TAKEOFF", (MainMode.AUTO, AutoMode.LOITER): "HOLD",
     (MainMode.AUTO, AutoMode.MISSION): "MISSION", (MainMode.AUTO, AutoMode.RTL): "RETURN_TO_LAUNCH",

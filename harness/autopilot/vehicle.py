@@ -27,7 +27,15 @@ from harness.autopilot.battery import SitlBattery
 from harness.autopilot.control import State
 from harness.autopilot.failsafe import Failsafe
 from harness.autopilot.feasibility import RangeNotices, Situation, check_mission
-from harness.autopilot.modes import MainMode, NavMode, custom_mode, from_px4, split_custom_mode
+from harness.autopilot.modes import (
+    NAMES,
+    NAV_STATE_NAMES,
+    MainMode,
+    NavMode,
+    custom_mode,
+    from_px4,
+    split_custom_mode,
+)
 from harness.autopilot.navigator import Navigator
 from harness.autopilot.params import (
     MAV_PARAM_TYPE_INT32,
@@ -164,6 +172,7 @@ class Vehicle:
         self.nav = Navigator(params, self._statustext, self._item_reached, self._mission_current)
         self.failsafe = Failsafe(params, self._statustext)
         self._gcs_heard_t: float | None = None
+        self._mode_reject_text_t = -math.inf
         self._gcs_heard_wall = -1e9
         """Sim time anything last came from a ground station: the datalink failsafe's clock. PX4 counts GCS
         heartbeats, but MAVSDK sends those on the wall clock, which may be many sim seconds apart; the harness's
@@ -640,11 +649,10 @@ class Vehicle:
                 self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mission item {msg.seq} does not exist")
         elif kind in ("COMMAND_LONG", "COMMAND_INT"):
             self._command(msg)
-        elif kind == "SET_MODE":
+        elif kind == "SET_MODE":  # PX4's mavlink_receiver makes it a DO_SET_MODE command: refused the same way
             mode = from_px4(*split_custom_mode(msg.custom_mode))
-            reason = self.nav.set_mode(mode) if mode is not None else "mode not supported"
-            if reason is not None:
-                self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change denied: {reason}")
+            if mode is not None:
+                self._refused_mode(msg, mode, self.nav.set_mode(mode), announce_only_to_gcs=True)
         elif kind == "PARAM_REQUEST_LIST":
             for i in range(len(self.params)):
                 self._param_value(i)
@@ -715,29 +723,43 @@ class Vehicle:
             unsupported = round(a.p2) != MainMode.AUTO
             self._ack(msg, mavlink.MAV_RESULT_UNSUPPORTED if unsupported else mavlink.MAV_RESULT_DENIED)
             return
-        self._mode_ack(msg, self.nav.set_mode(mode))
+        self._mode_ack(msg, mode, self.nav.set_mode(mode), announce_only_to_gcs=True)
 
     def _nav_takeoff(self, msg, a: CommandArgs) -> None:
         nav = self.nav
         reason = nav.set_mode(NavMode.TAKEOFF)
         if reason is None and math.isfinite(a.alt) and nav.origin is not None:
             nav.set_takeoff_altitude(a.alt - nav.origin.alt_amsl_m)
-        self._mode_ack(msg, reason)
+        self._mode_ack(msg, NavMode.TAKEOFF, reason)
 
     def _mission_start(self, msg, a: CommandArgs) -> None:
+        """PX4's MISSION_START: DENIED without a valid mission; else Mission mode and arming, TEMPORARILY_REJECTED if
+        either is refused (Commander::handle_command)."""
         nav = self.nav
-        if 0 < a.p1 < len(nav.mission):
+        if not nav.mission_raw:
+            self._statustext(mavlink.MAV_SEVERITY_CRITICAL, "Mission start denied! No valid mission")
+            self._ack(msg, mavlink.MAV_RESULT_DENIED)
+            return
+        if not (math.isfinite(a.p1) and -1 <= a.p1 < len(nav.mission)):
+            self._ack(msg, mavlink.MAV_RESULT_DENIED)
+            return
+        if a.p1 > 0:
             nav.set_current(round(a.p1))
-        self._mode_ack(msg, nav.set_mode(NavMode.MISSION))
+        reason = nav.set_mode(NavMode.MISSION)
+        if reason is None and not nav.armed:
+            reason = nav.arm(self.gcs_ok())
+            if reason is not None:
+                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, f"Arming denied: {reason}")
+        self._mode_ack(msg, NavMode.MISSION, reason)
 
     def _nav_return_to_launch(self, msg, a: CommandArgs) -> None:
-        self._mode_ack(msg, self.nav.set_mode(NavMode.RTL))
+        self._mode_ack(msg, NavMode.RTL, self.nav.set_mode(NavMode.RTL))
 
     def _nav_land(self, msg, a: CommandArgs) -> None:
-        self._mode_ack(msg, self.nav.set_mode(NavMode.LAND))
+        self._mode_ack(msg, NavMode.LAND, self.nav.set_mode(NavMode.LAND))
 
     def _nav_loiter_unlim(self, msg, a: CommandArgs) -> None:
-        self._mode_ack(msg, self.nav.set_mode(NavMode.HOLD))
+        self._mode_ack(msg, NavMode.HOLD, self.nav.set_mode(NavMode.HOLD))
 
     def _do_reposition(self, msg, a: CommandArgs) -> None:
         """Hold at (lat, lon, alt) on a circle of radius |param3| (NAV_LOITER_RAD if 0), counter-clockwise if < 0."""
@@ -748,7 +770,7 @@ class Vehicle:
             z = a.alt - nav.origin.alt_amsl_m if math.isfinite(a.alt) else nav.state.z
             radius = abs(a.p3) if math.isfinite(a.p3) and a.p3 != 0 else self.params["NAV_LOITER_RAD"]
             nav.hold_at(x, y, z, radius, clockwise=not (math.isfinite(a.p3) and a.p3 < 0))
-        self._mode_ack(msg, reason)
+        self._mode_ack(msg, NavMode.HOLD, reason)
 
     def _do_change_speed(self, msg, a: CommandArgs) -> None:
         self.nav.change_speed(a.p2)
@@ -854,10 +876,26 @@ class Vehicle:
     }
     """COMMAND_LONG / COMMAND_INT: MAV_CMD → handler; a new command is a handler and its row."""
 
-    def _mode_ack(self, msg, reason: str | None) -> None:
-        if reason is not None:
-            self._statustext(mavlink.MAV_SEVERITY_WARNING, f"Mode change denied: {reason}")
-        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED if reason is None else mavlink.MAV_RESULT_DENIED)
+    def _mode_ack(self, msg, mode: NavMode, reason: str | None, announce_only_to_gcs: bool = False) -> None:
+        """ACCEPTED, or PX4's refusal: TEMPORARILY_REJECTED (the mode's requirements may be met later)."""
+        self._refused_mode(msg, mode, reason, announce_only_to_gcs)
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED if reason is None else mavlink.MAV_RESULT_TEMPORARILY_REJECTED)
+
+    def _refused_mode(self, msg, mode: NavMode, reason: str | None, announce_only_to_gcs: bool) -> None:
+        """PX4's printRejectMode: "Switching to <nav state> is currently not available", at most once a second of
+        vehicle time; for a mode command (DO_SET_MODE, SET_MODE) only to a ground station's request (component
+        MAV_COMP_ID_MISSIONPLANNER, as MAVSDK and QGC send), as Commander does. The reason stays in this log only:
+        PX4 reports it as a health event, not as text."""
+        if reason is None:
+            return
+        print(f"[{self.now():9.2f}] {NAMES[mode]} mode refused: {reason}", file=sys.stderr, flush=True)
+        if announce_only_to_gcs and msg.get_srcComponent() != mavlink.MAV_COMP_ID_MISSIONPLANNER:
+            return
+        now = self.now()
+        if now - self._mode_reject_text_t > 1.0:
+            self._mode_reject_text_t = now
+            self._statustext(mavlink.MAV_SEVERITY_CRITICAL,
+                             f"Switching to {NAV_STATE_NAMES[mode]} is currently not available")
 
     def _autopilot_version(self):
         uid = 0x4D414A4100000000 + self.instance  # "MAJA" + instance

@@ -269,14 +269,15 @@ def test_card_commands_are_acked_and_arming_needs_a_simulator_and_a_gcs(gcs):
     ack, texts = command(gcs, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack.result == m.MAV_RESULT_DENIED and any("simulator not connected" in t for t in texts)
 
-    custom = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-    ack, texts = command(gcs, m.MAV_CMD_DO_SET_MODE, custom, 4, 4)
-    assert ack.result == m.MAV_RESULT_DENIED and any("no mission" in t for t in texts)
+    custom = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED  # PX4's answers to a mode it cannot enter yet (Commander.cpp):
+    ack, texts = command(gcs, m.MAV_CMD_DO_SET_MODE, custom, 4, 4)  # no mission
+    assert ack.result == m.MAV_RESULT_TEMPORARILY_REJECTED
+    assert "".join(texts) == "Switching to AUTO_MISSION is currently not available"  # two chunks, as PX4 sends 52
+    ack, texts = command(gcs, m.MAV_CMD_MISSION_START, 0, 0)
+    assert ack.result == m.MAV_RESULT_DENIED and texts == ["Mission start denied! No valid mission"]
     assert upload(gcs, [item(gcs, 0)]).type == m.MAV_MISSION_ACCEPTED
-    ack, texts = command(gcs, m.MAV_CMD_DO_SET_MODE, custom, 4, 4)
-    assert ack.result == m.MAV_RESULT_DENIED and any(
-        "no global position" in t for t in texts
-    )  # as PX4 without GPS
+    ack, _ = command(gcs, m.MAV_CMD_DO_SET_MODE, custom, 4, 4)  # no global position, as PX4 without GPS
+    assert ack.result == m.MAV_RESULT_TEMPORARILY_REJECTED
     ack, _ = command(gcs, m.MAV_CMD_DO_SET_MODE, custom, 8, 0)
     assert ack.result == m.MAV_RESULT_UNSUPPORTED
 
@@ -299,9 +300,10 @@ def test_card_garbage_on_the_gcs_port_does_not_stop_the_vehicle(gcs):
 def test_card_legacy_set_mode_and_manual_mode_are_refused_without_rc_or_position(gcs):
     gcs.drain()
     gcs.mav.set_mode_send(gcs.target, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1 << 16)  # MANUAL
-    assert gcs.recv("STATUSTEXT", cond=lambda s: "no manual control input" in s.text) is not None
-    ack, texts = command(gcs, m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, 400.0)
-    assert ack.result == m.MAV_RESULT_DENIED and any("no global position" in t for t in texts)
+    text = "Switching to MANUAL is currently not available"
+    assert gcs.recv("STATUSTEXT", cond=lambda s: s.text == text) is not None
+    ack, _ = command(gcs, m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, 400.0)
+    assert ack.result == m.MAV_RESULT_TEMPORARILY_REJECTED  # its text waits a second after the last (PX4's limit)
     hb = gcs.recv("HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
     assert hb.custom_mode >> 24 == 3  # still Hold
 
