@@ -4,7 +4,8 @@ The autopilot (embedded or PX4) sends its ground-station traffic to UDP 14540+N;
 in MAVSDK's place and MAVSDK connects to the proxy instead (`udpout://127.0.0.1:PORT`). It forwards every
 datagram both ways unless the link is `silent` (datalink loss: nothing passes) or a seeded draw drops it
 (`loss`, each direction on its own). It also listens, like a receiver on the aircraft's side of the radio,
-to what the vehicle transmitted: its mode changes and status texts, stamped with the sim time, are kept in
+to what the vehicle transmitted: its mode changes and status texts, stamped with the vehicle's time (on the sim
+clock), are kept in
 `heard` whether the ground station got them or not — that is how a flight records a failsafe's reaction
 while its ground station hears nothing.
 """
@@ -24,10 +25,16 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from planner.errors import InputError
 
+VEHICLE_CLOCK_WINDOW_S = 5.0
+"""A datagram's vehicle time (its messages' time_boot_ms) is taken as its time stamp when it is this close to the
+simulator's clock: in lockstep both autopilots' boot clocks are the sim clock, while the proxy thread may read a
+datagram late on a loaded machine."""
+
 
 @dataclass(frozen=True)
 class Heard:
     t_s: float
+    """The vehicle's time when it sent this (its datagram's time_boot_ms), else the sim time when it was read."""
     kind: str
     """"mode" (HEARTBEAT custom_mode changed) or "text" (STATUSTEXT)."""
     value: int | str
@@ -134,16 +141,28 @@ class GcsLinkProxy:
             self.offered[direction, msg.get_type()] += 1
         return msgs
 
+    def _sent_at(self, msgs: list) -> float:
+        """When the vehicle sent this datagram: the latest time_boot_ms in it if that is on the sim clock (what
+        makes a mode change's time the same however late the proxy reads it), else the sim time now."""
+        now = self.sim_time()
+        boot_ms = [t for m in msgs if (t := getattr(m, "time_boot_ms", None)) is not None]
+        if boot_ms and abs(max(boot_ms) * 1e-3 - now) <= VEHICLE_CLOCK_WINDOW_S:
+            return max(boot_ms) * 1e-3
+        return now
+
     def _listen(self, msgs: list) -> None:
+        t = None
         for msg in msgs:
             kind = msg.get_type()
+            if kind in ("HEARTBEAT", "STATUSTEXT", "COMMAND_ACK") and t is None:
+                t = self._sent_at(msgs)
             if kind == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS and msg.custom_mode != self._mode:
                 self._mode = msg.custom_mode
-                self.heard.append(Heard(self.sim_time(), "mode", msg.custom_mode))
+                self.heard.append(Heard(t, "mode", msg.custom_mode))
             elif kind == "STATUSTEXT":
-                self.heard.append(Heard(self.sim_time(), "text", msg.text))
+                self.heard.append(Heard(t, "text", msg.text))
             elif kind == "COMMAND_ACK":
-                self.command_acks.append((self.sim_time(), msg.command, msg.result))
+                self.command_acks.append((t, msg.command, msg.result))
             elif kind == "BATTERY_STATUS":
                 self.battery_charge_state = msg.charge_state
                 if msg.battery_remaining >= 0:

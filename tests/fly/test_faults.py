@@ -232,3 +232,32 @@ def test_every_sensor_kind_is_a_failure_unit_and_type_of_mav_cmd_inject_failure(
     }
     with pytest.raises(InputError, match="sim-stall S must be in"):
         parse_fault("sim-stall=0@10")
+
+
+def test_card_the_link_proxy_stamps_what_the_vehicle_sent_with_the_vehicles_time_however_late_it_reads_it():
+    """A loaded machine lets the proxy thread read a datagram a few exchanges late: a mode change must still carry
+    the time the vehicle sent it (its datagram's time_boot_ms, on the sim clock in lockstep), or a failsafe's
+    reaction time depends on the load. A boot clock off the sim clock (an autopilot not in lockstep) falls back."""
+    import socket
+    import time
+
+    from harness.flight.linkproxy import GcsLinkProxy
+
+    port = 14540 + free_instance()
+    sim_now = [100.32]
+    tx = mavlink.MAVLink(None, 1, 1)
+
+    def datagram(boot_ms: int, custom_mode: int) -> bytes:
+        return (tx.attitude_encode(boot_ms, 0, 0, 0, 0, 0, 0).pack(tx)
+                + tx.heartbeat_encode(mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_PX4, 0, custom_mode,
+                                      mavlink.MAV_STATE_ACTIVE, 3).pack(tx))
+
+    with GcsLinkProxy(port, lambda: sim_now[0]) as proxy, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as air:
+        air.sendto(datagram(100_000, 4 << 16), ("127.0.0.1", port))
+        deadline = time.monotonic() + 5.0
+        while len(proxy.heard) < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        air.sendto(datagram(3_000, 3 << 24 | 4 << 16), ("127.0.0.1", port))
+        while len(proxy.heard) < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    assert [(h.t_s, h.kind) for h in proxy.heard] == [(100.0, "mode"), (100.32, "mode")]
