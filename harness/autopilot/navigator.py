@@ -382,6 +382,10 @@ class Navigator:
         out.roll, out.pitch, out.yaw = self.att.update(s, roll_sp, pitch_sp, dt, integrate=not self.landed)
         out.throttle = thr
 
+    def takeoff_airspeed(self) -> float:
+        """PX4's takeoff airspeed (calibrated): FW_TKO_AIRSPD, or FW_AIRSPD_MIN where it is unset (≤ 0)."""
+        return self.p["FW_TKO_AIRSPD"] if self.p["FW_TKO_AIRSPD"] > 0 else self.p["FW_AIRSPD_MIN"]
+
     def line_course_rate(self, s: State, ax: float, ay: float, bx: float, by: float) -> float:
         """NPFG's course rate onto the line from (ax, ay) through (bx, by)."""
         rate, _ = course_rate_line(
@@ -389,9 +393,11 @@ class Navigator:
         )
         return rate
 
-    def fly_line(self, s: State, ax: float, ay: float, bx: float, by: float, z_sp: float, dt: float) -> None:
-        """Along the line from (ax, ay) to (bx, by) at height z_sp and the airspeed set-point."""
-        self.fly(s, self.line_course_rate(s, ax, ay, bx, by), z_sp, self.airspeed_sp, dt)
+    def fly_line(self, s: State, ax: float, ay: float, bx: float, by: float, z_sp: float, dt: float,
+                 cas_sp: float | None = None) -> None:
+        """Along the line from (ax, ay) to (bx, by) at height z_sp and `cas_sp` (default: the airspeed set-point)."""
+        self.fly(s, self.line_course_rate(s, ax, ay, bx, by), z_sp, self.airspeed_sp if cas_sp is None else cas_sp,
+                 dt)
 
     def circle_course_rate(self, s: State, cx: float, cy: float, radius: float, cw: bool) -> float:
         """NPFG's course rate onto the circle round (cx, cy), clockwise or not."""

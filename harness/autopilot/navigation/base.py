@@ -22,6 +22,9 @@ if TYPE_CHECKING:
 SEV_INFO = mav.MAV_SEVERITY_INFO
 SEV_WARNING = mav.MAV_SEVERITY_WARNING
 SEV_CRITICAL = mav.MAV_SEVERITY_CRITICAL
+TAKEOFF_CLEARANCE_M = 10.0
+"""How far above the takeoff altitude a takeoff aims (fw_pos_control's kClearanceAltitudeBuffer), so that it climbs
+past the altitude at which the takeoff is reached."""
 
 
 @dataclass

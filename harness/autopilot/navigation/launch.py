@@ -1,7 +1,9 @@
-"""The launch and climb-out (PX4's fixed-wing runway/hand launch in FixedwingPositionControl): full throttle
-on the launch heading, rotate at FW_TKO_AIRSPD, climb out with pitch >= FW_TKO_PITCH_MIN until FW_CLMBOUT_DIFF
-above the ground. It is no NavMode of its own: it flies before the Takeoff or Mission mode that started it,
-which then take over, and its line stays as their takeoff course."""
+"""The launch and climb-out (PX4's runway takeoff, RunwayTakeoff and FixedwingPositionControl's
+control_auto_takeoff): RWTO_MAX_THR on the launch heading, rotate at RWTO_ROT_AIRSPD (0.9 x the takeoff airspeed
+if unset), then TECS's throttle faded in over RWTO_ROT_TIME and a climb-out with pitch >= FW_TKO_PITCH_MIN until
+FW_CLMBOUT_DIFF above the ground, at the takeoff airspeed (`Navigator.takeoff_airspeed`). It is no NavMode of its
+own: it flies before the Takeoff or Mission mode that started it, which then take over (still at the takeoff
+airspeed until the takeoff altitude), and its line stays as their takeoff course."""
 
 from __future__ import annotations
 
@@ -37,6 +39,8 @@ class Launch(NavigatorMode):
         self.line: LaunchLine | None = None
         """The launch line since the ground roll began; None on the ground before it and after a landing."""
         self.climbed_out = False
+        self.rotated_t: float | None = None
+        """When the ground roll reached the rotation airspeed (RunwayTakeoff's takeoff_time_)."""
 
     @property
     def active(self) -> bool:
@@ -51,21 +55,30 @@ class Launch(NavigatorMode):
         s = self.nav.state
         self.line = LaunchLine(s.x, s.y, course_over_ground(s))
         self.climbed_out = False
+        self.rotated_t = None
         self.nav.notify(SEV_INFO, "Takeoff: launch")
+
+    def rotation_airspeed(self) -> float:
+        p, takeoff = self.nav.p, self.nav.takeoff_airspeed()
+        return min(p["RWTO_ROT_AIRSPD"], takeoff) if p["RWTO_ROT_AIRSPD"] > 0 else 0.9 * takeoff
 
     def on_active(self, s: State, dt: float) -> None:
         nav, p, line = self.nav, self.nav.p, self.line
-        thr = p["FW_THR_MAX"]
+        thr = p["RWTO_MAX_THR"]
         if s.z - nav.ground_z >= p["FW_CLMBOUT_DIFF"]:
             self.climbed_out = True
         bx, by = line.ahead(1000.0)
-        if nav.landed and s.airspeed_cas < p["FW_TKO_AIRSPD"]:  # ground roll: wings level, rudder on the course
-            heading_err = wrap_pi(line.course - s.heading)
+        if self.rotated_t is None and nav.landed and s.airspeed_cas < self.rotation_airspeed():
+            heading_err = wrap_pi(line.course - s.heading)  # ground roll: wings level, rudder on the course
             out = nav.out
             out.roll, out.pitch, _ = nav.att.update(s, 0.0, math.radians(p["RWTO_PSP"]), dt, integrate=False)
             out.yaw, out.throttle = clamp(-2.0 * heading_err, -1.0, 1.0), thr
             return
+        if self.rotated_t is None:
+            self.rotated_t = s.t
         rate = nav.line_course_rate(s, line.x, line.y, bx, by)
         z_sp = nav.ground_z + p["FW_CLMBOUT_DIFF"] + 20.0
         pmin = math.radians(p["FW_TKO_PITCH_MIN"])
-        nav.fly(s, rate, z_sp, p["FW_AIRSPD_TRIM"], dt, pitch_min=pmin, thr_force=thr)
+        nav.fly(s, rate, z_sp, nav.takeoff_airspeed(), dt, pitch_min=pmin)
+        fade = clamp((s.t - self.rotated_t) / max(p["RWTO_ROT_TIME"], 1e-3), 0.0, 1.0)
+        nav.out.throttle = thr + (nav.out.throttle - thr) * fade

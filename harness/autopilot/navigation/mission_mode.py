@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from harness.autopilot import mission as mp
 from harness.autopilot.control import State
 from harness.autopilot.modes import NavMode
-from harness.autopilot.navigation.base import SEV_INFO, SEV_WARNING, NavigatorMode, Orbit
+from harness.autopilot.navigation.base import SEV_INFO, SEV_WARNING, TAKEOFF_CLEARANCE_M, NavigatorMode, Orbit
 from harness.autopilot.navigation.land import Approach, fly_approach
 
 if TYPE_CHECKING:
@@ -216,19 +216,20 @@ class MissionMode(NavigatorMode):
             self._waypoint(s, it, dt)
 
     def _takeoff_item(self, s: State, it: NavItem, dt: float) -> None:
-        """Climb on the launch line (or towards the item if it is more than two loiter radii away)."""
-        nav, p = self.nav, self.nav.p
-        if s.z >= it.z - p["NAV_FW_ALT_RAD"]:
+        """PX4's mission takeoff (control_auto_takeoff): from where the launch began along the bearing to the item,
+        at the takeoff airspeed, aiming TAKEOFF_CLEARANCE_M above the item; reached once above its altitude
+        (mission_block: a fixed-wing takeoff needs the altitude only)."""
+        nav = self.nav
+        if s.z > it.z:
             self._advance(s, it)
             self.on_active(s, dt)
             return
-        launched = nav.launch.line
-        if it.has_position and math.hypot(it.x - s.x, it.y - s.y) > 2.0 * p["NAV_LOITER_RAD"]:
-            ax, ay = (launched.x, launched.y) if launched is not None else nav.leg_start
-            nav.fly_line(s, ax, ay, it.x, it.y, it.z, dt)
-            return
         line = nav.launch.takeoff_line(s)
-        nav.fly_line(s, line.x, line.y, *line.ahead(1000.0), it.z, dt)
+        bx, by = line.ahead(1000.0)
+        if it.has_position and math.hypot(it.x - line.x, it.y - line.y) > 1e-3:
+            course = math.atan2(it.y - line.y, it.x - line.x)
+            bx, by = line.x + 1000.0 * math.cos(course), line.y + 1000.0 * math.sin(course)
+        nav.fly_line(s, line.x, line.y, bx, by, it.z + TAKEOFF_CLEARANCE_M, dt, cas_sp=nav.takeoff_airspeed())
 
     def _return_item(self, s: State, it: NavItem, dt: float) -> None:
         """Fly home at max(RTL_RETURN_ALT above home, the item's altitude); reached within NAV_LOITER_RAD."""

@@ -1,5 +1,5 @@
-"""Takeoff (PX4's takeoff.cpp for fixed-wing): after the launch, climb on the launch course to
-MIS_TAKEOFF_ALT above the ground (or the altitude NAV_TAKEOFF asked for), then hold there."""
+"""Takeoff (PX4's takeoff.cpp for fixed-wing): after the launch, climb on the launch course at the takeoff airspeed
+to MIS_TAKEOFF_ALT above the ground (or the altitude NAV_TAKEOFF asked for), then hold there."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 from harness.autopilot.control import State
 from harness.autopilot.modes import NavMode
-from harness.autopilot.navigation.base import SEV_INFO, NavigatorMode
+from harness.autopilot.navigation.base import SEV_INFO, TAKEOFF_CLEARANCE_M, NavigatorMode
 
 if TYPE_CHECKING:
     from harness.autopilot.navigator import Navigator
@@ -29,11 +29,11 @@ class TakeoffMode(NavigatorMode):
         if self.target_z is None:
             self.target_z = nav.ground_z + p["MIS_TAKEOFF_ALT"]
         line = nav.launch.takeoff_line(s)
-        if s.z >= self.target_z - p["NAV_FW_ALT_RAD"]:
+        if s.z > self.target_z:  # a fixed-wing takeoff is reached once above its altitude, as PX4's mission_block
             nav.notify(SEV_INFO, "Takeoff complete")
             nav.set_mode(NavMode.HOLD)
             nav.hold_at(s.x, s.y, self.target_z, p["NAV_LOITER_RAD"], True)
             nav.modes[NavMode.HOLD].on_active(s, dt)
             return
         bx, by = line.ahead(1000.0)
-        nav.fly_line(s, line.x, line.y, bx, by, self.target_z, dt)
+        nav.fly_line(s, line.x, line.y, bx, by, self.target_z + TAKEOFF_CLEARANCE_M, dt, cas_sp=nav.takeoff_airspeed())
