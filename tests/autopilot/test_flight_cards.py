@@ -68,19 +68,21 @@ class Sortie:
 
 
 async def fly_sortie(t: AutopilotTester) -> Sortie:
-    """A box mission, RTL, then a fence that excludes the aircraft (GF_ACTION 2, Hold)."""
+    """A box mission, RTL, then a fence that excludes the aircraft (GF_ACTION 2, Hold). The fence goes up before
+    the mission: PX4 476b5d5594's MISSION_CURRENT carries no item count, so MAVSDK counts the items of its last
+    transfer, and a fence transferred after the mission made it report the box finished at seq 4, the fence's size."""
     autopilot, vehicle = (await t.system.autopilot_type()).name, (await t.system.vehicle_type()).name
     limits = {name: await t.param.get_param_float(name) for name in ("FW_R_LIM", "FW_P_LIM_MAX", "FW_P_LIM_MIN")}
     await t.param.set_param_float("FW_AIRSPD_TRIM", 15.0)
     await t.param.set_param_int("GF_ACTION", 3)
     gf_action = await t.param.get_param_int("GF_ACTION")
+    fence = inclusion_fence([(-1500, -1500), (2500, -1500), (2500, 1500), (-1500, 1500)])
+    await t.upload_geofence(fence)
+    fence_back = await t.download_geofence()
     mission = await t.upload_mission([nav(NAV_TAKEOFF, *ahead_on_runway(300.0)),
                                       *(nav(NAV_WAYPOINT, e, n) for e, n in [*BOX_ENU, BOX_ENU[0]]),
                                       nav(NAV_LOITER_UNLIM, *BOX_ENU[0], p3=80.0)])
     mission_back = await t.download_mission()
-    fence = inclusion_fence([(-1500, -1500), (2500, -1500), (2500, 1500), (-1500, 1500)])
-    await t.upload_geofence(fence)
-    fence_back = await t.download_geofence()
     await t.wait_until_ready()
     await t.arm()
     finished = await t.execute_mission(600.0, wall_guard_s=180.0)
@@ -129,12 +131,16 @@ def test_card_straight_legs_stay_in_the_corridor(sortie):
 
 
 def test_card_bank_pitch_and_airspeed_stay_in_limits(sortie):
+    """Cruise airspeed is read from the box's second leg on: PX4 climbs out at its takeoff airspeed (FW_TKO_AIRSPD
+    unset: FW_AIRSPD_MIN, 10 m/s) and TECS brings it to FW_AIRSPD_TRIM slowly (measured on PX4 476b5d5594: 11.3 m/s
+    at 100 m when the takeoff item was reached, 12.9 m/s at the first leg's start, 14.5 m/s at the second's)."""
     air = [r for r in sortie.tester.truth.rows if not r.on_ground and r.up_m > 5.0 and r.t_s >= sortie.finished.start_s]
     max_bank = max(r.bank_deg for r in air)
     pitch = [r.pitch_deg for r in air]
     assert max_bank <= sortie.limits["FW_R_LIM"] + 2.0, f"bank {max_bank:.1f} deg"
     assert sortie.limits["FW_P_LIM_MIN"] <= min(pitch) and max(pitch) <= sortie.limits["FW_P_LIM_MAX"]
-    level = [r.tas_m_s for r in air if abs(r.up_m - ALT_M) < 3.0 and r.bank_deg < 5.0]
+    cruise_s = sortie.tester.item_window(3)[0]
+    level = [r.tas_m_s for r in air if abs(r.up_m - ALT_M) < 3.0 and r.bank_deg < 5.0 and r.t_s >= cruise_s]
     assert len(level) > 500
     assert all(13.0 <= v <= 17.0 for v in level), f"airspeed {min(level):.1f}..{max(level):.1f} m/s"
     print(f"max bank {max_bank:.1f} deg, pitch {min(pitch):.1f}..{max(pitch):.1f} deg, level airspeed "
