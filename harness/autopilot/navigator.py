@@ -349,7 +349,7 @@ class Navigator:
         self.events.append((s.t, f"geofence breach: {why}"))
         if action == GF_NONE:
             return
-        self.notify(SEV_CRITICAL, f"Geofence breached: {why}")
+        self.notify(SEV_CRITICAL, "Preflight Fail: Geofence violation")  # PX4's health check says it so, in flight too
         if action in GF_MODES:
             self.fence_action = GF_MODES[action]
         elif action == GF_TERMINATE:

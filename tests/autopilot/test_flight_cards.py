@@ -153,8 +153,10 @@ def test_card_rtl_returns_home(sortie):
 
 
 def test_card_fence_breach_triggers_gf_action(sortie):
+    """PX4 reports the breach through its health checks: STATUSTEXT "Preflight Fail: Geofence violation", in flight
+    too (the reason goes only into its events); Hold follows at once, GF_ACTION 2 not being delayed."""
     assert sortie.fence_hold, "no Hold after the breach with GF_ACTION=2"
-    assert any("Geofence breached" in seen.value for seen in sortie.tester.texts)
+    assert "Preflight Fail: Geofence violation" in [seen.value.rstrip("\t") for seen in sortie.tester.texts]
 
 
 GOTO_ENU = (-300.0, 200.0)
@@ -277,9 +279,15 @@ def test_card_do_change_speed_sets_the_airspeed(survey):
     assert abs(sum(tas) / len(tas) - 18.0) < 1.0
 
 
-def test_card_camera_trigger_distance_is_recorded(survey):
-    texts = [seen.value for seen in survey.tester.texts]
-    assert "Camera trigger distance 75.0 m" in texts and "Camera trigger distance 0.0 m" in texts
+def test_card_camera_trigger_items_pass_at_once_and_unannounced(survey):
+    """maja.params leaves TRIG_MODE at PX4's 0, so PX4 starts no camera_trigger module: the mission's
+    DO_SET_CAM_TRIGG_DIST items (seq 2 and 5) run at once with their neighbours and nothing is announced (measured
+    on PX4 476b5d5594: item 3 current as the takeoff was reached, item 7 as item 4 was; no camera STATUSTEXT)."""
+    t = survey.tester
+    for before, after in ((0, 3), (4, 7)):
+        became_current = next(s.t_s for s in t.progress if s.value == after)
+        assert became_current - t.item_window(before)[1] < 0.5, f"item {after} late after item {before}"
+    assert not [seen.value for seen in t.texts if "amera" in seen.value or "rigger" in seen.value]
 
 
 def test_card_loiter_to_alt_climbs_and_loiter_time_lasts_as_long_as_asked(survey):

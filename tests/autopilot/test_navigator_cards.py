@@ -83,7 +83,7 @@ def test_card_each_gf_action_on_a_breach(tmp_path, action, asked, terminated, wa
     assert not nav.landed and nav.mode == NavMode.HOLD
     fly_to(nav, 250.0, 0.0, 50.0, 2.0)  # outside
     assert nav.fence_action == asked and nav.terminated == terminated
-    assert any("Geofence breached" in t for t in texts) == warned
+    assert ("Preflight Fail: Geofence violation" in texts) == warned  # PX4's health-check text, reason in events
     assert nav.events[-1][1] == "geofence breach: outside inclusion zone"
     if terminated:
         out = nav.step(nav.state)
@@ -127,7 +127,7 @@ def test_card_mission_do_items_run_at_once_and_are_reported_reached(tmp_path):
     assert nav.mission[2].x == pytest.approx(500.0, abs=0.01) and nav.mission[2].z == pytest.approx(100.0)
     assert nav.set_mode(NavMode.MISSION) is None
     assert reached == [0, 1] and nav.mission_mode.progress.cur == 2 and nav.airspeed_sp == 18.0
-    assert "Camera trigger distance 75.0 m" in texts
+    assert not [t for t in texts if "amera" in t]  # PX4 without a camera_trigger module (TRIG_MODE 0) says nothing
     assert nav.events[-1][1] == "camera trigger distance 75.0 m"
 
 
@@ -336,7 +336,7 @@ def test_card_flying_into_a_no_fly_zone_is_a_breach_and_gf_action_reacts(tmp_pat
     fly_to(nav, 105.0, 0.0, 50.0, t)  # 5 m into it
     assert nav.fence_action == asked and nav.terminated == terminated
     assert nav.events[-1][1] == "geofence breach: inside exclusion zone"
-    assert any("Geofence breached: inside exclusion zone" in text for text in texts)
+    assert "Preflight Fail: Geofence violation" in texts
 
 
 def test_card_land_mode_circles_down_round_where_it_was_entered_and_flares_below_fw_lnd_flalt(tmp_path):

@@ -115,8 +115,7 @@ class MissionMode(NavigatorMode):
             if it.command == mav.MAV_CMD_DO_CHANGE_SPEED:
                 nav.change_speed(it.param2)
             elif it.command == mav.MAV_CMD_DO_SET_CAM_TRIGG_DIST:
-                nav.events.append((nav.state.t, f"camera trigger distance {it.param1:.1f} m"))
-                nav.notify(SEV_INFO, f"Camera trigger distance {it.param1:.1f} m")
+                nav.events.append((nav.state.t, f"camera trigger distance {it.param1:.1f} m"))  # PX4 says nothing
             elif it.command == mav.MAV_CMD_DO_LAND_START:
                 pass
             elif it.command == mav.MAV_CMD_DO_JUMP:
