@@ -172,12 +172,15 @@ class TakeoffAndLand:
     goto: Waited
     goto_mode: str | None
     land_s: float
+    land_params: dict[str, float]
     disarmed: Waited
 
 
 async def fly_takeoff_and_land(t: AutopilotTester) -> TakeoffAndLand:
-    """Takeoff mode to MIS_TAKEOFF_ALT, Hold, a goto (DO_REPOSITION), then Land mode to touchdown and auto-disarm."""
+    """Takeoff mode to MIS_TAKEOFF_ALT, Hold, a goto (DO_REPOSITION), then Land mode for 150 s."""
     takeoff_alt = await t.param.get_param_float("MIS_TAKEOFF_ALT")
+    land_params = {name: await t.param.get_param_float(name)
+                   for name in ("FW_LND_ANG", "FW_LND_AIRSPD", "FW_AIRSPD_MIN", "NAV_LOITER_RAD", "LNDFW_VEL_XY_MAX")}
     await t.wait_until_ready()
     await t.arm()
     await t.takeoff()
@@ -189,7 +192,8 @@ async def fly_takeoff_and_land(t: AutopilotTester) -> TakeoffAndLand:
     goto_mode = t.flight_mode
     await t.land()
     land_s = t.now_s
-    return TakeoffAndLand(t, takeoff_alt, held, hold_alt, goto, goto_mode, land_s, await t.wait_until_disarmed(300.0))
+    return TakeoffAndLand(t, takeoff_alt, held, hold_alt, goto, goto_mode, land_s, land_params,
+                          await t.wait_until_disarmed(150.0, wall_guard_s=240.0))
 
 
 @pytest.fixture(scope="module")
@@ -212,14 +216,42 @@ def test_card_goto_location_repositions_the_hold(takeoff_and_land):
     assert takeoff_and_land.goto_mode == "HOLD"
 
 
-def test_card_land_mode_touches_down_and_disarms(takeoff_and_land):
+def test_card_land_mode_circles_down_to_0_m_amsl_so_on_this_field_it_taxis_and_never_disarms(takeoff_and_land):
+    """PX4's Land mode (land.cpp) lands in a circle round the point where it was entered, at NAV_LOITER_RAD, sinking at
+    the glide slope's rate at the landing airspeed (FW_LND_AIRSPD unset: FW_AIRSPD_MIN) x sin(atan FW_LND_ANG); its
+    landing point is 0 m AMSL (set_land_item), so on the airfield 300 m AMSL it never flares: it meets the ground still
+    sinking under TECS and taxis round the circle faster than LNDFW_VEL_XY_MAX, never detected landed nor disarmed.
+    Measured on PX4 476b5d5594: sink 0.92 m/s (0.87 predicted), airborne 77-95 m from the entry point, touchdown
+    49 s after Land from 45 m, then 6.7-8.1 m/s over the ground, still armed 150 s after Land."""
     res = takeoff_and_land
-    assert res.disarmed, "not disarmed within 300 s of sim time after Land"
-    states = [seen.value for seen in res.tester.landed_states]
-    assert "LANDING" in states and states[-1] == "ON_GROUND"
+    assert not res.disarmed, "disarmed after Land: PX4 does not"
     after = [r for r in res.tester.truth.rows if r.t_s >= res.land_s]
-    assert after[-1].on_ground, "the simulator does not report the aircraft on the ground"
+    entry = after[0]
+    states = [seen.value for seen in res.tester.landed_states if seen.t_s >= res.land_s]
+    assert "LANDING" in states and "ON_GROUND" not in states, states
+    p = res.land_params
+    glide = math.radians(p["FW_LND_ANG"])
+    airspeed = p["FW_LND_AIRSPD"] if p["FW_LND_AIRSPD"] > 0.0 else p["FW_AIRSPD_MIN"]
+    sink_m_s = airspeed * glide / math.sqrt(glide * glide + 1.0)
+    top = next(r for r in after if r.up_m < entry.up_m - 5.0)
+    low = next(r for r in after if r.up_m < 5.0)
+    measured = (top.up_m - low.up_m) / (low.t_s - top.t_s)
+    assert abs(measured / sink_m_s - 1.0) < 0.15, f"sink {measured:.2f} m/s for {sink_m_s:.2f} m/s"
+    circling = [r.distance_m(entry.east_m, entry.north_m) for r in after
+                if not r.on_ground and r.t_s > res.land_s + 30.0]
+    assert all(abs(d - p["NAV_LOITER_RAD"]) < 25.0 for d in circling), f"{min(circling):.0f}..{max(circling):.0f} m"
+    touchdown = next(r for r in after if r.on_ground)
+    assert touchdown.t_s - res.land_s < 1.3 * entry.up_m / sink_m_s
+    rolling = [r for r in after if r.t_s > touchdown.t_s + 20.0]
+    assert all(r.on_ground for r in rolling), "airborne again after the touchdown"
+    ground_speed = [math.hypot(b.east_m - a.east_m, b.north_m - a.north_m) / (b.t_s - a.t_s)
+                    for a, b in zip(rolling[::10], rolling[10::10], strict=False)]
+    assert len(ground_speed) >= 10, "less than 10 s on the ground"
+    assert min(ground_speed) > p["LNDFW_VEL_XY_MAX"], f"{min(ground_speed):.1f} m/s over the ground"
     assert max(r.bank_deg for r in after) <= 32.0
+    print(f"Land: sink {measured:.2f} m/s (predicted {sink_m_s:.2f}), circle {min(circling):.0f}.."
+          f"{max(circling):.0f} m, touchdown {touchdown.t_s - res.land_s:.0f} s after Land, then "
+          f"{min(ground_speed):.1f}..{max(ground_speed):.1f} m/s over the ground")
 
 
 SURVEY_ALT_M = 60.0

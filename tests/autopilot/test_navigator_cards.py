@@ -339,10 +339,11 @@ def test_card_flying_into_a_no_fly_zone_is_a_breach_and_gf_action_reacts(tmp_pat
     assert "Preflight Fail: Geofence violation" in texts
 
 
-def test_card_land_mode_circles_down_round_where_it_was_entered_and_flares_below_fw_lnd_flalt(tmp_path):
+def test_card_land_mode_circles_down_round_where_it_was_entered_towards_0_m_amsl(tmp_path):
     """PX4's Land mode drops the previous setpoint, so its fixed-wing position controller lands in a circle: round
-    the point where Land was entered at NAV_LOITER_RAD (80 m), down at FW_LND_AIRSPD x sin FW_LND_ANG
-    (12 m/s x sin 5° = 1.05 m/s), flaring below FW_LND_FLALT (3 m) with the motor off, for good."""
+    the point where Land was entered at NAV_LOITER_RAD (80 m), down at the landing airspeed (FW_LND_AIRSPD unset:
+    FW_AIRSPD_MIN, 10 m/s) x sin(atan FW_LND_ANG) = 0.87 m/s, towards set_land_item's 0 m AMSL: on this field
+    (300 m AMSL) that is 300 m below the ground, so there is no flare and the motor stays under TECS."""
     nav, texts, _ = make_nav(tmp_path, 0)
     assert nav.arm(gcs_ok=True) is None
     fly_to(nav, 200.0, 100.0, 60.0, 1.0)
@@ -350,11 +351,26 @@ def test_card_land_mode_circles_down_round_where_it_was_entered_and_flares_below
     land = nav.modes[NavMode.LAND]
     orbit = land.circle.orbit
     assert (orbit.x, orbit.y, orbit.radius, orbit.clockwise) == (200.0, 100.0, 80.0, True)
-    assert land.height_setpoint(11.0) == pytest.approx(60.0 - 10.0 * 12.0 * math.sin(math.radians(5.0)))
-    assert land.height_setpoint(200.0) == 0.0  # never below the ground
+    slope = math.radians(5.0)
+    assert land.height_setpoint(11.0) == pytest.approx(60.0 - 10.0 * 10.0 * slope / math.sqrt(slope * slope + 1.0))
+    assert land.height_setpoint(1000.0) == -ALT  # 0 m AMSL
     fly_to(nav, 280.0, 100.0, 40.0, 2.0)  # on the circle, sinking
     assert nav.landed_state() == m.MAV_LANDED_STATE_LANDING and nav.out.throttle > 0.0
-    assert "Landing, flaring" not in texts
+    fly_to(nav, 280.0, 100.0, 0.5, 3.0)  # at the ground, still far above the landing point
+    assert "Landing, flaring" not in texts and nav.landed_state() == m.MAV_LANDED_STATE_LANDING
+
+
+def test_card_land_mode_flares_below_fw_lnd_flalt_on_a_field_at_sea_level(tmp_path):
+    """Where the ground is at 0 m AMSL, Land flares below FW_LND_FLALT (3 m) with the motor off, for good."""
+    nav, texts, _ = make_nav(tmp_path, 0)
+    nav.set_origin(LAT, LON, 0.0)
+    assert nav.arm(gcs_ok=True) is None
+    fly_to(nav, 200.0, 100.0, 60.0, 1.0)
+    assert nav.set_mode(NavMode.LAND) is None
+    land = nav.modes[NavMode.LAND]
+    assert land.height_setpoint(1000.0) == 0.0
+    fly_to(nav, 280.0, 100.0, 40.0, 2.0)
+    assert "Landing, flaring" not in texts and nav.out.throttle > 0.0
     fly_to(nav, 280.0, 100.0, 2.5, 3.0)  # below FW_LND_FLALT
     assert "Landing, flaring" in texts and nav.out.throttle == 0.0
     fly_to(nav, 280.0, 100.0, 6.0, 4.0)  # ballooning above it again does not end the flare

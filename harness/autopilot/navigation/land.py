@@ -1,5 +1,5 @@
 """The straight landing (FixedwingPositionControl's straight landing): glide at FW_LND_ANG along the approach
-line at FW_LND_AIRSPD, flare below FW_LND_FLALT (wings level, motor off, nose up) and roll out; the land
+line at the landing airspeed, flare below FW_LND_FLALT (wings level, motor off, nose up) and roll out; the land
 detector and COM_DISARM_LAND do the rest. Return's last phase and a mission's NAV_LAND item fly it; the Land
 mode lands in a circle (`land_circular.py`)."""
 
@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 from harness.autopilot.control import State
 from harness.autopilot.navigation.base import course_over_ground
+from harness.autopilot.params import ParamStore
 
 if TYPE_CHECKING:
     from harness.autopilot.navigator import Navigator
@@ -27,6 +28,11 @@ class Approach:
     ground_z: float
 
 
+def landing_airspeed(p: ParamStore) -> float:
+    """FW_LND_AIRSPD, or FW_AIRSPD_MIN when it is unset (PX4's default -1), as FixedwingPositionControl takes it."""
+    return p["FW_LND_AIRSPD"] if p["FW_LND_AIRSPD"] > 0.0 else p["FW_AIRSPD_MIN"]
+
+
 def approach_here(nav: Navigator) -> Approach:
     """Straight ahead from where the aircraft is, long enough to glide down at FW_LND_ANG."""
     s = nav.state
@@ -37,8 +43,8 @@ def approach_here(nav: Navigator) -> Approach:
 
 
 def flare(nav: Navigator, s: State, ground_z: float, dt: float) -> None:
-    """Below FW_LND_FLALT: wings level, motor off, nose up, at FW_LND_AIRSPD."""
-    nav.fly(s, 0.0, ground_z, nav.p["FW_LND_AIRSPD"], dt, thr_force=0.0, pitch_force=math.radians(4.0))
+    """Below FW_LND_FLALT: wings level, motor off, nose up, at the landing airspeed."""
+    nav.fly(s, 0.0, ground_z, landing_airspeed(nav.p), dt, thr_force=0.0, pitch_force=math.radians(4.0))
 
 
 def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
@@ -55,4 +61,4 @@ def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
     to_go = ((a.bx - s.x) * dx + (a.by - s.y) * dy) / length
     z_sp = a.ground_z + max(to_go, 0.0) * math.tan(math.radians(p["FW_LND_ANG"]))
     rate = nav.line_course_rate(s, a.ax, a.ay, a.bx + dx / length * 500.0, a.by + dy / length * 500.0)
-    nav.fly(s, rate, z_sp, p["FW_LND_AIRSPD"], dt)
+    nav.fly(s, rate, z_sp, landing_airspeed(p), dt)

@@ -1,9 +1,11 @@
 """Land (PX4's land.cpp with FixedwingPositionControl's circular landing): PX4's Land mode puts the landing
 point where the mode was entered and drops the previous setpoint, so its fixed-wing position controller lands
 in a circle (FW_POSCTRL_MODE_AUTO_LANDING_CIRCULAR) rather than on a line: it orbits that point at
-NAV_LOITER_RAD, sinks at the glide slope's rate at the landing airspeed (FW_LND_AIRSPD x sin FW_LND_ANG), and
-flares below FW_LND_FLALT above the ground, a point of no return. PX4 goes on orbiting in the flare with the
-bank limited near the ground; here the flare is wings level, as the straight approach's is."""
+NAV_LOITER_RAD, sinks at the glide slope's rate at the landing airspeed, and flares below FW_LND_FLALT above
+the landing point, a point of no return. PX4's set_land_item gives that point the altitude 0 m AMSL (absolute,
+not above home), so on a field above sea level PX4 never flares: it meets the ground still sinking under TECS
+and taxis round the circle (measured on PX4 476b5d5594 at the 300 m AMSL airfield). PX4 goes on orbiting in the
+flare with the bank limited near the ground; here the flare is wings level, as the straight approach's is."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from typing import TYPE_CHECKING
 
 from harness.autopilot.control import State
 from harness.autopilot.navigation.base import SEV_INFO, NavigatorMode, Orbit
-from harness.autopilot.navigation.land import flare
+from harness.autopilot.navigation.land import flare, landing_airspeed
 
 if TYPE_CHECKING:
     from harness.autopilot.navigator import Navigator
@@ -27,10 +29,10 @@ class CirclePhase(Enum):
 
 @dataclass
 class LandingCircle:
-    """The orbit landed on, and where and when the descent began."""
+    """The orbit landed on, the landing point's height (ENU m), and where and when the descent began."""
 
     orbit: Orbit
-    ground_z: float
+    land_z: float
     start_z: float
     start_t: float
     phase: CirclePhase = CirclePhase.DESCEND
@@ -46,32 +48,35 @@ class CircularLandMode(NavigatorMode):
 
     def on_activation(self) -> None:
         nav, s = self.nav, self.nav.state
-        gz = nav.ground_z if nav.ground_z is not None else s.z
-        self.circle = LandingCircle(Orbit(s.x, s.y, gz, nav.p["NAV_LOITER_RAD"], True), gz, s.z, s.t)
+        land_z = -nav.origin.alt_amsl_m if nav.origin is not None else nav.ground_z  # 0 m AMSL, as set_land_item
+        if land_z is None:
+            land_z = s.z
+        self.circle = LandingCircle(Orbit(s.x, s.y, land_z, nav.p["NAV_LOITER_RAD"], True), land_z, s.z, s.t)
 
     def sink_rate(self) -> float:
-        """The glide slope's sink rate at the landing airspeed (m/s)."""
-        return self.nav.p["FW_LND_AIRSPD"] * math.sin(math.radians(self.nav.p["FW_LND_ANG"]))
+        """The glide slope's sink rate at the landing airspeed (m/s), as PX4 computes it: V x sin(atan(angle))."""
+        slope = math.radians(self.nav.p["FW_LND_ANG"])
+        return landing_airspeed(self.nav.p) * slope / math.sqrt(slope * slope + 1.0)
 
     def height_setpoint(self, t: float) -> float:
-        """Down from the height the mode was entered at, at the sink rate, to the ground."""
+        """Down from the height the mode was entered at, at the sink rate, to the landing point's height."""
         c = self.circle
-        return max(c.start_z - self.sink_rate() * (t - c.start_t), c.ground_z)
+        return max(c.start_z - self.sink_rate() * (t - c.start_t), c.land_z)
 
     def on_active(self, s: State, dt: float) -> None:
         nav, c = self.nav, self.circle
         if nav.landed:
             nav.out.zero()
             return
-        if c.phase == CirclePhase.DESCEND and s.z - c.ground_z < nav.p["FW_LND_FLALT"]:
+        if c.phase == CirclePhase.DESCEND and s.z - c.land_z < nav.p["FW_LND_FLALT"]:
             c.phase = CirclePhase.FLARE
             nav.notify(SEV_INFO, "Landing, flaring")
         if c.phase == CirclePhase.FLARE:
-            flare(nav, s, c.ground_z, dt)
+            flare(nav, s, c.land_z, dt)
             return
         o = c.orbit
         rate = nav.circle_course_rate(s, o.x, o.y, o.radius, o.clockwise)
-        nav.fly(s, rate, self.height_setpoint(s.t), nav.p["FW_LND_AIRSPD"], dt)
+        nav.fly(s, rate, self.height_setpoint(s.t), landing_airspeed(nav.p), dt)
 
     def landing(self) -> bool:
         return True
