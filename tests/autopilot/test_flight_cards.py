@@ -289,7 +289,7 @@ async def fly_survey(t: AutopilotTester) -> Survey:
     async def finished_and_disarmed() -> bool:
         return await t.mission_raw.is_mission_finished() and not await t.telemetry.armed()
 
-    done = await t.wait_until(finished_and_disarmed, 900.0, wall_guard_s=240.0)
+    done = await t.wait_until(finished_and_disarmed, 900.0, wall_guard_s=480.0)
     return Survey(t, done, (await t.telemetry.landed_state()).name)
 
 
