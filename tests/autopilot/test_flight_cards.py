@@ -85,7 +85,10 @@ async def fly_sortie(t: AutopilotTester) -> Sortie:
     mission_back = await t.download_mission()
     await t.wait_until_ready()
     await t.arm()
-    finished = await t.execute_mission(600.0, wall_guard_s=180.0)
+    await t.start_mission()
+    loiter_seq = len(mission) - 1  # never reached (PX4's NAV_LOITER_UNLIM): the box is done when it is current
+    finished = await t.wait_until(lambda: bool(t.progress) and t.progress[-1].value >= loiter_seq, 600.0,
+                                  wall_guard_s=180.0)
     await t.execute_rtl()
     home = await t.wait_until_near(0.0, 0.0, 80.0 + 30.0, 200.0)
     await t.param.set_param_int("GF_ACTION", 2)
@@ -115,8 +118,8 @@ def test_card_modes_are_reported_as_px4s(sortie):
     assert modes[-1] == "HOLD"
 
 
-def test_card_box_mission_finishes(sortie):
-    assert sortie.finished, "mission not finished within 600 s of sim time"
+def test_card_box_mission_is_flown_to_its_loiter_which_never_finishes(sortie):
+    assert sortie.finished, "the box not flown to its closing loiter within 600 s of sim time"
 
 
 def test_card_straight_legs_stay_in_the_corridor(sortie):

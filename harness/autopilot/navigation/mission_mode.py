@@ -277,7 +277,8 @@ class MissionMode(NavigatorMode):
 
     def _loiter_item(self, s: State, it: NavItem, dt: float) -> None:
         """Fly to the circle (radius from the item, PX4's sign for the direction), then circle it: for ever
-        (reached on arrival), for param1 seconds, or until at the item's altitude."""
+        (never reached, as PX4's is_mission_item_reached has it, so the mission never finishes), for param1
+        seconds, or until at the item's altitude."""
         nav, p = self.nav, self.nav.p
         alt_ok = abs(s.z - it.z) <= p["NAV_FW_ALT_RAD"]
         dist = math.hypot(it.x - s.x, it.y - s.y)
@@ -287,8 +288,6 @@ class MissionMode(NavigatorMode):
         if self.item.arrived_t is None:
             if dist <= radius + p["NAV_ACC_RAD"] and (alt_ok or it.command == mav.MAV_CMD_NAV_LOITER_TO_ALT):
                 self.item.arrived_t = s.t
-                if it.command == mav.MAV_CMD_NAV_LOITER_UNLIM:
-                    self._reached(it.seq)
             else:
                 if dist > 2.0 * radius:
                     nav.fly_line(s, *nav.leg_start, it.x, it.y, it.z, dt)
