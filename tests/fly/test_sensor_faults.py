@@ -91,13 +91,16 @@ def injection_disabled(tmp_path_factory):
 
 def test_card_without_sys_failure_en_the_injection_is_denied_reported_and_nothing_fails(injection_disabled):
     """PX4: mavlink_receiver.cpp answers MAV_CMD_INJECT_FAILURE with MAV_RESULT_DENIED unless SYS_FAILURE_EN = 1 (a
-    real aircraft's parameters): MAVSDK says DENIED, the log has it as a warning, the flight goes on unharmed."""
+    real aircraft's parameters), and MAVSDK DENIED; or MAVSDK's Failure plugin refuses on its own (DISABLED, nothing
+    sent) once it has read SYS_FAILURE_EN = 0, which it reads in the background, so which of the two a flight sees
+    depends on MAVSDK's timing. Either way the log has it as a warning and the flight goes on unharmed."""
     _, result = injection_disabled
     fs = result.score.failsafe[0]
-    assert fs["injection"]["mav_result"] == "MAV_RESULT_DENIED" and fs["injection"]["mavsdk_result"] == "DENIED"
+    answer = (fs["injection"]["mav_result"], fs["injection"]["mavsdk_result"])
+    assert answer in {("MAV_RESULT_DENIED", "DENIED"), (None, "DISABLED")}
     log = read_log(result.log_path)
     warned = [e for e in log.events if e["name"] == "failure_injection"]
-    assert len(warned) == 1 and "MAV_RESULT_DENIED" in warned[0]["message"] and warned[0]["level"] == 3
+    assert len(warned) == 1 and f"MAVSDK {answer[1]}" in warned[0]["message"] and warned[0]["level"] == 3
     assert fs["reaction_modes"] == [] and result.completed and result.score.mission_finished
 
 
