@@ -172,6 +172,7 @@ class Simulator:
         """The earliest sim time a `wait_for_sim_time` waits for: a step wakes the waiters only from there on, not at
         every step (a woken thread takes the GIL from this one, 25 times per second of sim time for nothing)."""
         self._stall_wall_s = 0.0
+        self._pending_state: FdmState | None = None
         self.stalls: list[tuple[float, float]] = []
         """(sim time, wall seconds) of each stall (`stall`), as it happened."""
         self._reset_fdm()
@@ -237,7 +238,7 @@ class Simulator:
         """Block until the sim clock reaches `t_s` (True), or the loop ended / the guard ran out."""
         deadline = time.monotonic() + wall_guard_s
         with self._tick:
-            while self.fdm.time_s < t_s:
+            while self.state.time_s < t_s:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0 or not self.running:
                     return False
@@ -366,46 +367,53 @@ class Simulator:
         pace_wall0 = time.monotonic()
         pace_sim0 = self.fdm.time_s
         half_step = self._half_step_s
-        while not self._stop.is_set():
-            if self.state.time_s >= self._hold_s - half_step:
-                if not self._hold():
-                    break
-                pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
-            if self._stall_wall_s > 0:
-                wall0 = time.monotonic()
-                self._stop.wait(self._stall_wall_s)
-                self._stall_wall_s = 0.0
-                self.stalls.append((self.state.time_s, time.monotonic() - wall0))
-                pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
-            self._send_sensors(self.state)
-            if self.lockstep or c.lockstep_from_start:
-                timeout = c.controls_timeout_s if self.lockstep else c.first_controls_timeout_s
-                msg = self._wait_controls(timeout)
+        state = self.state
+        try:
+            while not self._stop.is_set():
+                if state.time_s >= self._hold_s - half_step:
+                    self._publish_pending()
+                    if not self._hold():
+                        break
+                    pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
+                if self._stall_wall_s > 0:
+                    self._publish_pending()
+                    wall0 = time.monotonic()
+                    self._stop.wait(self._stall_wall_s)
+                    self._stall_wall_s = 0.0
+                    self.stalls.append((state.time_s, time.monotonic() - wall0))
+                    pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
+                self._send_sensors(state)
+                self._publish_pending()
+                if self.lockstep or c.lockstep_from_start:
+                    timeout = c.controls_timeout_s if self.lockstep else c.first_controls_timeout_s
+                    msg = self._wait_controls(timeout)
+                    if self._stop.is_set():
+                        break
+                    if msg is None:
+                        raise SimulatorTimeout(
+                            f"no HIL_ACTUATOR_CONTROLS within {timeout:g} s (wall clock) after "
+                            f"HIL_SENSOR at sim time {state.time_s:.3f} s; simulator stopped stepping")
+                else:
+                    msg = self._wait_controls(0.0)
+                    if msg is None and time.monotonic() - link_up_wall > c.first_controls_timeout_s:
+                        raise SimulatorTimeout(
+                            f"autopilot connected but sent no HIL_ACTUATOR_CONTROLS within "
+                            f"{c.first_controls_timeout_s:g} s (wall clock); simulator stopped")
+                if msg is not None and not self.lockstep:
+                    self.lockstep = True
+                    pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
+                    self._emit("lockstep", "first HIL_ACTUATOR_CONTROLS: lockstep from here on")
+                if msg is not None:
+                    self._apply_controls(msg)
                 if self._stop.is_set():
                     break
-                if msg is None:
-                    raise SimulatorTimeout(
-                        f"no HIL_ACTUATOR_CONTROLS within {timeout:g} s (wall clock) after "
-                        f"HIL_SENSOR at sim time {self.fdm.time_s:.3f} s; simulator stopped stepping")
-            else:
-                msg = self._wait_controls(0.0)
-                if msg is None and time.monotonic() - link_up_wall > c.first_controls_timeout_s:
-                    raise SimulatorTimeout(
-                        f"autopilot connected but sent no HIL_ACTUATOR_CONTROLS within "
-                        f"{c.first_controls_timeout_s:g} s (wall clock); simulator stopped")
-            if msg is not None and not self.lockstep:
-                self.lockstep = True
-                pace_wall0, pace_sim0 = time.monotonic(), self.fdm.time_s
-                self._emit("lockstep", "first HIL_ACTUATOR_CONTROLS: lockstep from here on")
-            if msg is not None:
-                self._apply_controls(msg)
-            if self._stop.is_set():
-                break
-            self._advance()
-            if not self.lockstep:
-                self._pace(pace_wall0, pace_sim0, 1.0)
-            elif c.speed_factor is not None:
-                self._pace(pace_wall0, pace_sim0, c.speed_factor)
+                state = self._pending_state = self._step_physics()
+                if not self.lockstep:
+                    self._pace(pace_wall0, pace_sim0, 1.0)
+                elif c.speed_factor is not None:
+                    self._pace(pace_wall0, pace_sim0, c.speed_factor)
+        finally:
+            self._publish_pending()
 
     def _hold(self) -> bool:
         """Wait while the clock is held at the current time; False if stopped meanwhile."""
@@ -422,19 +430,29 @@ class Simulator:
         if ahead > 0:
             self._stop.wait(ahead)
 
-    def _advance(self) -> None:
+    def _step_physics(self) -> FdmState:
+        """One exchange period of JSBSim with the last controls, and the wind after it."""
         c = self.config
         self.fdm.set_controls(self._commands.aileron, self._commands.elevator, self._commands.rudder,
                               self._commands.throttle)
         self.fdm.step(c.substeps)
         self.wind.update(self.fdm, self.fdm.time_s)
-        state = self.fdm.state()
+        self.steps += 1
+        return self.fdm.state()
+
+    def _publish_pending(self) -> None:
+        """The last stepped state to the world, once: fence check, `state`, the sim-time waiters, the truth
+        subscribers. The loop calls it once the state's HIL_SENSOR is on the wire, so that this work runs while the
+        autopilot computes its answer (two cores, one each) rather than before the autopilot hears the step."""
+        state, self._pending_state = self._pending_state, None
+        if state is None:
+            return
+        c = self.config
         enu = c.home.point_to_enu(state.lat_deg, state.lon_deg, state.alt_amsl_m)
         if self.fence is not None:
             for b in self.fence.check_enu(state.time_s, *enu):
                 self._emit("fence_breach", f"{b.limit} breached at t={b.time_s:.2f} s, ENU "
                            f"({b.east_m:.1f}, {b.north_m:.1f}, {b.up_m:.1f}) m", b)
-        self.steps += 1
         with self._tick:
             self.state = state
             if state.time_s >= self._wake_at_s:

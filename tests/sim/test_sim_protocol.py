@@ -229,6 +229,23 @@ def test_truth_stream_delivers_every_exchange_to_subscribers(make_sim, autopilot
     assert samples[-1].enu_m[2] == pytest.approx(0.16, abs=0.05), "CG height above home on the gear"
 
 
+def test_every_step_is_logged_up_to_the_last_one_before_the_stop(make_sim, autopilot_for):
+    """The simulator logs a step while the autopilot computes its answer (after the step's HIL_SENSOR is sent):
+    a sim-time waiter still finds the step's sample logged, and the step before a stop is not lost."""
+    sim = make_sim(exchange_rate_hz=50)
+    logged = []
+    sim.subscribe(logged.append)
+    ap = autopilot_for(sim)
+    ap.fly_steps(50)
+    assert sim.wait_for_sim_time(1.5)
+    assert logged[-1].state.time_s >= 1.5 - 1e-9
+    ap.fly_steps(10)
+    sim.stop()
+    assert logged[-1].state.time_s == sim.sim_time_s
+    t = [s.state.time_s for s in logged]
+    assert all(b - a == pytest.approx(0.02) for a, b in itertools.pairwise(t)), "one sample a step, none twice"
+
+
 def test_speed_factor_paces_sim_time_against_wall_time(make_sim, autopilot_for):
     sim = make_sim(exchange_rate_hz=50, speed_factor=4.0)
     ap = autopilot_for(sim)
