@@ -1,9 +1,6 @@
 """Fixed-wing guidance and control with PX4's structure and parameter names, in plain floats.
 
-- `course_rate_line` / `course_rate_circle`: vector-field path following tuned by NPFG_PERIOD and
-  NPFG_DAMPING (the bearing toward the path rotates from the path tangent to the path normal as the
-  track error grows, as in NPFG; PX4's wind-excess logic is not modelled). In calm air and close to
-  the path the track error obeys e'' + 2 zeta w e' + w^2 e = 0 with w = 2 pi / NPFG_PERIOD.
+- Lateral guidance is PX4's NPFG, in `harness.autopilot.npfg`; its roll set-point comes in here.
 - `Tecs`: total-energy control (PX4's TECS): throttle from the specific total energy rate, pitch
   from the specific energy balance rate (FW_T_* names); its set-point is a calibrated airspeed, limited
   by FW_AIRSPD_MIN / _MAX and flown as the true airspeed it means here (times eas2tas), as in PX4.
@@ -65,77 +62,6 @@ class State:
     lon_deg: float = 0.0
     alt_m: float = 0.0  # AMSL
     valid: bool = False
-
-
-def _course_rate(
-    chi: float,
-    vg: float,
-    chi_path: float,
-    track_err: float,
-    curvature: float,
-    period_s: float,
-    damping: float,
-) -> float:
-    """Course rate command (rad/s, ENU) for a path with tangent chi_path, signed error (+ = left)."""
-    omega = TWO_PI / period_s
-    k_chi = 2.0 * damping * omega
-    k_e = omega / (2.0 * damping * vg)
-    chi_des = chi_path - math.atan(k_e * track_err)
-    return curvature * vg + k_chi * wrap_pi(chi_des - chi)
-
-
-def course_rate_line(
-    px: float,
-    py: float,
-    ve: float,
-    vn: float,
-    ax: float,
-    ay: float,
-    bx: float,
-    by: float,
-    period_s: float,
-    damping: float,
-) -> tuple[float, float]:
-    """Course rate to follow the line A->B; returns (course rate, signed cross-track error, + = left)."""
-    dx, dy = bx - ax, by - ay
-    length = math.hypot(dx, dy)
-    vg = max(math.hypot(ve, vn), 1.0)
-    chi = math.atan2(vn, ve)
-    if length < 1e-3:
-        return _course_rate(chi, vg, math.atan2(by - py, bx - px), 0.0, 0.0, period_s, damping), 0.0
-    ux, uy = dx / length, dy / length
-    err = ux * (py - ay) - uy * (px - ax)
-    return _course_rate(chi, vg, math.atan2(uy, ux), err, 0.0, period_s, damping), err
-
-
-def course_rate_circle(
-    px: float,
-    py: float,
-    ve: float,
-    vn: float,
-    cx: float,
-    cy: float,
-    radius_m: float,
-    clockwise: bool,
-    period_s: float,
-    damping: float,
-) -> float:
-    """Course rate to circle (cx, cy) at radius_m, clockwise seen from above or not."""
-    rx, ry = px - cx, py - cy
-    d = math.hypot(rx, ry)
-    vg = max(math.hypot(ve, vn), 1.0)
-    chi = math.atan2(vn, ve)
-    if d < 1e-3:
-        return _course_rate(chi, vg, chi, radius_m, 0.0, period_s, damping)
-    ang = math.atan2(ry, rx)
-    if clockwise:
-        return _course_rate(chi, vg, ang - 0.5 * math.pi, d - radius_m, -1.0 / radius_m, period_s, damping)
-    return _course_rate(chi, vg, ang + 0.5 * math.pi, radius_m - d, 1.0 / radius_m, period_s, damping)
-
-
-def roll_for_course_rate(course_rate: float, groundspeed: float, roll_lim: float) -> float:
-    """Coordinated-turn bank for a course rate (ENU course rate > 0 is a left turn, so negative roll)."""
-    return clamp(-math.atan(course_rate * max(groundspeed, 1.0) / G), -roll_lim, roll_lim)
 
 
 class Tecs:

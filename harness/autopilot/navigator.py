@@ -15,15 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from harness.autopilot import mission as mp
-from harness.autopilot.control import (
-    AttitudeControl,
-    State,
-    Tecs,
-    clamp,
-    course_rate_circle,
-    course_rate_line,
-    roll_for_course_rate,
-)
+from harness.autopilot.control import AttitudeControl, State, Tecs, clamp
 from harness.autopilot.geofence import Geofence
 from harness.autopilot.modes import NAMES, NavMode
 from harness.autopilot.navigation.base import SEV_CRITICAL, SEV_INFO, SEV_WARNING, NavigatorMode, Orbit
@@ -33,11 +25,17 @@ from harness.autopilot.navigation.launch import Launch
 from harness.autopilot.navigation.mission_mode import MissionMode, NavItem
 from harness.autopilot.navigation.rtl import ReturnMode
 from harness.autopilot.navigation.takeoff import TakeoffMode
+from harness.autopilot.npfg import Npfg, NpfgSettings
 from harness.autopilot.params import ParamStore
 from planner.geodesy import GeodeticOrigin
 
 mav = mp.mavlink
 GF_NONE, GF_WARN, GF_HOLD, GF_RTL, GF_TERMINATE, GF_LAND = range(6)
+WIND_FUSION_AIRSPEED_M_S = 8.0
+"""EKF2_ARSP_THR of PX4's rc.fw_defaults: EKF2 fuses the airspeed, and so estimates the wind, only above it."""
+WIND_ESTIMATE_TAU_S = 5.0
+"""Time constant of the wind estimate NPFG flies with (the embedded autopilot has no EKF: the wind is the ground
+velocity less the air velocity along the heading, low-passed; PX4's EKF2 estimate settles within seconds)."""
 GF_MODES = {GF_HOLD: NavMode.HOLD, GF_RTL: NavMode.RTL, GF_LAND: NavMode.LAND}
 """GF_ACTION values that switch mode (Warn only warns, Terminate stops the motor and the surfaces)."""
 
@@ -70,6 +68,9 @@ class Navigator:
         self.notify = notify
         self.tecs = Tecs(params)
         self.att = AttitudeControl(params)
+        self.npfg = Npfg(NpfgSettings.from_params(params))
+        self.wind_ne = (0.0, 0.0)
+        """The wind estimate (north, east, m/s) NPFG flies with: zero until the first airborne airspeed fusion."""
         self._params_version = params.version
         self.mode = NavMode.HOLD
         self.armed = False
@@ -264,6 +265,10 @@ class Navigator:
             self._params_version = self.p.version
             self.tecs.configure(self.p)
             self.att.configure(self.p)
+            self.npfg.settings = NpfgSettings.from_params(self.p)
+            self.npfg.period_s = self.npfg.settings.period_s
+        self.npfg.dt = dt
+        self._estimate_wind(s, dt)
         if self.ground_z is None:
             self._first_state(s)
         self._update_landed(s)
@@ -357,10 +362,21 @@ class Navigator:
             self.notify(SEV_CRITICAL, "Flight termination active")
 
     # ------------------------------------------------------------------ guidance, shared by the modes
+    def _estimate_wind(self, s: State, dt: float) -> None:
+        """The wind estimate: ground velocity less the air velocity along the heading (no sideslip, as EKF2's
+        synthetic sideslip fusion assumes), low-passed, while airborne above WIND_FUSION_AIRSPEED_M_S."""
+        if self.landed or s.airspeed < WIND_FUSION_AIRSPEED_M_S or dt <= 0.0:
+            return
+        horizontal = math.sqrt(max(s.airspeed * s.airspeed - s.vu * s.vu, 0.0))
+        wn = s.vn - horizontal * math.sin(s.heading)
+        we = s.ve - horizontal * math.cos(s.heading)
+        k = dt / (WIND_ESTIMATE_TAU_S + dt)
+        self.wind_ne = (self.wind_ne[0] + k * (wn - self.wind_ne[0]), self.wind_ne[1] + k * (we - self.wind_ne[1]))
+
     def fly(
         self,
         s: State,
-        course_rate: float,
+        roll_sp: float,
         z_sp: float,
         cas_sp: float,
         dt: float,
@@ -368,10 +384,8 @@ class Navigator:
         thr_force: float | None = None,
         pitch_force: float | None = None,
     ) -> None:
-        """Course rate → roll, TECS → pitch and throttle (or the forced ones), attitude loops → surfaces;
-        `cas_sp` is a calibrated airspeed, as PX4's airspeed set-points are."""
-        roll_lim = math.radians(self.p["FW_R_LIM"])
-        roll_sp = roll_for_course_rate(course_rate, math.hypot(s.ve, s.vn), roll_lim)
+        """Roll set-point (from `guide_*`), TECS → pitch and throttle (or the forced ones), attitude loops →
+        surfaces; `cas_sp` is a calibrated airspeed, as PX4's airspeed set-points are."""
         pitch_sp, thr = self.tecs.update(
             s.z, s.vu, s.airspeed, z_sp, cas_sp, s.roll, dt, pitch_min, thr_force, s.eas2tas
         )
@@ -386,27 +400,45 @@ class Navigator:
         """PX4's takeoff airspeed (calibrated): FW_TKO_AIRSPD, or FW_AIRSPD_MIN where it is unset (≤ 0)."""
         return self.p["FW_TKO_AIRSPD"] if self.p["FW_TKO_AIRSPD"] > 0 else self.p["FW_AIRSPD_MIN"]
 
-    def line_course_rate(self, s: State, ax: float, ay: float, bx: float, by: float) -> float:
-        """NPFG's course rate onto the line from (ax, ay) through (bx, by)."""
-        rate, _ = course_rate_line(
-            s.x, s.y, s.ve, s.vn, ax, ay, bx, by, self.p["NPFG_PERIOD"], self.p["NPFG_DAMPING"]
-        )
-        return rate
+    def _guided(self, s: State) -> tuple[float, float]:
+        """NPFG's roll set-point and the calibrated airspeed it asks for (raised only in excess wind)."""
+        return self.npfg.roll_setpoint, self.npfg.airspeed_ref / s.eas2tas
+
+    def _npfg_airspeeds(self, s: State, cas_sp: float) -> None:
+        e2t = s.eas2tas
+        self.npfg.airspeed_nom = cas_sp * e2t
+        self.npfg.airspeed_max = self.p["FW_AIRSPD_MAX"] * e2t
+
+    def guide_waypoints(self, s: State, ax: float, ay: float, bx: float, by: float,
+                        cas_sp: float) -> tuple[float, float]:
+        """(roll set-point, calibrated airspeed) along the leg (ax, ay) → (bx, by): PX4's navigateWaypoints."""
+        self._npfg_airspeeds(s, cas_sp)
+        self.npfg.navigate_waypoints((ay, ax), (by, bx), (s.y, s.x), (s.vn, s.ve), self.wind_ne)
+        return self._guided(s)
+
+    def guide_line(self, s: State, ax: float, ay: float, bx: float, by: float,
+                   cas_sp: float) -> tuple[float, float]:
+        """(roll set-point, calibrated airspeed) along the infinite line through A towards B: navigateLine."""
+        self._npfg_airspeeds(s, cas_sp)
+        self.npfg.navigate_line((ay, ax), (by, bx), (s.y, s.x), (s.vn, s.ve), self.wind_ne)
+        return self._guided(s)
+
+    def guide_loiter(self, s: State, cx: float, cy: float, radius: float, cw: bool,
+                     cas_sp: float) -> tuple[float, float]:
+        """(roll set-point, calibrated airspeed) round the circle at (cx, cy): navigateLoiter."""
+        self._npfg_airspeeds(s, cas_sp)
+        self.npfg.navigate_loiter((cy, cx), (s.y, s.x), radius, not cw, (s.vn, s.ve), self.wind_ne)
+        return self._guided(s)
 
     def fly_line(self, s: State, ax: float, ay: float, bx: float, by: float, z_sp: float, dt: float,
                  cas_sp: float | None = None) -> None:
-        """Along the line from (ax, ay) to (bx, by) at height z_sp and `cas_sp` (default: the airspeed set-point)."""
-        self.fly(s, self.line_course_rate(s, ax, ay, bx, by), z_sp, self.airspeed_sp if cas_sp is None else cas_sp,
-                 dt)
-
-    def circle_course_rate(self, s: State, cx: float, cy: float, radius: float, cw: bool) -> float:
-        """NPFG's course rate onto the circle round (cx, cy), clockwise or not."""
-        return course_rate_circle(
-            s.x, s.y, s.ve, s.vn, cx, cy, radius, cw, self.p["NPFG_PERIOD"], self.p["NPFG_DAMPING"]
-        )
+        """Along the leg from (ax, ay) to (bx, by) at height z_sp and `cas_sp` (default: the airspeed set-point)."""
+        roll_sp, cas = self.guide_waypoints(s, ax, ay, bx, by, self.airspeed_sp if cas_sp is None else cas_sp)
+        self.fly(s, roll_sp, z_sp, cas, dt)
 
     def fly_circle(
         self, s: State, cx: float, cy: float, radius: float, cw: bool, z_sp: float, dt: float
     ) -> None:
         """Round the circle at (cx, cy) at height z_sp and the airspeed set-point."""
-        self.fly(s, self.circle_course_rate(s, cx, cy, radius, cw), z_sp, self.airspeed_sp, dt)
+        roll_sp, cas = self.guide_loiter(s, cx, cy, radius, cw, self.airspeed_sp)
+        self.fly(s, roll_sp, z_sp, cas, dt)

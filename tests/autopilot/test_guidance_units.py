@@ -12,18 +12,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink.dialects.v20.common import MAVLink
 
-from harness.autopilot.control import (
-    AttitudeControl,
-    G,
-    State,
-    Tecs,
-    course_rate_circle,
-    course_rate_line,
-    roll_for_course_rate,
-)
+from harness.autopilot.control import AttitudeControl, G, State, Tecs
 from harness.autopilot.geofence import Geofence, point_in_polygon
 from harness.autopilot.modes import NavMode, custom_mode, from_px4
 from harness.autopilot.navigator import Outputs
+from harness.autopilot.npfg import Npfg, NpfgSettings
 from harness.autopilot.params import (
     MAV_PARAM_TYPE_INT32,
     ParamStore,
@@ -49,42 +42,111 @@ class FakeSocket:
         return data
 
 
-def test_card_on_the_line_and_aligned_needs_no_turn():
-    rate, err = course_rate_line(50.0, 0.0, V, 0.0, 0.0, 0.0, 100.0, 0.0, PERIOD, DAMPING)
-    assert rate == pytest.approx(0.0, abs=1e-12) and err == pytest.approx(0.0, abs=1e-12)
+def npfg(dt: float = 0.0, **changes) -> Npfg:
+    """PX4's NPFG with PX4's default parameters (NPFG_PERIOD 10 s, damping 0.7, roll time constant 0.5 s)."""
+    g = Npfg(NpfgSettings.from_params(ParamStore()))
+    for k, v in changes.items():
+        setattr(g.settings, k, v)
+    g.period_s = g.settings.period_s
+    g.airspeed_nom, g.airspeed_max, g.dt = V, 20.0, dt
+    return g
 
 
-def test_card_known_offset_left_of_an_eastbound_line_turns_right_by_the_designed_amount():
-    rate, err = course_rate_line(50.0, 10.0, V, 0.0, 0.0, 0.0, 100.0, 0.0, PERIOD, DAMPING)
-    omega = 2 * math.pi / PERIOD
-    expected = 2 * DAMPING * omega * -math.atan(omega / (2 * DAMPING * V) * 10.0)
-    assert err == pytest.approx(10.0)
-    assert rate == pytest.approx(expected)
-    assert roll_for_course_rate(rate, V, math.radians(30)) > 0  # right turn = positive roll
+NORTH = (1.0, 0.0)
+CALM = (0.0, 0.0)
 
 
-def test_card_on_a_ccw_circle_the_course_rate_is_the_circle_curvature():
-    # at (R, 0) around the origin, flying north (counter-clockwise) at V
-    rate = course_rate_circle(80.0, 0.0, 0.0, V, 0.0, 0.0, 80.0, False, PERIOD, DAMPING)
-    assert rate == pytest.approx(V / 80.0)
-    rate_cw = course_rate_circle(80.0, 0.0, 0.0, -V, 0.0, 0.0, 80.0, True, PERIOD, DAMPING)
-    assert rate_cw == pytest.approx(-V / 80.0)
+def test_card_npfg_on_the_line_and_aligned_needs_no_turn():
+    g = npfg()
+    g.navigate_line((0.0, 0.0), (100.0, 0.0), (50.0, 0.0), (V, 0.0), CALM)
+    assert g.signed_track_error == 0.0 and g.lateral_accel == pytest.approx(0.0, abs=1e-12)
+    assert g.roll_setpoint == pytest.approx(0.0, abs=1e-12) and g.airspeed_ref == pytest.approx(V)
 
 
-def test_card_coordinated_turn_bank_and_its_limit():
-    rate = G * math.tan(math.radians(20)) / V
-    assert roll_for_course_rate(-rate, V, math.radians(30)) == pytest.approx(math.radians(20))
-    assert roll_for_course_rate(5.0, V, math.radians(30)) == pytest.approx(-math.radians(30))
+def test_card_npfg_track_error_bound_and_look_ahead_as_px4_defines_them():
+    """Bound = ground speed x period x damping = 15 x 10 x 0.7 = 105 m. At 52.5 m right of a northbound line the
+    normalised error is 0.5, the look-ahead angle pi/2 x 0.25 = 22.5 deg from the error direction (west): the
+    bearing is 67.5 deg left of north, the heading error 67.5 deg, the demand p_gain x V x sin(67.5 deg) to the left
+    with p_gain = 4 pi 0.7 / 10."""
+    g = npfg()
+    g.navigate_line((0.0, 0.0), (100.0, 0.0), (0.0, 52.5), (V, 0.0), CALM)
+    assert g.track_error_bound == pytest.approx(105.0)
+    assert g.signed_track_error == pytest.approx(52.5), "right of the path is positive"
+    la = math.pi / 2 * 0.25
+    assert g.bearing == pytest.approx((math.sin(la), -math.cos(la)))
+    p_gain = 4 * math.pi * 0.7 / 10.0
+    assert g.lateral_accel == pytest.approx(-p_gain * V * math.sin(math.pi / 2 - la))
+    assert g.roll_setpoint == pytest.approx(-math.radians(30.0)), "held at FW_R_LIM"
+
+
+def test_card_npfg_far_from_the_line_heads_straight_at_it_with_the_largest_demand():
+    g = npfg()
+    g.navigate_line((0.0, 0.0), (100.0, 0.0), (0.0, -500.0), (V, 0.0), CALM)
+    assert g.bearing == pytest.approx((0.0, 1.0), abs=1e-12), "beyond the bound: perpendicular to the path"
+    assert g.lateral_accel == pytest.approx(4 * math.pi * 0.7 / 10.0 * V)
+
+
+def test_card_npfg_on_a_circle_asks_for_the_coordinated_turn_of_its_curvature():
+    """On a clockwise 80 m circle at 15 m/s in calm air, on track and aligned: the feed-forward V^2 / R is the
+    whole demand, roll atan(V^2 / (R g)) = 16.0 deg (inside FW_R_LIM)."""
+    g = npfg()
+    g.navigate_loiter((0.0, 0.0), (80.0, 0.0), 80.0, False, (0.0, V), CALM)
+    assert g.lateral_accel == pytest.approx(V * V / 80.0)
+    assert g.roll_setpoint == pytest.approx(math.atan(V * V / 80.0 / G))
+    g.navigate_loiter((0.0, 0.0), (80.0, 0.0), 80.0, True, (0.0, -V), CALM)
+    assert g.roll_setpoint == pytest.approx(-math.atan(V * V / 80.0 / G)), "counter-clockwise turns left"
+
+
+def test_card_npfg_in_a_crosswind_crabs_on_the_line_with_no_turn():
+    """5 m/s from the west on a northbound line: the reference air velocity points into the wind by asin(5/15)
+    and the air velocity that already crabs so (ground track north) needs no lateral acceleration."""
+    g = npfg()
+    wind = (0.0, 5.0)
+    crab = math.asin(5.0 / V)
+    air = (V * math.cos(crab), -V * math.sin(crab))
+    ground = (air[0] + wind[0], air[1] + wind[1])
+    g.navigate_line((0.0, 0.0), (100.0, 0.0), (50.0, 0.0), ground, wind)
+    assert g.lateral_accel == pytest.approx(0.0, abs=1e-9)
+    assert g.airspeed_ref == pytest.approx(V)
+
+
+def test_card_npfg_raises_the_airspeed_reference_only_when_the_wind_is_too_strong():
+    """18 m/s of headwind against 15 m/s nominal: the bearing is infeasible at 15 and feasible at 20, so the
+    reference goes up towards FW_AIRSPD_MAX (wind excess regulation); 5 m/s never raises it."""
+    g = npfg()
+    g.navigate_line((0.0, 0.0), (100.0, 0.0), (50.0, 0.0), (V - 18.0, 0.0), (-18.0, 0.0))
+    assert g.airspeed_ref > V
+    g.navigate_line((0.0, 0.0), (100.0, 0.0), (50.0, 0.0), (V - 5.0, 0.0), (-5.0, 0.0))
+    assert g.airspeed_ref == pytest.approx(V)
+
+
+def test_card_npfg_flies_to_the_start_waypoint_first_when_in_front_of_it():
+    """PX4's navigateWaypoints: 300 m behind the start of a northbound leg and 200 m east of it, farther than the
+    switch distance, the path is the bearing to the start, not the leg's line."""
+    g = npfg()
+    g.navigate_waypoints((0.0, 0.0), (500.0, 0.0), (-300.0, 200.0), (V, 0.0), CALM)
+    assert g.signed_track_error == pytest.approx(0.0, abs=1e-9)
+    d = math.hypot(300.0, 200.0)
+    assert g.bearing == pytest.approx((300.0 / d, -200.0 / d))
+    g.navigate_waypoints((0.0, 0.0), (500.0, 0.0), (100.0, 20.0), (V, 0.0), CALM)
+    assert g.signed_track_error == pytest.approx(20.0), "on the leg: its line"
+
+
+def test_card_npfg_slews_the_roll_set_point_at_fw_pn_r_slew_max():
+    g = npfg(dt=0.04)
+    g.navigate_line((0.0, 0.0), (100.0, 0.0), (0.0, -500.0), (V, 0.0), CALM)
+    assert g.roll_setpoint == pytest.approx(math.radians(90.0) * 0.04), "90 deg/s for 40 ms"
 
 
 @given(st.floats(0.5, 500.0), st.booleans(), st.floats(-math.pi, math.pi))
-def test_card_parallel_offset_always_turns_towards_the_line(offset, left, line_course):
-    ux, uy = math.cos(line_course), math.sin(line_course)
-    side = 1.0 if left else -1.0
-    px, py = -uy * offset * side, ux * offset * side
-    rate, err = course_rate_line(px, py, V * ux, V * uy, 0.0, 0.0, 1000 * ux, 1000 * uy, PERIOD, DAMPING)
-    assert math.copysign(1.0, err) == side
-    assert math.copysign(1.0, rate) == -side
+def test_card_npfg_parallel_offset_always_turns_towards_the_line(offset, left, line_course):
+    un, ue = math.cos(line_course), math.sin(line_course)
+    side = 1.0 if left else -1.0  # left of the path: its normal to the left is (ue, -un)
+    pos = (ue * offset * side, -un * offset * side)
+    g = npfg()
+    g.navigate_line((0.0, 0.0), (1000 * un, 1000 * ue), pos, (V * un, V * ue), CALM)
+    assert math.copysign(1.0, g.signed_track_error) == -side
+    assert math.copysign(1.0, g.lateral_accel) == side, "left of the path turns right"
 
 
 def test_card_tecs_at_trim_holds_trim_throttle_and_level_pitch_and_climbs_on_demand():

@@ -60,5 +60,6 @@ def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
         return
     to_go = ((a.bx - s.x) * dx + (a.by - s.y) * dy) / length
     z_sp = a.ground_z + max(to_go, 0.0) * math.tan(math.radians(p["FW_LND_ANG"]))
-    rate = nav.line_course_rate(s, a.ax, a.ay, a.bx + dx / length * 500.0, a.by + dy / length * 500.0)
-    nav.fly(s, rate, z_sp, landing_airspeed(p), dt)
+    roll_sp, cas = nav.guide_line(s, a.ax, a.ay, a.bx + dx / length * 500.0, a.by + dy / length * 500.0,
+                                  landing_airspeed(p))
+    nav.fly(s, roll_sp, z_sp, cas, dt)

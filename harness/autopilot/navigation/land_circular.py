@@ -75,8 +75,8 @@ class CircularLandMode(NavigatorMode):
             flare(nav, s, c.land_z, dt)
             return
         o = c.orbit
-        rate = nav.circle_course_rate(s, o.x, o.y, o.radius, o.clockwise)
-        nav.fly(s, rate, self.height_setpoint(s.t), landing_airspeed(nav.p), dt)
+        roll_sp, cas = nav.guide_loiter(s, o.x, o.y, o.radius, o.clockwise, landing_airspeed(nav.p))
+        nav.fly(s, roll_sp, self.height_setpoint(s.t), cas, dt)
 
     def landing(self) -> bool:
         return True

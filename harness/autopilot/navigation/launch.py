@@ -76,9 +76,9 @@ class Launch(NavigatorMode):
             return
         if self.rotated_t is None:
             self.rotated_t = s.t
-        rate = nav.line_course_rate(s, line.x, line.y, bx, by)
+        roll_sp, cas = nav.guide_line(s, line.x, line.y, bx, by, nav.takeoff_airspeed())
         z_sp = nav.ground_z + p["FW_CLMBOUT_DIFF"] + 20.0
         pmin = math.radians(p["FW_TKO_PITCH_MIN"])
-        nav.fly(s, rate, z_sp, nav.takeoff_airspeed(), dt, pitch_min=pmin)
+        nav.fly(s, roll_sp, z_sp, cas, dt, pitch_min=pmin)
         fade = clamp((s.t - self.rotated_t) / max(p["RWTO_ROT_TIME"], 1e-3), 0.0, 1.0)
         nav.out.throttle = thr + (nav.out.throttle - thr) * fade

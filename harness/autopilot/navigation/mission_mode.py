@@ -228,7 +228,8 @@ class MissionMode(NavigatorMode):
         if it.has_position and math.hypot(it.x - line.x, it.y - line.y) > 1e-3:
             course = math.atan2(it.y - line.y, it.x - line.x)
             bx, by = line.x + 1000.0 * math.cos(course), line.y + 1000.0 * math.sin(course)
-        nav.fly_line(s, line.x, line.y, bx, by, it.z + TAKEOFF_CLEARANCE_M, dt, cas_sp=nav.takeoff_airspeed())
+        roll_sp, cas = nav.guide_line(s, line.x, line.y, bx, by, nav.takeoff_airspeed())
+        nav.fly(s, roll_sp, it.z + TAKEOFF_CLEARANCE_M, cas, dt)
 
     def _return_item(self, s: State, it: NavItem, dt: float) -> None:
         """Fly home at max(RTL_RETURN_ALT above home, the item's altitude); reached within NAV_LOITER_RAD."""

@@ -36,4 +36,5 @@ class TakeoffMode(NavigatorMode):
             nav.modes[NavMode.HOLD].on_active(s, dt)
             return
         bx, by = line.ahead(1000.0)
-        nav.fly_line(s, line.x, line.y, bx, by, self.target_z + TAKEOFF_CLEARANCE_M, dt, cas_sp=nav.takeoff_airspeed())
+        roll_sp, cas = nav.guide_line(s, line.x, line.y, bx, by, nav.takeoff_airspeed())
+        nav.fly(s, roll_sp, self.target_z + TAKEOFF_CLEARANCE_M, cas, dt)
