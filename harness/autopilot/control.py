@@ -116,9 +116,10 @@ class Tecs:
         pitch_min: float | None = None,
         thr_force: float | None = None,
         eas2tas: float = 1.0,
+        pitch_max: float | None = None,
     ) -> tuple[float, float]:
         """(pitch set-point rad, throttle 0..1) for height h_sp (m) and calibrated airspeed cas_sp (m/s), at
-        true airspeed tas (m/s)."""
+        true airspeed tas (m/s); the pitch set-point within FW_P_LIM_MIN/MAX narrowed by pitch_min/pitch_max."""
         tas_sp = clamp(cas_sp, self.as_min, self.as_max) * eas2tas
         if not self.airspeed_enabled:
             tas, self.tas_dot, self.last_tas = tas_sp, 0.0, None
@@ -164,7 +165,7 @@ class Tecs:
         pitch_sp = (seb_rate_sp + seb_err * self.ptch_damp) * to_pitch + self.pitch_integ
         max_rate = self.vert_acc / tas
         pitch_sp = clamp(pitch_sp, self.last_pitch_sp - max_rate * dt, self.last_pitch_sp + max_rate * dt)
-        pitch_sp = clamp(pitch_sp, p_lo, self.p_max)
+        pitch_sp = clamp(pitch_sp, p_lo, self.p_max if pitch_max is None else min(self.p_max, pitch_max))
         self.last_pitch_sp = pitch_sp
         return pitch_sp, throttle
 

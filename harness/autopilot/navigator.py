@@ -383,11 +383,12 @@ class Navigator:
         pitch_min: float | None = None,
         thr_force: float | None = None,
         pitch_force: float | None = None,
+        pitch_max: float | None = None,
     ) -> None:
         """Roll set-point (from `guide_*`), TECS → pitch and throttle (or the forced ones), attitude loops →
         surfaces; `cas_sp` is a calibrated airspeed, as PX4's airspeed set-points are."""
         pitch_sp, thr = self.tecs.update(
-            s.z, s.vu, s.airspeed, z_sp, cas_sp, s.roll, dt, pitch_min, thr_force, s.eas2tas
+            s.z, s.vu, s.airspeed, z_sp, cas_sp, s.roll, dt, pitch_min, thr_force, s.eas2tas, pitch_max
         )
         if pitch_force is not None:
             pitch_sp = pitch_force
@@ -399,6 +400,13 @@ class Navigator:
     def takeoff_airspeed(self) -> float:
         """PX4's takeoff airspeed (calibrated): FW_TKO_AIRSPD, or FW_AIRSPD_MIN where it is unset (≤ 0)."""
         return self.p["FW_TKO_AIRSPD"] if self.p["FW_TKO_AIRSPD"] > 0 else self.p["FW_AIRSPD_MIN"]
+
+    def roll_near_ground(self, roll_sp: float, s: State, ground_z: float) -> float:
+        """The roll set-point limited to the wing-tip strike angle, about 2 h / FW_WING_SPAN with h the height of
+        the wing above the ground less FW_WING_HEIGHT (constrainRollNearGround: PX4's takeoffs and landings)."""
+        h = max(s.z - (ground_z + self.p["FW_WING_HEIGHT"]), 0.0)
+        limit = 2.0 * h / self.p["FW_WING_SPAN"]
+        return clamp(roll_sp, -limit, limit)
 
     def _guided(self, s: State) -> tuple[float, float]:
         """NPFG's roll set-point and the calibrated airspeed it asks for (raised only in excess wind)."""

@@ -375,3 +375,42 @@ def test_card_land_mode_flares_below_fw_lnd_flalt_on_a_field_at_sea_level(tmp_pa
     assert "Landing, flaring" in texts and nav.out.throttle == 0.0
     fly_to(nav, 280.0, 100.0, 6.0, 4.0)  # ballooning above it again does not end the flare
     assert nav.out.throttle == 0.0 and texts.count("Landing, flaring") == 1
+
+
+def test_card_runway_launch_ramps_the_throttle_then_rotates_and_turns_for_the_takeoff_waypoint(tmp_path):
+    """PX4's RunwayTakeoff: THROTTLE_RAMP from FW_THR_IDLE to RWTO_MAX_THR over RWTO_RAMP_TIME (2 s) with no rotation
+    however fast the aircraft is, then CLIMBOUT once at the rotation airspeed, the pitch limits opening from the taxi
+    pitch over RWTO_ROT_TIME; in a mission the climb follows the line from the runway start towards the takeoff
+    waypoint (control_auto_takeoff's takeoff bearing), here 90 deg right of the runway heading."""
+    f = tmp_path / "p.params"
+    f.write_text("")
+    nav = Navigator(ParamStore(f), lambda sev, t: None, lambda seq: None, lambda seq: None)
+    nav.set_origin(LAT, LON, ALT)
+    s = nav.state
+    s.valid, s.heading = True, math.pi / 2  # on the gear, nose north
+    s.lat_deg, s.lon_deg, s.alt_m = LAT, LON, ALT
+    nav.step(s)
+    assert nav.arm(gcs_ok=True) is None
+    lat, lon, _ = nav.origin.point_to_geodetic(400.0, 0.0, 0.0)
+    takeoff = Item(0, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_TAKEOFF, 1, 1, 0, 0, 0, math.nan,
+                   round(lat * 1e7), round(lon * 1e7), 100.0, MISSION)
+    nav.set_plan(MISSION, [takeoff, waypoint(nav, 1, 800.0, 0.0)])
+    assert nav.set_mode(NavMode.MISSION) is None
+    throttle = []
+    for k in range(1, 21):  # 2 s at 10 Hz, already at 12 m/s: above the 9 m/s rotation airspeed
+        s.t, s.airspeed, s.airspeed_cas, s.vn = 0.1 * k, 12.0, 12.0, 12.0
+        nav.step(s)
+        throttle.append(nav.out.throttle)
+        assert nav.launch.rotated_t is None, "no rotation during the throttle ramp"
+    assert throttle[0] == 0.0 and throttle[10] == pytest.approx(0.5), "from idle at the launch (0.1 s), half at 1.1 s"
+    s.t += 0.1
+    nav.step(s)
+    assert nav.launch.rotated_t == pytest.approx(2.1), "rotation at the end of the ramp"
+    assert nav.tecs.last_pitch_sp == pytest.approx(math.radians(0.01)), "pitch held at the taxi pitch at rotation"
+    s.z, s.vu = 3.0, 1.0
+    for _ in range(5):
+        s.t += 0.1
+        nav.step(s)
+    assert nav.npfg.roll_setpoint > 0.0, "turning right, towards the takeoff waypoint east of the runway"
+    _, be = nav.npfg.bearing
+    assert be > 0.0

@@ -62,4 +62,4 @@ def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
     z_sp = a.ground_z + max(to_go, 0.0) * math.tan(math.radians(p["FW_LND_ANG"]))
     roll_sp, cas = nav.guide_line(s, a.ax, a.ay, a.bx + dx / length * 500.0, a.by + dy / length * 500.0,
                                   landing_airspeed(p))
-    nav.fly(s, roll_sp, z_sp, cas, dt)
+    nav.fly(s, nav.roll_near_ground(roll_sp, s, a.ground_z), z_sp, cas, dt)

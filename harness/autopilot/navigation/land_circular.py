@@ -76,7 +76,7 @@ class CircularLandMode(NavigatorMode):
             return
         o = c.orbit
         roll_sp, cas = nav.guide_loiter(s, o.x, o.y, o.radius, o.clockwise, landing_airspeed(nav.p))
-        nav.fly(s, roll_sp, self.height_setpoint(s.t), cas, dt)
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, c.land_z), self.height_setpoint(s.t), cas, dt)
 
     def landing(self) -> bool:
         return True

@@ -12,10 +12,15 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from harness.autopilot.control import State, clamp, wrap_pi
+from harness.autopilot.modes import NavMode
 from harness.autopilot.navigation.base import SEV_INFO, NavigatorMode, course_over_ground
 
 if TYPE_CHECKING:
     from harness.autopilot.navigator import Navigator
+
+
+TAXI_PITCH_MARGIN_RAD = math.radians(0.01)
+"""RunwayTakeoff's band about RWTO_PSP the pitch is held in before the rotation (getMinPitch / getMaxPitch)."""
 
 
 @dataclass
@@ -39,6 +44,8 @@ class Launch(NavigatorMode):
         self.line: LaunchLine | None = None
         """The launch line since the ground roll began; None on the ground before it and after a landing."""
         self.climbed_out = False
+        self.started_t = 0.0
+        """When the launch began (RunwayTakeoff's time_initialized_): the throttle ramps up over RWTO_RAMP_TIME."""
         self.rotated_t: float | None = None
         """When the ground roll reached the rotation airspeed (RunwayTakeoff's takeoff_time_)."""
 
@@ -51,10 +58,20 @@ class Launch(NavigatorMode):
         """The line to climb out on: the launch line, or from here along the heading after a flying start."""
         return self.line if self.line is not None else LaunchLine(s.x, s.y, s.heading)
 
+    def takeoff_target(self, line: LaunchLine) -> tuple[float, float]:
+        """A point 1 km along PX4's takeoff bearing from the runway start (control_auto_takeoff): towards the
+        mission's takeoff waypoint in Mission, else the launch course (RWTO_HDG 0: the yaw at the start)."""
+        wp = self.nav.mission_mode.takeoff_waypoint() if self.nav.mode == NavMode.MISSION else None
+        if wp is None or math.hypot(wp[0] - line.x, wp[1] - line.y) <= 1e-3:
+            return line.ahead(1000.0)
+        course = math.atan2(wp[1] - line.y, wp[0] - line.x)
+        return line.x + 1000.0 * math.cos(course), line.y + 1000.0 * math.sin(course)
+
     def on_activation(self) -> None:
         s = self.nav.state
         self.line = LaunchLine(s.x, s.y, course_over_ground(s))
         self.climbed_out = False
+        self.started_t = s.t
         self.rotated_t = None
         self.nav.notify(SEV_INFO, "Takeoff: launch")
 
@@ -67,18 +84,22 @@ class Launch(NavigatorMode):
         thr = p["RWTO_MAX_THR"]
         if s.z - nav.ground_z >= p["FW_CLMBOUT_DIFF"]:
             self.climbed_out = True
-        bx, by = line.ahead(1000.0)
-        if self.rotated_t is None and nav.landed and s.airspeed_cas < self.rotation_airspeed():
+        ramp = clamp((s.t - self.started_t) / p["RWTO_RAMP_TIME"], 0.0, 1.0) if p["RWTO_RAMP_TIME"] > 0 else 1.0
+        if self.rotated_t is None and nav.landed and (ramp < 1.0 or s.airspeed_cas < self.rotation_airspeed()):
             heading_err = wrap_pi(line.course - s.heading)  # ground roll: wings level, rudder on the course
             out = nav.out
             out.roll, out.pitch, _ = nav.att.update(s, 0.0, math.radians(p["RWTO_PSP"]), dt, integrate=False)
-            out.yaw, out.throttle = clamp(-2.0 * heading_err, -1.0, 1.0), thr
+            idle = p["FW_THR_IDLE"]  # THROTTLE_RAMP: idle to RWTO_MAX_THR over RWTO_RAMP_TIME, no rotation before
+            out.yaw, out.throttle = clamp(-2.0 * heading_err, -1.0, 1.0), idle + (thr - idle) * ramp
             return
         if self.rotated_t is None:
             self.rotated_t = s.t
-        roll_sp, cas = nav.guide_line(s, line.x, line.y, bx, by, nav.takeoff_airspeed())
+        roll_sp, cas = nav.guide_line(s, line.x, line.y, *self.takeoff_target(line), nav.takeoff_airspeed())
         z_sp = nav.ground_z + p["FW_CLMBOUT_DIFF"] + 20.0
-        pmin = math.radians(p["FW_TKO_PITCH_MIN"])
-        nav.fly(s, roll_sp, z_sp, cas, dt, pitch_min=pmin)
         fade = clamp((s.t - self.rotated_t) / max(p["RWTO_ROT_TIME"], 1e-3), 0.0, 1.0)
+        taxi = math.radians(p["RWTO_PSP"])  # the pitch limits open from the taxi pitch over RWTO_ROT_TIME
+        lo, hi = taxi - TAXI_PITCH_MARGIN_RAD, taxi + TAXI_PITCH_MARGIN_RAD
+        pmin = lo + (math.radians(p["FW_TKO_PITCH_MIN"]) - lo) * fade
+        pmax = hi + (math.radians(p["FW_P_LIM_MAX"]) - hi) * fade
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), z_sp, cas, dt, pitch_min=pmin, pitch_max=pmax)
         nav.out.throttle = thr + (nav.out.throttle - thr) * fade

@@ -214,6 +214,13 @@ class MissionMode(NavigatorMode):
         else:
             self._waypoint(s, it, dt)
 
+    def takeoff_waypoint(self) -> tuple[float, float] | None:
+        """(x, y) of the current item if it is a takeoff with a position: where PX4's mission takeoff heads."""
+        mission, cur = self.nav.mission, self.progress.cur
+        if cur < len(mission) and mission[cur].command == mav.MAV_CMD_NAV_TAKEOFF and mission[cur].has_position:
+            return mission[cur].x, mission[cur].y
+        return None
+
     def _takeoff_item(self, s: State, it: NavItem, dt: float) -> None:
         """PX4's mission takeoff (control_auto_takeoff): from where the launch began along the bearing to the item,
         at the takeoff airspeed, aiming TAKEOFF_CLEARANCE_M above the item; reached once above its altitude
@@ -224,12 +231,8 @@ class MissionMode(NavigatorMode):
             self.on_active(s, dt)
             return
         line = nav.launch.takeoff_line(s)
-        bx, by = line.ahead(1000.0)
-        if it.has_position and math.hypot(it.x - line.x, it.y - line.y) > 1e-3:
-            course = math.atan2(it.y - line.y, it.x - line.x)
-            bx, by = line.x + 1000.0 * math.cos(course), line.y + 1000.0 * math.sin(course)
-        roll_sp, cas = nav.guide_line(s, line.x, line.y, bx, by, nav.takeoff_airspeed())
-        nav.fly(s, roll_sp, it.z + TAKEOFF_CLEARANCE_M, cas, dt)
+        roll_sp, cas = nav.guide_line(s, line.x, line.y, *nav.launch.takeoff_target(line), nav.takeoff_airspeed())
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), it.z + TAKEOFF_CLEARANCE_M, cas, dt)
 
     def _return_item(self, s: State, it: NavItem, dt: float) -> None:
         """Fly home at max(RTL_RETURN_ALT above home, the item's altitude); reached within NAV_LOITER_RAD."""

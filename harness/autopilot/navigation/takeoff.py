@@ -37,4 +37,4 @@ class TakeoffMode(NavigatorMode):
             return
         bx, by = line.ahead(1000.0)
         roll_sp, cas = nav.guide_line(s, line.x, line.y, bx, by, nav.takeoff_airspeed())
-        nav.fly(s, roll_sp, self.target_z + TAKEOFF_CLEARANCE_M, cas, dt)
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), self.target_z + TAKEOFF_CLEARANCE_M, cas, dt)
