@@ -2,8 +2,8 @@
 
 The commander calls `on_activation` when it switches into a mode (also into the mode already flown: a fresh
 start, as a second Hold command re-centres the circle); the navigator calls `on_active` once per control
-step while the mode flies. A mode steers only through its navigator's guidance calls (`fly_line`,
-`fly_circle`, `fly`), so every mode flies with the same TECS and attitude loops.
+step while the mode flies. A mode steers only through its navigator's guidance calls (NPFG's `guide_*`, then
+`fly`; or `fly_line`, `fly_circle`), so every mode flies with the same NPFG, TECS and attitude loops.
 """
 
 from __future__ import annotations
