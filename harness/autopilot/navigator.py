@@ -408,35 +408,33 @@ class Navigator:
         limit = 2.0 * h / self.p["FW_WING_SPAN"]
         return clamp(roll_sp, -limit, limit)
 
-    def _guided(self, s: State) -> tuple[float, float]:
-        """NPFG's roll set-point and the calibrated airspeed it asks for (raised only in excess wind)."""
-        return self.npfg.roll_setpoint, self.npfg.airspeed_ref / s.eas2tas
-
-    def _npfg_airspeeds(self, s: State, cas_sp: float) -> None:
+    def _guide(self, s: State, cas_sp: float, navigate: Callable[..., None], *where) -> tuple[float, float]:
+        """One NPFG call as fw_pos_control makes it: its nominal and maximum airspeeds set (true, from the calibrated
+        `cas_sp` and FW_AIRSPD_MAX), `navigate(*where)`, then (roll set-point, the calibrated airspeed NPFG asks
+        for: raised only in excess wind)."""
         e2t = s.eas2tas
         self.npfg.airspeed_nom = cas_sp * e2t
         self.npfg.airspeed_max = self.p["FW_AIRSPD_MAX"] * e2t
+        navigate(*where)
+        return self.npfg.roll_setpoint, self.npfg.airspeed_ref / e2t
 
     def guide_waypoints(self, s: State, ax: float, ay: float, bx: float, by: float,
                         cas_sp: float) -> tuple[float, float]:
         """(roll set-point, calibrated airspeed) along the leg (ax, ay) → (bx, by): PX4's navigateWaypoints."""
-        self._npfg_airspeeds(s, cas_sp)
-        self.npfg.navigate_waypoints((ay, ax), (by, bx), (s.y, s.x), (s.vn, s.ve), self.wind_ne)
-        return self._guided(s)
+        return self._guide(s, cas_sp, self.npfg.navigate_waypoints, (ay, ax), (by, bx), (s.y, s.x), (s.vn, s.ve),
+                           self.wind_ne)
 
     def guide_line(self, s: State, ax: float, ay: float, bx: float, by: float,
                    cas_sp: float) -> tuple[float, float]:
         """(roll set-point, calibrated airspeed) along the infinite line through A towards B: navigateLine."""
-        self._npfg_airspeeds(s, cas_sp)
-        self.npfg.navigate_line((ay, ax), (by, bx), (s.y, s.x), (s.vn, s.ve), self.wind_ne)
-        return self._guided(s)
+        return self._guide(s, cas_sp, self.npfg.navigate_line, (ay, ax), (by, bx), (s.y, s.x), (s.vn, s.ve),
+                           self.wind_ne)
 
     def guide_loiter(self, s: State, cx: float, cy: float, radius: float, cw: bool,
                      cas_sp: float) -> tuple[float, float]:
         """(roll set-point, calibrated airspeed) round the circle at (cx, cy): navigateLoiter."""
-        self._npfg_airspeeds(s, cas_sp)
-        self.npfg.navigate_loiter((cy, cx), (s.y, s.x), radius, not cw, (s.vn, s.ve), self.wind_ne)
-        return self._guided(s)
+        return self._guide(s, cas_sp, self.npfg.navigate_loiter, (cy, cx), (s.y, s.x), radius, not cw,
+                           (s.vn, s.ve), self.wind_ne)
 
     def fly_line(self, s: State, ax: float, ay: float, bx: float, by: float, z_sp: float, dt: float,
                  cas_sp: float | None = None) -> None:

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 G = 9.80665
 EPSILON = 1.0e-6
+FLT_EPSILON = 1.1920929e-07
+"""C's FLT_EPSILON, fw_pos_control's threshold for degenerate geometry."""
 MIN_RADIUS_M = 0.5
 NTE_FRACTION = 0.5
 AIRSPEED_BUFFER_M_S = 1.5
@@ -80,7 +82,6 @@ class Npfg:
         self.signed_track_error = 0.0
         self.lateral_accel = 0.0
         self.bearing = (1.0, 0.0)
-        self._time_const = settings.period_s * settings.damping
 
     def switch_distance(self, wp_radius: float) -> float:
         """NPFG's waypoint switch distance: the track-error bound times NPFG_SW_DST_MLT, at most wp_radius."""
@@ -106,8 +107,7 @@ class Npfg:
         track_error = abs(err)
         period = self._adapt_period(ground_speed, airspeed, wind_speed, track_error, curvature, feas_on_track)
         p_gain = 4.0 * math.pi * st.damping / period
-        self._time_const = period * st.damping
-        self.track_error_bound = _track_error_bound(ground_speed, self._time_const)
+        self.track_error_bound = _track_error_bound(ground_speed, period * st.damping)
         nte = _clamp(track_error / self.track_error_bound, 0.0, 1.0)
         look_ahead = 0.5 * math.pi * (nte - 1.0) ** 2
         proximity = math.sin(look_ahead) ** 2
@@ -222,11 +222,11 @@ class Npfg:
         back to the end once beyond it (FixedwingPositionControl::navigateWaypoints)."""
         sen, see = end[0] - start[0], end[1] - start[1]
         svn, sve = pos[0] - start[0], pos[1] - start[1]
-        if math.hypot(sen, see) < 1.1920929e-07:
+        if math.hypot(sen, see) < FLT_EPSILON:
             self.navigate_waypoint(end, pos, ground_vel, wind)
-        elif sen * svn + see * sve < -1.1920929e-07 and math.hypot(svn, sve) > self.switch_distance(500.0):
+        elif sen * svn + see * sve < -FLT_EPSILON and math.hypot(svn, sve) > self.switch_distance(500.0):
             self.navigate_waypoint(start, pos, ground_vel, wind)
-        elif sen * (pos[0] - end[0]) + see * (pos[1] - end[1]) > 1.1920929e-07:
+        elif sen * (pos[0] - end[0]) + see * (pos[1] - end[1]) > FLT_EPSILON:
             self.navigate_waypoint(end, pos, ground_vel, wind)
         else:
             self.navigate_line(start, end, pos, ground_vel, wind)
@@ -236,7 +236,7 @@ class Npfg:
         """Straight to one point (a path through it along the bearing from the vehicle)."""
         dn, de = waypoint[0] - pos[0], waypoint[1] - pos[1]
         d = math.hypot(dn, de)
-        if d < 1.1920929e-07:
+        if d < FLT_EPSILON:
             return
         self.guide_to_path(pos, ground_vel, wind, (dn / d, de / d), waypoint, 0.0)
 
@@ -245,7 +245,7 @@ class Npfg:
         """Along the infinite line through a and b, in the direction a → b."""
         ln, le = b[0] - a[0], b[1] - a[1]
         d = math.hypot(ln, le)
-        if d <= 1.1920929e-07:
+        if d <= FLT_EPSILON:
             return
         tn, te = ln / d, le / d
         along = (pos[0] - a[0]) * tn + (pos[1] - a[1]) * te

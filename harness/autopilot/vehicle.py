@@ -707,14 +707,15 @@ class Vehicle:
             lat, lon, alt = msg.param5, msg.param6, msg.param7
         handler(self, msg, CommandArgs(msg.param1, msg.param2, msg.param3, lat, lon, alt))
 
+    def _arm(self) -> str | None:
+        """Arm, or say why not as PX4 does ("Arming denied: …"); the reason, None once armed."""
+        reason = self.nav.arm(self.gcs_ok())
+        if reason is not None:
+            self._statustext(mavlink.MAV_SEVERITY_CRITICAL, f"Arming denied: {reason}")
+        return reason
+
     def _arm_disarm(self, msg, a: CommandArgs) -> None:
-        nav = self.nav
-        if a.p1 >= 0.5:
-            reason = nav.arm(self.gcs_ok())
-            if reason is not None:
-                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, f"Arming denied: {reason}")
-        else:
-            reason = nav.disarm(force=round(a.p2) == FORCE_MAGIC)
+        reason = self._arm() if a.p1 >= 0.5 else self.nav.disarm(force=round(a.p2) == FORCE_MAGIC)
         self._ack(msg, mavlink.MAV_RESULT_ACCEPTED if reason is None else mavlink.MAV_RESULT_DENIED)
 
     def _do_set_mode(self, msg, a: CommandArgs) -> None:
@@ -747,9 +748,7 @@ class Vehicle:
             nav.set_current(round(a.p1))
         reason = nav.set_mode(NavMode.MISSION)
         if reason is None and not nav.armed:
-            reason = nav.arm(self.gcs_ok())
-            if reason is not None:
-                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, f"Arming denied: {reason}")
+            reason = self._arm()
         self._mode_ack(msg, NavMode.MISSION, reason)
 
     def _nav_return_to_launch(self, msg, a: CommandArgs) -> None:

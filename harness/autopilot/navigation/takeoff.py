@@ -35,6 +35,5 @@ class TakeoffMode(NavigatorMode):
             nav.hold_at(s.x, s.y, self.target_z, p["NAV_LOITER_RAD"], True)
             nav.modes[NavMode.HOLD].on_active(s, dt)
             return
-        bx, by = line.ahead(1000.0)
-        roll_sp, cas = nav.guide_line(s, line.x, line.y, bx, by, nav.takeoff_airspeed())
+        roll_sp, cas = nav.guide_line(s, line.x, line.y, *nav.launch.takeoff_target(line), nav.takeoff_airspeed())
         nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), self.target_z + TAKEOFF_CLEARANCE_M, cas, dt)
