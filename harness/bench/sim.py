@@ -67,7 +67,7 @@ def protocol_us(n: int = 5_000) -> dict[str, float]:
     raw = ap.hil_actuator_controls_encode(0, [0.1] * 16, 129, 1).pack(ap)
     t0 = time.perf_counter()
     for _ in range(n):
-        for m in sim._rx.parse_buffer(raw) or ():
+        for m in sim._rx.feed(raw):
             sim._apply_controls(m)
     decode = (time.perf_counter() - t0) / n * 1e6
     sim._conn = None
