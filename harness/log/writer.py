@@ -19,10 +19,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import orjson
 from mcap.writer import CompressionType, Writer
-from scipy.spatial.transform import Rotation
 
 from harness.log import schemas
 from harness.mission.build import Mission
@@ -64,8 +62,6 @@ POSE_FRAME = "home_enu"
 """/sim/pose frame: ENU about the simulator's home, body axes FLU (Foxglove's and ROS's convention)."""
 
 LEVELS = {"debug": 1, "info": 2, "warning": 3, "error": 4, "fatal": 5}
-_NED_TO_ENU = Rotation.from_matrix([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-_FLU_TO_FRD = Rotation.from_matrix(np.diag([1.0, -1.0, -1.0]))
 
 
 @dataclass(frozen=True)
@@ -105,10 +101,12 @@ def to_ns(t_s: float) -> int:
 
 
 def quat_frd_ned_to_flu_enu(q_wxyz) -> tuple[float, float, float, float]:
-    """Body FRD → NED (MAVLink) as body FLU → ENU (Foxglove), returned as x, y, z, w."""
-    w, x, y, z = q_wxyz
-    r = _NED_TO_ENU * Rotation.from_quat([x, y, z, w]) * _FLU_TO_FRD
-    return tuple(float(v) for v in r.as_quat())
+    """Body FRD → NED (MAVLink) as body FLU → ENU (Foxglove), returned as x, y, z, w: the product
+    a ⊗ q ⊗ b with a = NED→ENU (half a turn about (1, 1, 0)/√2) and b = FLU→FRD (half a turn about x), written
+    out (scipy's Rotation gives the same numbers, and costs 0.4 s to import)."""
+    w, x, y, z = (float(v) for v in q_wxyz)
+    k = math.sqrt(0.5) / math.sqrt(w * w + x * x + y * y + z * z)
+    return (-k * (x + y), k * (y - x), k * (z - w), -k * (w + z))
 
 
 def item_to_dict(item: MissionItem) -> dict[str, Any]:

@@ -144,6 +144,18 @@ def test_pose_quaternion_is_flu_in_enu():
     assert math.remainder(2 * math.atan2(z, w), 2 * math.pi) == pytest.approx(math.pi / 2)
 
 
+def test_pose_quaternion_is_scipys_composition_of_the_frame_changes():
+    """The written-out product against scipy's Rotation: NED→ENU ∘ attitude ∘ FLU→FRD, the same quaternion (sign
+    included) for any attitude, unnormalised inputs too."""
+    from scipy.spatial.transform import Rotation
+
+    ned_to_enu = Rotation.from_matrix([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    flu_to_frd = Rotation.from_matrix(np.diag([1.0, -1.0, -1.0]))
+    for w, x, y, z in np.random.default_rng(7).normal(size=(500, 4)):
+        expected = (ned_to_enu * Rotation.from_quat([x, y, z, w]) * flu_to_frd).as_quat()
+        assert quat_frd_ned_to_flu_enu((w, x, y, z)) == pytest.approx(tuple(expected), abs=1e-12)
+
+
 WRITER = """
 import sys
 sys.path.insert(0, {repo!r})
