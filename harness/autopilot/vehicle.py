@@ -638,7 +638,12 @@ class Vehicle:
         kind = msg.get_type()
         if kind == "HEARTBEAT":
             if msg.type == mavlink.MAV_TYPE_GCS:
+                heard_before = self.gcs_ok()
                 self._last_gcs_hb_wall = self._wall()
+                if not heard_before:
+                    # The ground-station pre-arm check has just passed: said at once, as PX4's arming-check
+                    # events are, rather than at the next SYS_STATUS (a second later; the clock may be held).
+                    self._send_stream(mavlink.MAVLINK_MSG_ID_SYS_STATUS)
             return
         if kind == "BAD_DATA" or not self._for_me(msg):
             return

@@ -97,6 +97,16 @@ def test_card_heartbeat_is_px4_fixed_wing_in_hold_without_simulator(gcs):
     assert time.monotonic() - t0 < 1.5
 
 
+def test_card_first_ground_station_heartbeat_is_answered_by_sys_status_at_once(gcs):
+    """The pre-arm check a ground station's heartbeat passes is reported at once, not at the next 1 Hz SYS_STATUS:
+    just after one of those, the GCS says hello, and another SYS_STATUS follows well inside the second."""
+    assert gcs.recv("SYS_STATUS", timeout_s=3.0) is not None, "no SYS_STATUS stream"
+    gcs.heartbeat()
+    t0 = time.monotonic()
+    assert gcs.recv("SYS_STATUS", timeout_s=0.5) is not None, "SYS_STATUS only at the stream's own rate"
+    assert time.monotonic() - t0 < 0.5
+
+
 def test_card_mission_upload_then_download_returns_the_same_items(gcs):
     items = [item(gcs, 0, m.MAV_CMD_NAV_TAKEOFF)] + [item(gcs, i) for i in range(1, 5)]
     items.append(item(gcs, 5, m.MAV_CMD_NAV_LOITER_UNLIM, param3=80.0))
