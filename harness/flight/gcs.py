@@ -7,12 +7,14 @@ events, or nowhere), so that tables and progress bars stay readable.
 from __future__ import annotations
 
 import asyncio
+import json
 import time
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
 from typing import Any
 
 from mavsdk.logging import LogLevel, log_subscribe
+from pymavlink.dialects.v20 import common as mavlink
 
 LogSink = Callable[[str, str], None]
 
@@ -42,6 +44,17 @@ async def ground_station(address: str, timeout_s: float = 30.0) -> AsyncIterator
         yield system
 
 
+async def _greet(system: Any) -> None:
+    """One ground-station HEARTBEAT now: MAVSDK's own 1 Hz timer sends its first a second after it hears the
+    autopilot, and until then the autopilot's pre-arm check for a ground station fails (a wall second of every
+    flight, with the sim clock held meanwhile)."""
+    from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync, MavlinkMessage
+
+    fields = {"type": mavlink.MAV_TYPE_GCS, "autopilot": mavlink.MAV_AUTOPILOT_INVALID, "base_mode": 0,
+              "custom_mode": 0, "system_status": mavlink.MAV_STATE_ACTIVE, "mavlink_version": 3}
+    await MavlinkDirectAsync(system).send_message(MavlinkMessage("HEARTBEAT", fields_json=json.dumps(fields)))
+
+
 async def wait_armable(system: Any, sim_time: Callable[[], float], alive: Callable[[], bool],
                        sim_timeout_s: float = 120.0, wall_minimum_s: float = 15.0, wall_guard_s: float = 120.0) -> None:
     """Until the autopilot reports it can arm (its pre-arm checks on the simulator's sensors).
@@ -51,7 +64,8 @@ async def wait_armable(system: Any, sim_time: Callable[[], float], alive: Callab
     pass in about a second; and never by more than `wall_guard_s`, for a clock that is held meanwhile."""
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
-    telemetry = TelemetryAsync(system)
+    telemetry = TelemetryAsync(system)  # listening for SYS_STATUS before the greeting that the answer reports
+    await _greet(system)
     deadline = sim_time() + sim_timeout_s
     wall0 = time.monotonic()
     while not (await telemetry.health()).is_armable:

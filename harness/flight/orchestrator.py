@@ -385,10 +385,10 @@ class Flight:
         self._outcome = None
         self._sitl = sitl
         try:
-            if self.synchronous:
-                await self._advance(sitl, ARM_AT_S)
             address = self.proxy.mavsdk_address if self.proxy is not None else sitl.options.mavsdk_address
-            async with ground_station(address) as system:
+            async with ground_station(address) as system:  # listening while the clock runs to ARM_AT_S: heard at once
+                if self.synchronous:
+                    await self._advance(sitl, ARM_AT_S)
                 await wait_armable(system, self._sim_time, sitl.autopilot_alive)
                 await self._configure_fence(system, writer)
                 mission_raw = MissionRawAsync(system)
