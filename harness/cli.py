@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import atexit
+import os
 import sys
+import threading
 
 from harness.commands import command_modules
 from planner.errors import InputError
@@ -35,5 +38,17 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+def entry() -> None:
+    """The `harness` executable: `main`, then the interpreter's own shutdown (threads joined, atexit handlers
+    run) without its teardown of every object and module: once a command has returned its files are closed and
+    its children stopped, and freeing a flight's objects costs more than half a wall second."""
+    code = main()
+    threading._shutdown()
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

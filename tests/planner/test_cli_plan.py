@@ -59,6 +59,24 @@ def test_plan_scenario1_prints_the_table_and_writes_json_and_png(tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_executable_exits_with_the_commands_status_and_all_it_printed_into_a_pipe(tmp_path):
+    """`harness` leaves without the interpreter's teardown (harness.cli.entry): its exit status is the command's and
+    nothing it wrote to a pipe is lost."""
+    bad = subprocess.run([sys.executable, "-m", "harness.cli", "plan", "nowhere"], capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        "harness plan: error: unknown scenario 'nowhere'; known: field-l, field-pond, fields-powerline, "
+        "scenario1, scenario2, scenario3"]
+    out = tmp_path / "plan.json"
+    good = subprocess.run([sys.executable, "-m", "harness.cli", "plan", "scenario1", "--out", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert good.returncode == 0, good.stderr
+    assert good.stdout.rstrip().endswith("┘")  # the plan table's last line
+    assert " ".join(good.stderr.split()).endswith(f"plan written to {out}")  # rich wraps it at the width
+    assert json.loads(out.read_text())["total_length_m"] > 0
+
+
 def test_unknown_scenario_lists_the_known_ones(capsys):
     expect_error(capsys, "known: field-l, field-pond, fields-powerline, scenario1, scenario2, scenario3", "nowhere")
 
