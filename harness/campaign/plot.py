@@ -29,13 +29,11 @@ def _mean_by_wind(rows: Sequence[Row], column: str) -> tuple[np.ndarray, np.ndar
 
 
 def plot_polar(rows: Sequence[Row], scenario: str, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     rows = [r for r in rows if r.spec.scenario == scenario]
-    fig, axes = plt.subplots(1, len(POLAR), subplot_kw={"projection": "polar"}, figsize=(11, 5.2))
+    fig = Figure(figsize=(11, 5.2))
+    axes = fig.subplots(1, len(POLAR), subplot_kw={"projection": "polar"})
     top = max(r.spec.wind_m_s for r in rows) or 1.0
     for ax, (column, label, cmap) in zip(axes, POLAR, strict=True):
         ax.set_theta_zero_location("N")
@@ -58,17 +56,14 @@ def plot_polar(rows: Sequence[Row], scenario: str, path: Path) -> Path:
     fig.suptitle(f"{scenario}: {len(rows)} flights, mean over {n} seed/turbulence/gust settings per wind")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
 def plot_against_wind(rows: Sequence[Row], path: Path) -> Path:
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(AGAINST_WIND), figsize=(11, 4.2))
+    fig = Figure(figsize=(11, 4.2))
+    axes = fig.subplots(1, len(AGAINST_WIND))
     for ax, (column, label) in zip(axes, AGAINST_WIND, strict=True):
         for scenario in dict.fromkeys(r.spec.scenario for r in rows):
             pts = [(r.spec.wind_m_s, float(r.metrics[column])) for r in rows
@@ -85,7 +80,6 @@ def plot_against_wind(rows: Sequence[Row], path: Path) -> Path:
         ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 

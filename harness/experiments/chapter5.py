@@ -15,11 +15,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from planner.geodesy import THESIS_AIRFIELD
 from planner.geometry import Pose, coverage_heading_to_compass_deg
@@ -108,7 +105,8 @@ def sweep(
 def plot_contour(contour: Contour, path: Path, title: str) -> None:
     deg = np.array([coverage_heading_to_compass_deg(h) for h in contour.headings])
     order = np.argsort(deg)
-    fig, ax = plt.subplots(figsize=(6.5, 5.5), dpi=120)
+    fig = Figure(figsize=(6.5, 5.5), dpi=120)
+    ax = fig.subplots()
     z = contour.lengths[np.ix_(order, order)]
     cs = ax.contourf(deg[order], deg[order], z.T, levels=30, cmap="viridis")
     fig.colorbar(cs, ax=ax, label="path length [m]")
@@ -121,12 +119,12 @@ def plot_contour(contour: Contour, path: Path, title: str) -> None:
     ax.legend(loc="upper right")
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
 
 
 def plot_curves(x: np.ndarray, curves: dict[str, np.ndarray], path: Path, xlabel: str, title: str,
                 marker: float | None = None) -> None:
-    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
+    fig = Figure(figsize=(7, 4.5), dpi=120)
+    ax = fig.subplots()
     for label, y in curves.items():
         ax.plot(x, y, label=label, lw=1.5)
     if marker is not None:
@@ -138,4 +136,3 @@ def plot_curves(x: np.ndarray, curves: dict[str, np.ndarray], path: Path, xlabel
     ax.legend()
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)

@@ -4,25 +4,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.patches import Polygon as PolygonPatch
 
 from planner.plan import CoveragePlan
 
 
 def plot_plan(plan: CoveragePlan, path: str | Path, title: str | None = None) -> None:
-    fig, ax = plt.subplots(figsize=(8, 8), dpi=120)
+    fig = Figure(figsize=(8, 8), dpi=120)
+    ax = fig.subplots()
     draw_plan(ax, plan)
     ax.set_title(title or f"{plan.scenario}: {plan.total_length_m:.0f} m "
                  f"({len(plan.segments)} segments, {plan.reentries} re-entries)")
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
 
 
 def draw_plan(ax, plan: CoveragePlan) -> None:

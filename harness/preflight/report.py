@@ -12,10 +12,8 @@ from dataclasses import asdict
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.patches import Polygon as PolygonPatch
 
 from harness.mission.qgc import write_qgc_plan
@@ -150,14 +148,14 @@ def _png(fig) -> bytes:
     buf = io.BytesIO()
     fig.tight_layout()
     fig.savefig(buf, format="png")
-    plt.close(fig)
     return buf.getvalue()
 
 
 def _map_png(report: PreflightReport) -> bytes:
     """Fence, no-fly areas, regions and planned path, mission waypoints, and every flown track."""
     m = report.request.mission
-    fig, ax = plt.subplots(figsize=(9, 9), dpi=110)
+    fig = Figure(figsize=(9, 9), dpi=110)
+    ax = fig.subplots()
     ax.add_patch(PolygonPatch(m.fence.polygon_enu, closed=True, fill=False, edgecolor="#d73027", lw=1.5, ls="--",
                               label="fence"))
     for k, zone in enumerate(m.fence.exclusions):
@@ -166,7 +164,7 @@ def _map_png(report: PreflightReport) -> bytes:
     draw_plan(ax, m.plan)
     wps = np.vstack([home_enu(m), m.mission.positions_enu(m.plan.origin)[:, :2]])
     ax.plot(wps[:, 0], wps[:, 1], ".", color="#555555", ms=3, label="mission waypoints")
-    cmap = plt.get_cmap("hsv")
+    cmap = matplotlib.colormaps["hsv"]
     for k, f in enumerate(report.flights):
         t = f.track
         if t is not None and len(t):
@@ -187,7 +185,8 @@ def _flights_png(report: PreflightReport) -> bytes:
     bearings = [f.from_deg for f in scored]
     p95 = [f.metric("xte_segments_p95_m") for f in scored]
     cover = [100 * min(f.coverage.values(), default=0.0) for f in scored]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), dpi=110)
+    fig = Figure(figsize=(10, 4), dpi=110)
+    a, b = fig.subplots(1, 2)
     a.bar(bearings, p95, width=20, color="#3182bd")
     a.axhline(rules.xte_segments_p95_m, color="#d73027", ls="--", label="threshold")
     a.set_xlabel("wind from [°]")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
 from harness.log.reader import Track
 from harness.plan.plot import draw_plan
@@ -26,7 +26,8 @@ def plot_flight(plan: CoveragePlan, track: Track, score: Score, path: str | Path
 
 def plot_flights(plan: CoveragePlan, flights: list[tuple[str, Track, Score]], path: str | Path, title: str) -> None:
     """One or more flown tracks of the same plan on one figure (`harness compare`: both autopilots)."""
-    fig, ax = plt.subplots(figsize=(8, 8), dpi=120)
+    fig = Figure(figsize=(8, 8), dpi=120)
+    ax = fig.subplots()
     draw_plan(ax, plan)
     for (label, track, score), color in zip(flights, TRACK_COLORS, strict=False):
         if len(track):
@@ -36,4 +37,3 @@ def plot_flights(plan: CoveragePlan, flights: list[tuple[str, Track, Score]], pa
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
