@@ -118,6 +118,9 @@ class ProgressMatcher:
     def __init__(self, ref: PlanReference, window_m: float, back_m: float = BACK_M,
                  capture_m: float = CAPTURE_M) -> None:
         self.ref = ref
+        self._x, self._y = np.ascontiguousarray(ref.xy_m[:, 0]), np.ascontiguousarray(ref.xy_m[:, 1])
+        """The reference's coordinates apart: a window's squared distances in four array operations, not an
+        einsum over (x, y) pairs (a third of the cost; the scorer matches every 50 Hz sample)."""
         self._ahead = max(1, round(window_m / REFERENCE_SPACING_M))
         self._back = max(0, round(back_m / REFERENCE_SPACING_M))
         self._capture2 = capture_m ** 2
@@ -138,9 +141,9 @@ class ProgressMatcher:
         lo = 0 if self.index is None else max(0, self.index - self._back)
         ahead = self._capture_along if self.index is None else self._ahead
         hi = min(len(ref.s_m), (self.index or 0) + ahead + 1)
-        d = ref.xy_m[lo:hi] - (x, y)
-        d2 = np.einsum("ij,ij->i", d, d)
-        j = lo + int(np.argmin(d2))
+        dx, dy = self._x[lo:hi] - x, self._y[lo:hi] - y
+        d2 = dx * dx + dy * dy
+        j = lo + int(d2.argmin())
         if self.index is None:
             if d2[j - lo] > self._capture2 or height_ratio < CAPTURE_ALTITUDE_RATIO:
                 return None
