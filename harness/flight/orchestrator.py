@@ -21,6 +21,7 @@ import asyncio
 import contextlib
 import datetime as dt
 import functools
+import importlib
 import math
 import os
 import threading
@@ -205,6 +206,13 @@ def mission_home_xy(mission: Mission, plan: CoveragePlan) -> tuple[float, float]
     return float(x), float(y)
 
 
+def _import_meanwhile(module: str) -> None:
+    """Import `module` on a thread while this one waits for the autopilot process to boot and join (half a wall
+    second; the GIL is free meanwhile), so that the score's figure module (matplotlib: half a second too) is ready
+    when the flight ends instead of being imported then."""
+    threading.Thread(target=importlib.import_module, args=(module,), name=f"import {module}", daemon=True).start()
+
+
 def flight_faults(faults: Sequence[Fault], mission: Mission, plan: CoveragePlan, params: dict[str, float]
                   ) -> list[Fault]:
     """The `--fault`s against this mission: `farthest` made an item, T or N beyond the flight refused."""
@@ -325,6 +333,7 @@ class Flight:
             try:
                 sitl = Sitl(options)
                 sitl.simulator.subscribe(lambda s: self._on_truth(writer, s))  # before it starts: every step logged
+                _import_meanwhile("harness.score.plot")
                 with sitl:
                     self.autopilot_pid = sitl.autopilot.pid
                     completed, reason = asyncio.run(self._fly(sitl, writer))
