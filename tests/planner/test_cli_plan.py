@@ -73,7 +73,8 @@ def test_the_executable_exits_with_the_commands_status_and_all_it_printed_into_a
                           capture_output=True, text=True, timeout=300)
     assert good.returncode == 0, good.stderr
     assert good.stdout.rstrip().endswith("┘")  # the plan table's last line
-    assert " ".join(good.stderr.split()).endswith(f"plan written to {out}")  # rich wraps it at the width
+    last_words = "".join(good.stderr.split())  # rich wraps and folds the long path at the console width
+    assert last_words.endswith(f"planwrittento{out}")
     assert json.loads(out.read_text())["total_length_m"] > 0
 
 
