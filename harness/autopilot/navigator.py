@@ -15,11 +15,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from harness.autopilot import mission as mp
-from harness.autopilot.control import AttitudeControl, State, Tecs, clamp
+from harness.autopilot.control import AttitudeControl, State, clamp
 from harness.autopilot.geofence import Geofence
 from harness.autopilot.modes import NAMES, NavMode
 from harness.autopilot.navigation.base import SEV_CRITICAL, SEV_INFO, SEV_WARNING, NavigatorMode, Orbit
 from harness.autopilot.navigation.hold import HoldMode
+from harness.autopilot.navigation.land import landing_airspeed
 from harness.autopilot.navigation.land_circular import CircularLandMode
 from harness.autopilot.navigation.launch import Launch
 from harness.autopilot.navigation.mission_mode import MissionMode, NavItem
@@ -27,6 +28,7 @@ from harness.autopilot.navigation.rtl import ReturnMode
 from harness.autopilot.navigation.takeoff import TakeoffMode
 from harness.autopilot.npfg import Npfg, NpfgSettings
 from harness.autopilot.params import ParamStore
+from harness.autopilot.tecs import Tecs
 from planner.geodesy import GeodeticOrigin
 
 mav = mp.mavlink
@@ -36,6 +38,11 @@ WIND_FUSION_AIRSPEED_M_S = 8.0
 WIND_ESTIMATE_TAU_S = 5.0
 """Time constant of the wind estimate NPFG flies with (the embedded autopilot has no EKF: the wind is the ground
 velocity less the air velocity along the heading, low-passed; PX4's EKF2 estimate settles within seconds)."""
+AIR_DENSITY_SEA_LEVEL = 1.225
+AIR_DENSITY_5000_M = 0.7363
+"""kg/m^3: calculateTrimThrottle scales the trim throttle by sqrt(rho0 / rho), at most as at 5000 m AMSL."""
+WEIGHT_RATIO_LIMITS = (0.5, 2.0)
+"""fw_pos_control's MIN_WEIGHT_RATIO / MAX_WEIGHT_RATIO for WEIGHT_GROSS / WEIGHT_BASE."""
 GF_MODES = {GF_HOLD: NavMode.HOLD, GF_RTL: NavMode.RTL, GF_LAND: NavMode.LAND}
 """GF_ACTION values that switch mode (Warn only warns, Terminate stops the motor and the surfaces)."""
 
@@ -100,6 +107,7 @@ class Navigator:
         """GF_ACTION's mode after a breach, for the commander's failsafe to enter (`Failsafe.update`): PX4 delays a
         Return or Land by COM_FAIL_ACT_T in Hold there, as for every other failsafe."""
         self._has_flown = False  # since arming: only the first ground roll is a takeoff
+        self._was_in_air = False  # fw_pos_control's: TECS initialises once on leaving the ground
         self._touchdown_t: float | None = None
         self.launch = Launch(self)
         self.mission_mode = MissionMode(self, on_reached, on_current)
@@ -183,7 +191,6 @@ class Navigator:
             if not self.home_forced:
                 self.home = (s.x, s.y, s.z)
                 self._convert_plans()
-            self.tecs.reset()
             self.att.reset()
             self.airspeed_sp = self.p["FW_AIRSPD_TRIM"]
             self.notify(SEV_INFO, "Armed by external command")
@@ -272,6 +279,11 @@ class Navigator:
         if self.ground_z is None:
             self._first_state(s)
         self._update_landed(s)
+        if self.landed:
+            self._was_in_air = False
+        elif not self._was_in_air:  # update_in_air_states
+            self._was_in_air = True
+            self.tecs.initialize(s.t, s.z, s.vu, s.airspeed_cas, s.eas2tas)
         if s.t >= self._next_fence_check:
             self._next_fence_check = s.t + 0.5
             self._check_fence(s)
@@ -384,18 +396,56 @@ class Navigator:
         thr_force: float | None = None,
         pitch_force: float | None = None,
         pitch_max: float | None = None,
+        takeoff: bool = False,
+        landing_sink: float | None = None,
+        underspeed: bool = True,
     ) -> None:
-        """Roll set-point (from `guide_*`), TECS → pitch and throttle (or the forced ones), attitude loops →
-        surfaces; `cas_sp` is a calibrated airspeed, as PX4's airspeed set-points are."""
-        pitch_sp, thr = self.tecs.update(
-            s.z, s.vu, s.airspeed, z_sp, cas_sp, s.roll, dt, pitch_min, thr_force, s.eas2tas, pitch_max
-        )
-        if pitch_force is not None:
-            pitch_sp = pitch_force
-        pitch_sp += math.radians(self.p["FW_PSP_OFF"])
+        """Roll set-point (from `guide_*`), TECS → pitch and throttle, attitude loops → surfaces: fw_pos_control's
+        tecs_update_pitch_throttle. `cas_sp` is a calibrated airspeed, as PX4's airspeed set-points are; pitch_min /
+        pitch_max (rad) replace FW_P_LIM_MIN / _MAX; thr_force pins TECS's throttle limits (PX4's glide and flare
+        do so), pitch_force the pitch. A takeoff climbs at FW_T_CLMB_MAX and detects underspeed below the takeoff
+        airspeed; a landing (landing_sink: its desired maximum sink rate) tightens the altitude loop by
+        FW_LND_THRTC_SC and detects underspeed below the landing airspeed; `underspeed` False: none (the flare)."""
+        p, tecs = self.p, self.tecs
+        psp_off = math.radians(p["FW_PSP_OFF"])
+        lo = math.radians(p["FW_P_LIM_MIN"]) if pitch_min is None else pitch_min
+        hi = math.radians(p["FW_P_LIM_MAX"]) if pitch_max is None else pitch_max
+        thr_min, thr_max = (p["FW_THR_MIN"], p["FW_THR_MAX"]) if thr_force is None else (thr_force, thr_force)
+        climb, sink, alt_tc = p["FW_T_CLMB_R_SP"], p["FW_T_SINK_R_SP"], p["FW_T_ALT_TC"]
+        eas_min = p["FW_AIRSPD_MIN"]
+        if takeoff:
+            climb = p["FW_T_CLMB_MAX"]
+            eas_min = min(eas_min, self.takeoff_airspeed())
+        elif landing_sink is not None:
+            sink, alt_tc = landing_sink, p["FW_LND_THRTC_SC"] * alt_tc
+            eas_min = min(eas_min, landing_airspeed(p))
+        tecs.set_altitude_error_time_constant(alt_tc)
+        tecs.eas_min = eas_min
+        tecs.detect_underspeed_enabled = underspeed
+        tecs.control.load_factor = 1.0 / math.cos(s.roll)  # vehicle_attitude_poll's, from the roll flown
+        tecs.update(s.t, s.z, z_sp, cas_sp, s.airspeed_cas, s.eas2tas, thr_min, thr_max, p["FW_THR_TRIM"],
+                    self.trim_throttle(thr_min, thr_max, cas_sp, s.eas2tas), lo - psp_off, hi - psp_off, climb,
+                    sink, s.vu, landed=self.landed)
+        pitch_sp = (tecs.pitch_setpoint if pitch_force is None else pitch_force) + psp_off
         out = self.out
         out.roll, out.pitch, out.yaw = self.att.update(s, roll_sp, pitch_sp, dt, integrate=not self.landed)
-        out.throttle = thr
+        out.throttle = min(tecs.throttle_setpoint, 1.0)
+
+    def trim_throttle(self, thr_min: float, thr_max: float, cas_sp: float, eas2tas: float) -> float:
+        """fw_pos_control's calculateTrimThrottle: FW_THR_TRIM mapped to the airspeed set-point through
+        FW_THR_ASPD_MIN / _MAX (where set), scaled by sqrt(WEIGHT_GROSS / WEIGHT_BASE) and by sqrt(rho0 / rho),
+        which is the true over equivalent airspeed (PX4 takes rho from the baro)."""
+        p = self.p
+        trim, as_trim = p["FW_THR_TRIM"], p["FW_AIRSPD_TRIM"]
+        if p["FW_THR_ASPD_MIN"] > 0.0 and cas_sp < as_trim and as_trim != p["FW_AIRSPD_MIN"]:
+            trim -= (trim - p["FW_THR_ASPD_MIN"]) / (as_trim - p["FW_AIRSPD_MIN"]) * (as_trim - cas_sp)
+        elif p["FW_THR_ASPD_MAX"] > 0.0 and cas_sp > as_trim and p["FW_AIRSPD_MAX"] != as_trim:
+            trim += (p["FW_THR_ASPD_MAX"] - trim) / (p["FW_AIRSPD_MAX"] - as_trim) * (cas_sp - as_trim)
+        weight_ratio = 1.0
+        if p["WEIGHT_BASE"] > 0.0 and p["WEIGHT_GROSS"] > 0.0:
+            weight_ratio = clamp(p["WEIGHT_GROSS"] / p["WEIGHT_BASE"], *WEIGHT_RATIO_LIMITS)
+        density = clamp(eas2tas, 1.0, math.sqrt(AIR_DENSITY_SEA_LEVEL / AIR_DENSITY_5000_M))
+        return clamp(trim * math.sqrt(weight_ratio) * density, thr_min, thr_max)
 
     def takeoff_airspeed(self) -> float:
         """PX4's takeoff airspeed (calibrated): FW_TKO_AIRSPD, or FW_AIRSPD_MIN where it is unset (≤ 0)."""

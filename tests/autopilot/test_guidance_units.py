@@ -12,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink.dialects.v20.common import MAVLink
 
-from harness.autopilot.control import AttitudeControl, G, State, Tecs
+from harness.autopilot.control import AttitudeControl, G, State
 from harness.autopilot.geofence import Geofence, point_in_polygon
 from harness.autopilot.modes import NavMode, custom_mode, from_px4
 from harness.autopilot.navigator import Outputs
@@ -149,27 +149,7 @@ def test_card_npfg_parallel_offset_always_turns_towards_the_line(offset, left, l
     assert math.copysign(1.0, g.lateral_accel) == side, "left of the path turns right"
 
 
-def test_card_tecs_at_trim_holds_trim_throttle_and_level_pitch_and_climbs_on_demand():
-    p = ParamStore()
-    tecs = Tecs(p)
-    pitch, thr = tecs.update(100.0, 0.0, 15.0, 100.0, 15.0, 0.0, 0.02)
-    assert pitch == pytest.approx(0.0, abs=1e-9) and thr == pytest.approx(p["FW_THR_TRIM"])
-    tecs.reset()
-    for _ in range(200):
-        pitch, thr = tecs.update(80.0, 0.0, 15.0, 100.0, 15.0, 0.0, 0.02)
-    assert thr > p["FW_THR_TRIM"] and 0.0 < pitch <= math.radians(p["FW_P_LIM_MAX"])
-
-
-def test_card_tecs_flies_the_calibrated_set_point_as_the_true_airspeed_it_means_aloft():
-    """PX4's FW_AIRSPD_* are calibrated airspeeds; fw_pos_control hands TECS the true airspeed set-point
-    (times eas2tas): 15 m/s calibrated at eas2tas 1.02 is 15.3 m/s true, so 15.0 true is too slow there."""
-    p = ParamStore()
-    tecs = Tecs(p)
-    pitch, thr = tecs.update(100.0, 0.0, 15.3, 100.0, 15.0, 0.0, 0.02, eas2tas=1.02)
-    assert pitch == pytest.approx(0.0, abs=1e-9) and thr == pytest.approx(p["FW_THR_TRIM"])
-    tecs.reset()
-    _, thr = tecs.update(100.0, 0.0, 15.0, 100.0, 15.0, 0.0, 0.02, eas2tas=1.02)
-    assert thr > p["FW_THR_TRIM"]
+def test_card_eas2tas_is_true_over_calibrated_airspeed_and_1_without_a_calibrated_one():
     assert State(airspeed=15.3, airspeed_cas=15.0).eas2tas == pytest.approx(1.02)
     assert State(airspeed=15.3).eas2tas == 1.0  # no calibrated airspeed: as PX4, 1
 

@@ -25,7 +25,7 @@ def make_nav(tmp_path, gf_action: int) -> tuple[Navigator, list, list]:
     nav = Navigator(ParamStore(f), lambda sev, t: texts.append(t), reached.append, lambda seq: None)
     nav.set_origin(LAT, LON, ALT)
     s = nav.state
-    s.valid, s.airspeed, s.ve = True, 15.0, 15.0
+    s.valid, s.airspeed, s.airspeed_cas, s.ve = True, 15.0, 15.0, 15.0
     s.lat_deg, s.lon_deg, s.alt_m = LAT, LON, ALT
     nav.step(s)  # ground level = here
     return nav, texts, reached
@@ -354,9 +354,9 @@ def test_card_land_mode_circles_down_round_where_it_was_entered_towards_0_m_amsl
     slope = math.radians(5.0)
     assert land.height_setpoint(11.0) == pytest.approx(60.0 - 10.0 * 10.0 * slope / math.sqrt(slope * slope + 1.0))
     assert land.height_setpoint(1000.0) == -ALT  # 0 m AMSL
-    fly_to(nav, 280.0, 100.0, 40.0, 2.0)  # on the circle, sinking
+    fly_to(nav, 280.0, 100.0, 40.0, 2.5)  # on the circle, sinking (after more than DT_MAX: TECS starts afresh there)
     assert nav.landed_state() == m.MAV_LANDED_STATE_LANDING and nav.out.throttle > 0.0
-    fly_to(nav, 280.0, 100.0, 0.5, 3.0)  # at the ground, still far above the landing point
+    fly_to(nav, 280.0, 100.0, 0.5, 4.0)  # at the ground, still far above the landing point
     assert "Landing, flaring" not in texts and nav.landed_state() == m.MAV_LANDED_STATE_LANDING
 
 
@@ -369,11 +369,11 @@ def test_card_land_mode_flares_below_fw_lnd_flalt_on_a_field_at_sea_level(tmp_pa
     assert nav.set_mode(NavMode.LAND) is None
     land = nav.modes[NavMode.LAND]
     assert land.height_setpoint(1000.0) == 0.0
-    fly_to(nav, 280.0, 100.0, 40.0, 2.0)
+    fly_to(nav, 280.0, 100.0, 40.0, 2.5)  # after more than DT_MAX: TECS starts afresh there
     assert "Landing, flaring" not in texts and nav.out.throttle > 0.0
-    fly_to(nav, 280.0, 100.0, 2.5, 3.0)  # below FW_LND_FLALT
+    fly_to(nav, 280.0, 100.0, 2.5, 4.0)  # below FW_LND_FLALT
     assert "Landing, flaring" in texts and nav.out.throttle == 0.0
-    fly_to(nav, 280.0, 100.0, 6.0, 4.0)  # ballooning above it again does not end the flare
+    fly_to(nav, 280.0, 100.0, 6.0, 5.5)  # ballooning above it again does not end the flare
     assert nav.out.throttle == 0.0 and texts.count("Landing, flaring") == 1
 
 
@@ -406,7 +406,7 @@ def test_card_runway_launch_ramps_the_throttle_then_rotates_and_turns_for_the_ta
     s.t += 0.1
     nav.step(s)
     assert nav.launch.rotated_t == pytest.approx(2.1), "rotation at the end of the ramp"
-    assert nav.tecs.last_pitch_sp == pytest.approx(math.radians(0.01)), "pitch held at the taxi pitch at rotation"
+    assert abs(nav.tecs.pitch_setpoint) <= math.radians(0.01), "pitch in the taxi band at rotation"
     s.z, s.vu = 3.0, 1.0
     for _ in range(5):
         s.t += 0.1

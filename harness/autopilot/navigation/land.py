@@ -33,6 +33,13 @@ def landing_airspeed(p: ParamStore) -> float:
     return p["FW_LND_AIRSPD"] if p["FW_LND_AIRSPD"] > 0.0 else p["FW_AIRSPD_MIN"]
 
 
+def landing_max_sink(p: ParamStore, glide_slope: float) -> float:
+    """The maximum sink rate TECS is given in a landing (m/s): opened to the glide slope's sink at the landing airspeed,
+    V sin(atan(slope)), within FW_T_SINK_R_SP and FW_T_SINK_MAX, as fw_pos_control's landings open it."""
+    glide_sink = landing_airspeed(p) * glide_slope / math.sqrt(glide_slope * glide_slope + 1.0)
+    return min(max(glide_sink, p["FW_T_SINK_R_SP"]), p["FW_T_SINK_MAX"])
+
+
 def approach_here(nav: Navigator) -> Approach:
     """Straight ahead from where the aircraft is, long enough to glide down at FW_LND_ANG."""
     s = nav.state
@@ -43,8 +50,10 @@ def approach_here(nav: Navigator) -> Approach:
 
 
 def flare(nav: Navigator, s: State, ground_z: float, dt: float) -> None:
-    """Below FW_LND_FLALT: wings level, motor off, nose up, at the landing airspeed."""
-    nav.fly(s, 0.0, ground_z, landing_airspeed(nav.p), dt, thr_force=0.0, pitch_force=math.radians(4.0))
+    """Below FW_LND_FLALT: wings level, motor off, nose up, at the landing airspeed; TECS runs without underspeed
+    detection, as in PX4's flare."""
+    nav.fly(s, 0.0, ground_z, landing_airspeed(nav.p), dt, thr_force=0.0, pitch_force=math.radians(4.0),
+            landing_sink=nav.p["FW_T_SINK_R_SP"], underspeed=False)
 
 
 def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
@@ -62,4 +71,5 @@ def fly_approach(nav: Navigator, a: Approach, s: State, dt: float) -> None:
     z_sp = a.ground_z + max(to_go, 0.0) * math.tan(math.radians(p["FW_LND_ANG"]))
     roll_sp, cas = nav.guide_line(s, a.ax, a.ay, a.bx + dx / length * 500.0, a.by + dy / length * 500.0,
                                   landing_airspeed(p))
-    nav.fly(s, nav.roll_near_ground(roll_sp, s, a.ground_z), z_sp, cas, dt)
+    nav.fly(s, nav.roll_near_ground(roll_sp, s, a.ground_z), z_sp, cas, dt,
+            landing_sink=landing_max_sink(p, math.tan(math.radians(p["FW_LND_ANG"]))))

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 from harness.autopilot.control import State
 from harness.autopilot.navigation.base import SEV_INFO, NavigatorMode, Orbit
-from harness.autopilot.navigation.land import flare, landing_airspeed
+from harness.autopilot.navigation.land import flare, landing_airspeed, landing_max_sink
 
 if TYPE_CHECKING:
     from harness.autopilot.navigator import Navigator
@@ -76,7 +76,8 @@ class CircularLandMode(NavigatorMode):
             return
         o = c.orbit
         roll_sp, cas = nav.guide_loiter(s, o.x, o.y, o.radius, o.clockwise, landing_airspeed(nav.p))
-        nav.fly(s, nav.roll_near_ground(roll_sp, s, c.land_z), self.height_setpoint(s.t), cas, dt)
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, c.land_z), self.height_setpoint(s.t), cas, dt,
+                landing_sink=landing_max_sink(nav.p, math.radians(nav.p["FW_LND_ANG"])))
 
     def landing(self) -> bool:
         return True

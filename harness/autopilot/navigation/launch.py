@@ -101,5 +101,6 @@ class Launch(NavigatorMode):
         lo, hi = taxi - TAXI_PITCH_MARGIN_RAD, taxi + TAXI_PITCH_MARGIN_RAD
         pmin = lo + (math.radians(p["FW_TKO_PITCH_MIN"]) - lo) * fade
         pmax = hi + (math.radians(p["FW_P_LIM_MAX"]) - hi) * fade
-        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), z_sp, cas, dt, pitch_min=pmin, pitch_max=pmax)
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), z_sp, cas, dt, pitch_min=pmin, pitch_max=pmax,
+                takeoff=True)
         nav.out.throttle = thr + (nav.out.throttle - thr) * fade

@@ -232,7 +232,7 @@ class MissionMode(NavigatorMode):
             return
         line = nav.launch.takeoff_line(s)
         roll_sp, cas = nav.guide_line(s, line.x, line.y, *nav.launch.takeoff_target(line), nav.takeoff_airspeed())
-        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), it.z + TAKEOFF_CLEARANCE_M, cas, dt)
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), it.z + TAKEOFF_CLEARANCE_M, cas, dt, takeoff=True)
 
     def _return_item(self, s: State, it: NavItem, dt: float) -> None:
         """Fly home at max(RTL_RETURN_ALT above home, the item's altitude); reached within NAV_LOITER_RAD."""

@@ -36,4 +36,5 @@ class TakeoffMode(NavigatorMode):
             nav.modes[NavMode.HOLD].on_active(s, dt)
             return
         roll_sp, cas = nav.guide_line(s, line.x, line.y, *nav.launch.takeoff_target(line), nav.takeoff_airspeed())
-        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), self.target_z + TAKEOFF_CLEARANCE_M, cas, dt)
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), self.target_z + TAKEOFF_CLEARANCE_M, cas, dt,
+                takeoff=True)
