@@ -38,9 +38,8 @@ WIND_FUSION_AIRSPEED_M_S = 8.0
 WIND_ESTIMATE_TAU_S = 5.0
 """Time constant of the wind estimate NPFG flies with (the embedded autopilot has no EKF: the wind is the ground
 velocity less the air velocity along the heading, low-passed; PX4's EKF2 estimate settles within seconds)."""
-AIR_DENSITY_SEA_LEVEL = 1.225
-AIR_DENSITY_5000_M = 0.7363
-"""kg/m^3: calculateTrimThrottle scales the trim throttle by sqrt(rho0 / rho), at most as at 5000 m AMSL."""
+DENSITY_SCALE_MAX = math.sqrt(1.225 / 0.7363)
+"""calculateTrimThrottle scales the trim throttle by sqrt(rho0 / rho) (kg/m^3), at most as at 5000 m AMSL."""
 WEIGHT_RATIO_LIMITS = (0.5, 2.0)
 """fw_pos_control's MIN_WEIGHT_RATIO / MAX_WEIGHT_RATIO for WEIGHT_GROSS / WEIGHT_BASE."""
 GF_MODES = {GF_HOLD: NavMode.HOLD, GF_RTL: NavMode.RTL, GF_LAND: NavMode.LAND}
@@ -61,6 +60,73 @@ class Outputs:
         self.roll = self.pitch = self.yaw = self.throttle = 0.0
 
 
+@dataclass(slots=True)
+class TecsCall:
+    """The parameters fw_pos_control's tecs_update_pitch_throttle and its callers read, cached per parameter change
+    (a ParamStore lookup per step each would cost more than TECS itself)."""
+
+    psp_off: float
+    p_lim_min: float
+    p_lim_max: float
+    thr_min: float
+    thr_max: float
+    thr_trim: float
+    climb_sp: float
+    sink_sp: float
+    climb_max: float
+    alt_tc: float
+    land_alt_tc: float
+    airspeed_min: float
+    trim_below: float
+    """Trim throttle per m/s below FW_AIRSPD_TRIM (FW_THR_ASPD_MIN's slope), 0 where unset."""
+    trim_above: float
+    airspeed_trim: float
+    weight_scale: float
+    """sqrt(WEIGHT_GROSS / WEIGHT_BASE) within the weight ratio limits, 1 where unset."""
+
+    @classmethod
+    def from_params(cls, p: ParamStore) -> TecsCall:
+        trim, as_trim, as_min, as_max = p["FW_THR_TRIM"], p["FW_AIRSPD_TRIM"], p["FW_AIRSPD_MIN"], p["FW_AIRSPD_MAX"]
+        below = above = 0.0
+        if p["FW_THR_ASPD_MIN"] > 0.0 and as_trim != as_min:
+            below = (trim - p["FW_THR_ASPD_MIN"]) / (as_trim - as_min)
+        if p["FW_THR_ASPD_MAX"] > 0.0 and as_max != as_trim:
+            above = (p["FW_THR_ASPD_MAX"] - trim) / (as_max - as_trim)
+        weight = 1.0
+        if p["WEIGHT_BASE"] > 0.0 and p["WEIGHT_GROSS"] > 0.0:
+            weight = math.sqrt(clamp(p["WEIGHT_GROSS"] / p["WEIGHT_BASE"], *WEIGHT_RATIO_LIMITS))
+        return cls(
+            psp_off=math.radians(p["FW_PSP_OFF"]),
+            p_lim_min=math.radians(p["FW_P_LIM_MIN"]),
+            p_lim_max=math.radians(p["FW_P_LIM_MAX"]),
+            thr_min=p["FW_THR_MIN"],
+            thr_max=p["FW_THR_MAX"],
+            thr_trim=trim,
+            climb_sp=p["FW_T_CLMB_R_SP"],
+            sink_sp=p["FW_T_SINK_R_SP"],
+            climb_max=p["FW_T_CLMB_MAX"],
+            alt_tc=p["FW_T_ALT_TC"],
+            land_alt_tc=p["FW_LND_THRTC_SC"] * p["FW_T_ALT_TC"],
+            airspeed_min=as_min,
+            trim_below=below,
+            trim_above=above,
+            airspeed_trim=as_trim,
+            weight_scale=weight,
+        )
+
+    def trim_throttle(self, thr_min: float, thr_max: float, cas_sp: float, eas2tas: float) -> float:
+        """calculateTrimThrottle: FW_THR_TRIM mapped to the airspeed set-point through FW_THR_ASPD_MIN / _MAX (where
+        set), scaled for the weight and by sqrt(rho0 / rho), the true over equivalent airspeed (PX4 has rho from
+        the baro)."""
+        trim = self.thr_trim
+        if cas_sp < self.airspeed_trim:
+            trim -= self.trim_below * (self.airspeed_trim - cas_sp)
+        elif cas_sp > self.airspeed_trim:
+            trim += self.trim_above * (cas_sp - self.airspeed_trim)
+        density = clamp(eas2tas, 1.0, DENSITY_SCALE_MAX)
+        return clamp(trim * self.weight_scale * density, thr_min, thr_max)
+
+
 class Navigator:
     """Commander + navigator + position/attitude control for one fixed-wing vehicle."""
 
@@ -74,6 +140,7 @@ class Navigator:
         self.p = params
         self.notify = notify
         self.tecs = Tecs(params)
+        self.tecs_call = TecsCall.from_params(params)
         self.att = AttitudeControl(params)
         self.npfg = Npfg(NpfgSettings.from_params(params))
         self.wind_ne = (0.0, 0.0)
@@ -271,6 +338,7 @@ class Navigator:
         if self.p.version != self._params_version:
             self._params_version = self.p.version
             self.tecs.configure(self.p)
+            self.tecs_call = TecsCall.from_params(self.p)
             self.att.configure(self.p)
             self.npfg.settings = NpfgSettings.from_params(self.p)
             self.npfg.period_s = self.npfg.settings.period_s
@@ -406,46 +474,28 @@ class Navigator:
         do so), pitch_force the pitch. A takeoff climbs at FW_T_CLMB_MAX and detects underspeed below the takeoff
         airspeed; a landing (landing_sink: its desired maximum sink rate) tightens the altitude loop by
         FW_LND_THRTC_SC and detects underspeed below the landing airspeed; `underspeed` False: none (the flare)."""
-        p, tecs = self.p, self.tecs
-        psp_off = math.radians(p["FW_PSP_OFF"])
-        lo = math.radians(p["FW_P_LIM_MIN"]) if pitch_min is None else pitch_min
-        hi = math.radians(p["FW_P_LIM_MAX"]) if pitch_max is None else pitch_max
-        thr_min, thr_max = (p["FW_THR_MIN"], p["FW_THR_MAX"]) if thr_force is None else (thr_force, thr_force)
-        climb, sink, alt_tc = p["FW_T_CLMB_R_SP"], p["FW_T_SINK_R_SP"], p["FW_T_ALT_TC"]
-        eas_min = p["FW_AIRSPD_MIN"]
+        c, tecs = self.tecs_call, self.tecs
+        lo = c.p_lim_min if pitch_min is None else pitch_min
+        hi = c.p_lim_max if pitch_max is None else pitch_max
+        thr_min, thr_max = (c.thr_min, c.thr_max) if thr_force is None else (thr_force, thr_force)
+        climb, sink, alt_tc, eas_min = c.climb_sp, c.sink_sp, c.alt_tc, c.airspeed_min
         if takeoff:
-            climb = p["FW_T_CLMB_MAX"]
+            climb = c.climb_max
             eas_min = min(eas_min, self.takeoff_airspeed())
         elif landing_sink is not None:
-            sink, alt_tc = landing_sink, p["FW_LND_THRTC_SC"] * alt_tc
-            eas_min = min(eas_min, landing_airspeed(p))
+            sink, alt_tc = landing_sink, c.land_alt_tc
+            eas_min = min(eas_min, landing_airspeed(self.p))
         tecs.set_altitude_error_time_constant(alt_tc)
         tecs.eas_min = eas_min
         tecs.detect_underspeed_enabled = underspeed
         tecs.control.load_factor = 1.0 / math.cos(s.roll)  # vehicle_attitude_poll's, from the roll flown
-        tecs.update(s.t, s.z, z_sp, cas_sp, s.airspeed_cas, s.eas2tas, thr_min, thr_max, p["FW_THR_TRIM"],
-                    self.trim_throttle(thr_min, thr_max, cas_sp, s.eas2tas), lo - psp_off, hi - psp_off, climb,
+        tecs.update(s.t, s.z, z_sp, cas_sp, s.airspeed_cas, s.eas2tas, thr_min, thr_max, c.thr_trim,
+                    c.trim_throttle(thr_min, thr_max, cas_sp, s.eas2tas), lo - c.psp_off, hi - c.psp_off, climb,
                     sink, s.vu, landed=self.landed)
-        pitch_sp = (tecs.pitch_setpoint if pitch_force is None else pitch_force) + psp_off
+        pitch_sp = (tecs.pitch_setpoint if pitch_force is None else pitch_force) + c.psp_off
         out = self.out
         out.roll, out.pitch, out.yaw = self.att.update(s, roll_sp, pitch_sp, dt, integrate=not self.landed)
         out.throttle = min(tecs.throttle_setpoint, 1.0)
-
-    def trim_throttle(self, thr_min: float, thr_max: float, cas_sp: float, eas2tas: float) -> float:
-        """fw_pos_control's calculateTrimThrottle: FW_THR_TRIM mapped to the airspeed set-point through
-        FW_THR_ASPD_MIN / _MAX (where set), scaled by sqrt(WEIGHT_GROSS / WEIGHT_BASE) and by sqrt(rho0 / rho),
-        which is the true over equivalent airspeed (PX4 takes rho from the baro)."""
-        p = self.p
-        trim, as_trim = p["FW_THR_TRIM"], p["FW_AIRSPD_TRIM"]
-        if p["FW_THR_ASPD_MIN"] > 0.0 and cas_sp < as_trim and as_trim != p["FW_AIRSPD_MIN"]:
-            trim -= (trim - p["FW_THR_ASPD_MIN"]) / (as_trim - p["FW_AIRSPD_MIN"]) * (as_trim - cas_sp)
-        elif p["FW_THR_ASPD_MAX"] > 0.0 and cas_sp > as_trim and p["FW_AIRSPD_MAX"] != as_trim:
-            trim += (p["FW_THR_ASPD_MAX"] - trim) / (p["FW_AIRSPD_MAX"] - as_trim) * (cas_sp - as_trim)
-        weight_ratio = 1.0
-        if p["WEIGHT_BASE"] > 0.0 and p["WEIGHT_GROSS"] > 0.0:
-            weight_ratio = clamp(p["WEIGHT_GROSS"] / p["WEIGHT_BASE"], *WEIGHT_RATIO_LIMITS)
-        density = clamp(eas2tas, 1.0, math.sqrt(AIR_DENSITY_SEA_LEVEL / AIR_DENSITY_5000_M))
-        return clamp(trim * math.sqrt(weight_ratio) * density, thr_min, thr_max)
 
     def takeoff_airspeed(self) -> float:
         """PX4's takeoff airspeed (calibrated): FW_TKO_AIRSPD, or FW_AIRSPD_MIN where it is unset (≤ 0)."""

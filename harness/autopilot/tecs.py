@@ -48,39 +48,42 @@ def max_speed_from_distance(jerk: float, accel: float, distance: float, final_sp
 
 class AirspeedFilter:
     """TECSAirspeedFilter: a constant-rate model in a steady-state Kalman filter, its gains from the continuous
-    Riccati solution times dt; without a usable sensor it is fed the trim airspeed and a zero rate."""
+    Riccati solution times dt; without a usable sensor it is fed the trim airspeed. The rate measured is always
+    zero: fw_pos_control's HOTFIX passes zero (the body-x acceleration biased it in tight turns)."""
 
-    __slots__ = ("speed", "speed_rate")
+    __slots__ = ("k00", "k01", "k10", "k11", "speed", "speed_rate")
 
     def __init__(self) -> None:
         self.speed = 0.0
         self.speed_rate = 0.0
+        self.k00 = self.k01 = self.k10 = self.k11 = 0.0
 
-    def initialize(self, eas: float) -> None:
-        self.speed, self.speed_rate = eas, 0.0
-
-    def update(self, dt: float, eas: float, eas_rate: float, eas_trim: float, std_speed: float,
-               std_rate: float, std_process: float, sensor: bool) -> None:
-        if not dt > FLT_EPSILON:
-            return
-        z_speed = eas if sensor and math.isfinite(eas) else eas_trim
-        z_rate = eas_rate if sensor and math.isfinite(eas_rate) else 0.0
-        pred_speed = self.speed + dt * self.speed_rate
-        pred_rate = self.speed_rate
+    def set_noise(self, std_speed: float, std_rate: float, std_process: float) -> None:
+        """The gains from FW_T_SPD_STD, FW_T_SPD_DEV_STD and FW_T_SPD_PRC_STD (PX4 forms them every step)."""
         n_inv = 1.0 / std_speed
         r_inv = 1.0 / std_rate
         r_q = r_inv * r_inv * std_process
         denom = n_inv + r_q
         common = math.sqrt(std_process * (2.0 * n_inv + r_q))
-        k00, k01 = n_inv * common / denom, r_q / denom
-        k10, k11 = n_inv * n_inv * std_process / denom, r_q * common / denom
-        i_speed, i_rate = z_speed - pred_speed, z_rate - pred_rate
-        speed = pred_speed + dt * (k00 * i_speed + k01 * i_rate)
-        rate = pred_rate + dt * (k10 * i_speed + k11 * i_rate)
+        self.k00, self.k01 = n_inv * common / denom, r_q / denom
+        self.k10, self.k11 = n_inv * n_inv * std_process / denom, r_q * common / denom
+
+    def initialize(self, eas: float) -> None:
+        self.speed, self.speed_rate = eas, 0.0
+
+    def update(self, dt: float, eas: float, eas_trim: float, sensor: bool) -> None:
+        if not dt > FLT_EPSILON:
+            return
+        z_speed = eas if sensor and math.isfinite(eas) else eas_trim
+        pred_speed = self.speed + dt * self.speed_rate
+        pred_rate = self.speed_rate
+        i_speed, i_rate = z_speed - pred_speed, -pred_rate
+        speed = pred_speed + dt * (self.k00 * i_speed + self.k01 * i_rate)
+        rate = pred_rate + dt * (self.k10 * i_speed + self.k11 * i_rate)
         if speed < FLT_EPSILON:  # clip at zero speed, with the rate the innovation that gives zero would give
             speed = 0.0
-            i_zero = (-pred_speed / dt - k01 * i_rate) / k00
-            rate = pred_rate + dt * (k10 * i_zero + k11 * i_rate)
+            i_zero = (-pred_speed / dt - self.k01 * i_rate) / self.k00
+            rate = pred_rate + dt * (self.k10 * i_zero + self.k11 * i_rate)
         self.speed, self.speed_rate = speed, rate
 
 
@@ -157,15 +160,15 @@ class VelocitySmoothing:
         self.local_time += dt
         remain = self.local_time
         jerk = self.direction * self.max_jerk
-        t = min(remain, self.t1)
+        t = remain if remain < self.t1 else self.t1
         self._poly(jerk, self.a0, self.v0, self.x0, t)
         remain -= t
-        if remain > 0.0:
-            t = min(remain, self.t2)
+        if remain > 0.0 and self.t2 > 0.0:  # a phase of no duration leaves the state as it is
+            t = remain if remain < self.t2 else self.t2
             self._poly(0.0, self.a, self.v, self.x, t)
             remain -= t
-        if remain > 0.0:
-            t = min(remain, self.t3)
+        if remain > 0.0 and self.t3 > 0.0:
+            t = remain if remain < self.t3 else self.t3
             self._poly(-jerk, self.a, self.v, self.x, t)
             remain -= t
         if remain > 0.0:
@@ -197,10 +200,13 @@ class AltitudeReference:
         if not dt > FLT_EPSILON:
             return
         traj = self.traj
-        traj.max_jerk, traj.max_accel, traj.max_vel = JERK_MAX, vert_acc, max(climb_max, sink_max)
+        traj.max_jerk, traj.max_accel = JERK_MAX, vert_acc
+        traj.max_vel = climb_max if climb_max > sink_max else sink_max
         delta = alt_sp - traj.x
         rate = (1.0 if delta >= 0.0 else -1.0) * max_speed_from_distance(JERK_MAX, vert_acc, abs(delta), 0.0)
-        traj.update_durations(clamp(rate, -min(target_sink, sink_max), min(target_climb, climb_max)))
+        climb = target_climb if target_climb < climb_max else climb_max
+        sink = target_sink if target_sink < sink_max else sink_max
+        traj.update_durations(clamp(rate, -sink, climb))
         traj.update_traj(dt)
 
 
@@ -227,37 +233,43 @@ class TecsControl:
         self.ste_rate_tc = self.seb_rate_ff = self.speed_weight = self.i_gain_pitch = self.pitch_damping = 0.0
         self.i_gain_thr = self.thr_damping = self.thr_slewrate = self.load_factor_correction = 0.0
         self.load_factor = 1.0
+        self.ste_max = self.ste_min = 0.0
+
+    def set_ste_limits(self) -> None:
+        """_calculateTotalEnergyRateLimit: the STE rates of full throttle (FW_T_CLMB_MAX) and idle (FW_T_SINK_MIN)."""
+        self.ste_max = (self.climb_max if self.climb_max > FLT_EPSILON else FLT_EPSILON) * G
+        self.ste_min = -(self.sink_min if self.sink_min > FLT_EPSILON else FLT_EPSILON) * G
 
     def reset_integrals(self) -> None:
         self.pitch_integ = self.throttle_integ = 0.0
 
-    def _ste_limits(self) -> tuple[float, float]:
-        return max(self.climb_max, FLT_EPSILON) * G, -max(self.sink_min, FLT_EPSILON) * G
-
-    def _tas_rate_sp(self, tas_sp: float, tas: float, airspeed: bool) -> float:
-        """First-order airspeed response, within half the climb / sink energy rate (none without airspeed)."""
-        if not airspeed:
-            return 0.0
-        ste_max, ste_min = self._ste_limits()
-        tas_pos = max(tas, FLT_EPSILON)
-        return clamp((tas_sp - tas) * self.tas_gain, 0.5 * ste_min / tas_pos, 0.5 * ste_max / tas_pos)
-
-    def _alt_rate_sp(self, alt_ref: float, alt_ref_rate: float, alt: float) -> float:
-        rate = (alt_ref - alt) * self.alt_gain + self.alt_rate_ff * alt_ref_rate
-        return clamp(rate, -self.sink_max, self.climb_max)
-
-    def _detect_underspeed(self, tas: float, enabled: bool) -> None:
-        if not enabled:
+    def _set_points(self, alt_ref: float, alt_ref_rate: float, tas_sp: float, alt: float, tas: float,
+                    airspeed: bool, underspeed: bool) -> tuple[float, float]:
+        """The airspeed and altitude loops' rate set-points, then underspeed detection; (SPE, SKE) rate set-points."""
+        tas_pos = tas if tas > FLT_EPSILON else FLT_EPSILON
+        if airspeed:  # first-order airspeed response, within half the climb / sink energy rates
+            self.tas_rate_sp = clamp((tas_sp - tas) * self.tas_gain, 0.5 * self.ste_min / tas_pos,
+                                     0.5 * self.ste_max / tas_pos)
+        else:
+            self.tas_rate_sp = 0.0
+        self.alt_rate_sp = clamp((alt_ref - alt) * self.alt_gain + self.alt_rate_ff * alt_ref_rate, -self.sink_max,
+                                 self.climb_max)
+        if underspeed:  # ramped in over 15 % of trim below the minimum airspeed less 15 % of trim (both bounds)
+            bound = TAS_ERROR_PERCENTAGE * self.eas_trim
+            fully = self.tas_min - 2.0 * bound
+            fully = fully if fully > 0.0 else 0.0
+            starting = self.tas_min - bound
+            starting = starting if starting > fully else fully
+            span = starting - fully
+            self.ratio_undersped = 1.0 - clamp((tas - fully) / (span if span > FLT_EPSILON else FLT_EPSILON),
+                                               0.0, 1.0)
+        else:
             self.ratio_undersped = 0.0
-            return
-        bound = TAS_ERROR_PERCENTAGE * self.eas_trim  # the error bound and the soft bound are the same in PX4
-        fully = max(self.tas_min - 2.0 * bound, 0.0)
-        starting = max(self.tas_min - bound, fully)
-        self.ratio_undersped = 1.0 - clamp((tas - fully) / max(starting - fully, FLT_EPSILON), 0.0, 1.0)
+        return self.alt_rate_sp * G, tas * self.tas_rate_sp
 
     def _weights(self, airspeed: bool) -> tuple[float, float]:
         """(potential, kinetic) energy weights of the SEB, each at most 1."""
-        w = clamp(self.speed_weight, 0.0, 2.0)
+        w = self.speed_weight
         r = self.ratio_undersped
         if r > FLT_EPSILON and airspeed:
             w = 2.0 * r + (1.0 - r) * w
@@ -265,23 +277,22 @@ class TecsControl:
             w = 0.0
         return clamp(2.0 - w, 0.0, 1.0), clamp(w, 0.0, 1.0)
 
-    def _pitch_output(self, tas: float, seb_sp: float, seb_est: float) -> float:
+    def _pitch_output(self, tas_pos: float, seb_sp: float, seb_est: float) -> float:
         correction = (seb_sp - seb_est) * self.pitch_damping + self.seb_rate_ff * seb_sp
-        return clamp(correction / (max(tas, FLT_EPSILON) * G) + self.pitch_integ, self.pitch_min, self.pitch_max)
+        return clamp(correction / (tas_pos * G) + self.pitch_integ, self.pitch_min, self.pitch_max)
 
     def _ste_rate_sp(self, spe_sp: float, ske_sp: float) -> float:
-        ste_max, ste_min = self._ste_limits()
         sp = spe_sp + ske_sp + self.load_factor_correction * (self.load_factor - 1.0)  # induced drag in turns
-        return clamp(sp, ste_min, ste_max)
+        return clamp(sp, self.ste_min, self.ste_max)
 
     def _throttle_output(self, ste_sp: float, airspeed: bool) -> float:
-        ste_max, ste_min = self._ste_limits()
         if ste_sp >= FLT_EPSILON:
-            predicted = self.thr_trim_adjusted + ste_sp * (self.thr_max - self.thr_trim) / ste_max
+            predicted = self.thr_trim_adjusted + ste_sp * (self.thr_max - self.thr_trim) / self.ste_max
         else:
-            predicted = self.thr_trim_adjusted - ste_sp * (self.thr_trim - self.thr_min) / ste_min
-        thr = (ste_sp - self.ste_rate_filtered) * self.thr_damping / (ste_max - ste_min) + predicted
-        thr += self.throttle_integ if airspeed else max(0.0, self.throttle_integ)  # keep a positive one
+            predicted = self.thr_trim_adjusted - ste_sp * (self.thr_trim - self.thr_min) / self.ste_min
+        thr = (ste_sp - self.ste_rate_filtered) * self.thr_damping / (self.ste_max - self.ste_min) + predicted
+        integ = self.throttle_integ
+        thr += integ if airspeed or integ > 0.0 else 0.0  # airspeed-less, only a positive integrator is kept
         r = self.ratio_undersped
         thr = r * self.thr_max + (1.0 - r) * thr
         return clamp(thr, self.thr_min, self.thr_max)
@@ -290,13 +301,11 @@ class TecsControl:
                    tas: float, airspeed: bool, underspeed: bool) -> None:
         """TECSControl::initialize: integrators zeroed, outputs from the set-points without rate limits."""
         self.reset_integrals()
-        self.tas_rate_sp = self._tas_rate_sp(tas_sp, tas, airspeed)
-        self.alt_rate_sp = self._alt_rate_sp(alt_ref, alt_ref_rate, alt)
-        spe_sp, ske_sp = self.alt_rate_sp * G, tas * self.tas_rate_sp
+        spe_sp, ske_sp = self._set_points(alt_ref, alt_ref_rate, tas_sp, alt, tas, airspeed, underspeed)
         spe_est = alt_rate * G  # the airspeed rate is zero at initialisation
-        self._detect_underspeed(tas, underspeed)
         w_spe, w_ske = self._weights(airspeed)
-        self.pitch_setpoint = self._pitch_output(tas, spe_sp * w_spe - ske_sp * w_ske, spe_est * w_spe)
+        tas_pos = tas if tas > FLT_EPSILON else FLT_EPSILON
+        self.pitch_setpoint = self._pitch_output(tas_pos, spe_sp * w_spe - ske_sp * w_ske, spe_est * w_spe)
         self.ste_rate_filtered = spe_est
         self.throttle_setpoint = self._throttle_output(self._ste_rate_sp(spe_sp, ske_sp), airspeed)
 
@@ -305,18 +314,16 @@ class TecsControl:
         """TECSControl::update for an altitude reference (no direct height-rate set-point)."""
         if not dt > FLT_EPSILON:
             return
-        self.tas_rate_sp = self._tas_rate_sp(tas_sp, tas, airspeed)
-        self.alt_rate_sp = self._alt_rate_sp(alt_ref, alt_ref_rate, alt)
-        spe_sp, ske_sp = self.alt_rate_sp * G, tas * self.tas_rate_sp
+        spe_sp, ske_sp = self._set_points(alt_ref, alt_ref_rate, tas_sp, alt, tas, airspeed, underspeed)
         spe_est, ske_est = alt_rate * G, tas * tas_rate
-        self._detect_underspeed(tas, underspeed)
+        tas_pos = tas if tas > FLT_EPSILON else FLT_EPSILON
 
         # pitch: the SEB rate
         w_spe, w_ske = self._weights(airspeed)
         seb_sp = spe_sp * w_spe - ske_sp * w_ske
         seb_est = spe_est * w_spe - ske_est * w_ske
         if self.i_gain_pitch > FLT_EPSILON:
-            integ_in = (seb_sp - seb_est) * self.i_gain_pitch / (max(tas, FLT_EPSILON) * G)
+            integ_in = (seb_sp - seb_est) * self.i_gain_pitch / (tas_pos * G)
             if self.pitch_setpoint >= self.pitch_max:  # no wind-up into the saturated side
                 integ_in = min(integ_in, 0.0)
             elif self.pitch_setpoint <= self.pitch_min:
@@ -324,21 +331,20 @@ class TecsControl:
             self.pitch_integ += integ_in * dt
         else:
             self.pitch_integ = 0.0
-        pitch = self._pitch_output(tas, seb_sp, seb_est)
-        step = dt * self.vert_acc / max(tas, FLT_EPSILON)  # the vertical acceleration limit as a pitch rate limit
+        pitch = self._pitch_output(tas_pos, seb_sp, seb_est)
+        step = dt * self.vert_acc / tas_pos  # the vertical acceleration limit as a pitch rate limit
         self.pitch_setpoint = clamp(pitch, self.pitch_setpoint - step, self.pitch_setpoint + step)
 
         # throttle: the STE rate
-        ste_max, ste_min = self._ste_limits()
         denom = self.ste_rate_tc + dt
         if denom > FLT_EPSILON:
             self.ste_rate_filtered += dt / denom * (spe_est + ske_est - self.ste_rate_filtered)
         ste_sp = self._ste_rate_sp(spe_sp, ske_sp)
         if airspeed:
             if self.i_gain_thr > FLT_EPSILON:
-                integ_in = ((ste_sp - self.ste_rate_filtered) * self.i_gain_thr * dt / (ste_max - ste_min)
+                integ_in = ((ste_sp - self.ste_rate_filtered) * self.i_gain_thr * dt / (self.ste_max - self.ste_min)
                             * (1.0 - self.ratio_undersped))
-                if self.throttle_setpoint >= self.thr_max:
+                if self.throttle_setpoint >= self.thr_max:  # only towards unsaturating
                     integ_in = min(0.0, integ_in)
                 elif self.throttle_setpoint <= self.thr_min:
                     integ_in = max(0.0, integ_in)
@@ -376,7 +382,7 @@ class Tecs:
         c.climb_max = self.climb_max = p["FW_T_CLMB_MAX"]
         c.sink_max = self.sink_max = p["FW_T_SINK_MAX"]
         c.sink_min = p["FW_T_SINK_MIN"]
-        c.speed_weight = p["FW_T_SPDWEIGHT"]
+        c.speed_weight = clamp(p["FW_T_SPDWEIGHT"], 0.0, 2.0)  # clamped where PX4 weighs, once here
         c.eas_trim = self.eas_trim = p["FW_AIRSPD_TRIM"]
         self.eas_min = p["FW_AIRSPD_MIN"]
         self.eas_max = p["FW_AIRSPD_MAX"]
@@ -392,9 +398,8 @@ class Tecs:
         c.tas_gain = 1.0 / max(p["FW_T_TAS_TC"], 0.1)
         c.ste_rate_tc = p["FW_T_STE_R_TC"]
         c.seb_rate_ff = p["FW_T_SEB_R_FF"]
-        self.std_speed = p["FW_T_SPD_STD"]
-        self.std_rate = p["FW_T_SPD_DEV_STD"]
-        self.std_process = p["FW_T_SPD_PRC_STD"]
+        self.airspeed_filter.set_noise(p["FW_T_SPD_STD"], p["FW_T_SPD_DEV_STD"], p["FW_T_SPD_PRC_STD"])
+        c.set_ste_limits()
 
     def set_altitude_error_time_constant(self, tc: float) -> None:
         self.control.alt_gain = 1.0 / max(tc, 0.1)
@@ -430,8 +435,7 @@ class Tecs:
                pitch_max: float, target_climb: float, target_sink: float, alt_rate: float,
                landed: bool = False) -> None:
         """TECS::update at sim time t (s): height alt (m) to alt_sp at calibrated airspeed eas_sp (m/s), within
-        the throttle and pitch (rad) limits given, climbing / sinking towards alt_sp at the target rates. The
-        airspeed rate measured is zero, as fw_pos_control's HOTFIX passes it (biased in tight turns). Landed, it
+        the throttle and pitch (rad) limits given, climbing / sinking towards alt_sp at the target rates. Landed, it
         initialises instead, as fw_pos_control does on the ground (with this step's limits, which PX4 has from the
         ground roll's calls)."""
         c = self.control
@@ -449,8 +453,7 @@ class Tecs:
             self.initialize(t, alt, alt_rate, eas, eas2tas)
             return
         f = self.airspeed_filter
-        f.update(dt, eas, 0.0, self.eas_trim, self.std_speed, self.std_rate, self.std_process,
-                 self.airspeed_enabled)
+        f.update(dt, eas, self.eas_trim, self.airspeed_enabled)
         ref = self.reference
         ref.update(dt, alt_sp, target_climb, target_sink, self.vert_acc, self.climb_max, self.sink_max)
         tas = eas2tas * f.speed

@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from harness.autopilot.navigator import Navigator
+from harness.autopilot.navigator import TecsCall
 from harness.autopilot.params import ParamStore
 from harness.autopilot.tecs import Tecs
 
@@ -149,10 +149,10 @@ def test_card_trim_throttle_follows_the_airspeed_set_point_the_weight_and_the_ai
     times sqrt(3.0 / 2.5) for WEIGHT_GROSS / WEIGHT_BASE and 1.1 for eas2tas 1.1 (sqrt(rho0 / rho))."""
     f = tmp_path / "p.params"
     f.write_text("1\t1\tFW_THR_ASPD_MIN\t0.3\t9\n")
-    nav = Navigator(ParamStore(f), lambda sev, t: None, lambda seq: None, lambda seq: None)
-    assert nav.trim_throttle(0.0, 1.0, 12.5, 1.0) == pytest.approx(0.4)
-    assert nav.trim_throttle(0.0, 1.0, 15.0, 1.1) == pytest.approx(0.55)
-    assert nav.trim_throttle(0.0, 1.0, 15.0, 0.9) == pytest.approx(0.5), "never scaled below sea level's density"
+    call = TecsCall.from_params(ParamStore(f))
+    assert call.trim_throttle(0.0, 1.0, 12.5, 1.0) == pytest.approx(0.4)
+    assert call.trim_throttle(0.0, 1.0, 15.0, 1.1) == pytest.approx(0.55)
+    assert call.trim_throttle(0.0, 1.0, 15.0, 0.9) == pytest.approx(0.5), "never scaled below sea level's density"
+    assert call.trim_throttle(0.0, 1.0, 17.5, 1.0) == pytest.approx(0.5), "FW_THR_ASPD_MAX unset: no slope above"
     f.write_text("1\t1\tWEIGHT_BASE\t2.5\t9\n1\t1\tWEIGHT_GROSS\t3.0\t9\n")
-    nav = Navigator(ParamStore(f), lambda sev, t: None, lambda seq: None, lambda seq: None)
-    assert nav.trim_throttle(0.0, 1.0, 15.0, 1.0) == pytest.approx(0.5 * math.sqrt(1.2))
+    assert TecsCall.from_params(ParamStore(f)).trim_throttle(0.0, 1.0, 15.0, 1.0) == pytest.approx(0.5 * math.sqrt(1.2))
