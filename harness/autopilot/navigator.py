@@ -467,13 +467,15 @@ class Navigator:
         takeoff: bool = False,
         landing_sink: float | None = None,
         underspeed: bool = True,
+        height_rate: float | None = None,
     ) -> None:
         """Roll set-point (from `guide_*`), TECS → pitch and throttle, attitude loops → surfaces: fw_pos_control's
         tecs_update_pitch_throttle. `cas_sp` is a calibrated airspeed, as PX4's airspeed set-points are; pitch_min /
         pitch_max (rad) replace FW_P_LIM_MIN / _MAX; thr_force pins TECS's throttle limits (PX4's glide and flare
         do so), pitch_force the pitch. A takeoff climbs at FW_T_CLMB_MAX and detects underspeed below the takeoff
         airspeed; a landing (landing_sink: its desired maximum sink rate) tightens the altitude loop by
-        FW_LND_THRTC_SC and detects underspeed below the landing airspeed; `underspeed` False: none (the flare)."""
+        FW_LND_THRTC_SC and detects underspeed below the landing airspeed; `underspeed` False: none (the flare).
+        `height_rate` (m/s, up positive) is flown instead of z_sp (TECS's hgt_rate_sp)."""
         c, tecs = self.tecs_call, self.tecs
         lo = c.p_lim_min if pitch_min is None else pitch_min
         hi = c.p_lim_max if pitch_max is None else pitch_max
@@ -491,7 +493,7 @@ class Navigator:
         tecs.control.load_factor = 1.0 / math.cos(s.roll)  # vehicle_attitude_poll's, from the roll flown
         tecs.update(s.t, s.z, z_sp, cas_sp, s.airspeed_cas, s.eas2tas, thr_min, thr_max, c.thr_trim,
                     c.trim_throttle(thr_min, thr_max, cas_sp, s.eas2tas), lo - c.psp_off, hi - c.psp_off, climb,
-                    sink, s.vu, landed=self.landed)
+                    sink, s.vu, math.nan if height_rate is None else height_rate, landed=self.landed)
         pitch_sp = (tecs.pitch_setpoint if pitch_force is None else pitch_force) + c.psp_off
         out = self.out
         out.roll, out.pitch, out.yaw = self.att.update(s, roll_sp, pitch_sp, dt, integrate=not self.landed)

@@ -3,16 +3,17 @@ operations, written from reading TECS.cpp, VelocitySmoothing.cpp and TrajMath.hp
 
 - `AirspeedFilter`: TECSAirspeedFilter, the steady-state Kalman filter of the equivalent airspeed and its rate.
 - `VelocitySmoothing`: the jerk-limited trajectory generator PX4's altitude reference model is built on.
-- `AltitudeReference`: TECSAltitudeReferenceModel's altitude path: the altitude set-point approached at most at
-  the target climb / sink rate, with FW_T_VERT_ACC as the acceleration limit.
+- `HeightRateSmoothing`: ManualVelocitySmoothingZ, which smooths a commanded height rate (and locks the height at
+  a commanded zero).
+- `AltitudeReference`: TECSAltitudeReferenceModel: the altitude set-point approached at most at the target climb /
+  sink rate with FW_T_VERT_ACC as the acceleration limit, or a height-rate set-point flown directly.
 - `TecsControl`: TECSControl: the specific total energy rate to throttle and the specific energy balance rate
   to pitch, with underspeed detection, integrators, limits and the vertical-acceleration pitch rate limit.
 - `Tecs`: class TECS: the time step from time stamps (re-initialised after a gap of more than DT_MAX), the
   airspeed set-point pulled to the minimum while undersped, and the parameters as fw_pos_control sets them.
 
-Left out: the height-rate set-point path (ManualVelocitySmoothingZ): no caller here commands a height rate (the
-flare is the harness's own, see docs/px4/tecs-port.md). Inside, altitudes are ENU heights in metres, speeds m/s,
-angles radians.
+See docs/px4/tecs-port.md for what is left out. Inside, altitudes are ENU heights in metres, speeds m/s, angles
+radians.
 """
 
 from __future__ import annotations
@@ -175,14 +176,53 @@ class VelocitySmoothing:
             self._poly(0.0, 0.0, self.v, self.x, remain)
 
 
-class AltitudeReference:
-    """TECSAltitudeReferenceModel for an altitude set-point: the reference moves towards it no faster than the
-    target climb / sink rate (each within FW_T_CLMB_MAX / FW_T_SINK_MAX) and brakes in time at FW_T_VERT_ACC."""
+class HeightRateSmoothing:
+    """PX4's ManualVelocitySmoothingZ as TECS uses it: a commanded height rate smoothed at FW_T_VERT_ACC, within
+    FW_T_SINK_MAX down and FW_T_CLMB_MAX up; commanding zero while the rate has settled locks the height there."""
 
-    __slots__ = ("traj",)
+    __slots__ = ("a", "accel", "climb_max", "lock_active", "locked", "position_estimate", "sink_max", "traj", "v",
+                 "vel_sp_feedback", "x")
 
     def __init__(self) -> None:
         self.traj = VelocitySmoothing()
+        self.a = self.v = self.x = 0.0
+        self.accel = self.sink_max = self.climb_max = 0.0
+        self.vel_sp_feedback = self.position_estimate = 0.0
+        self.lock_active = False
+        self.locked = math.nan
+
+    def reset(self, accel: float, vel: float, pos: float) -> None:
+        self.traj.reset(accel, vel, pos)
+        self.lock_active, self.locked = False, math.nan
+
+    def update(self, dt: float, rate_sp: float) -> None:
+        traj = self.traj
+        traj.update_traj(dt)
+        self.a, self.v, self.x = traj.a, traj.v, traj.x
+        traj.max_accel = self.accel  # the same acceleration limit up and down in TECS
+        traj.max_vel = self.sink_max if rate_sp < 0.0 else self.climb_max
+        if abs(self.v) < 0.1 and abs(self.a) < 0.2 and abs(rate_sp) <= FLT_EPSILON:
+            self.lock_active, self.locked = True, self.x
+        else:
+            if self.lock_active:  # leave the lock at the rate last commanded, continuously
+                traj.v = traj.v0 = self.v = self.vel_sp_feedback
+                self.lock_active, self.locked = False, math.nan
+            traj.x = traj.x0 = self.position_estimate
+        traj.update_durations(rate_sp)
+
+
+class AltitudeReference:
+    """TECSAltitudeReferenceModel: for an altitude set-point the reference moves towards it no faster than the
+    target climb / sink rate (each within FW_T_CLMB_MAX / FW_T_SINK_MAX) and brakes in time at FW_T_VERT_ACC; for a
+    height-rate set-point the smoothed rate is flown directly (`rate_direct`), until a zero rate locks the height."""
+
+    __slots__ = ("rate_direct", "rate_traj", "traj")
+
+    def __init__(self) -> None:
+        self.traj = VelocitySmoothing()
+        self.rate_traj = HeightRateSmoothing()
+        self.rate_direct = math.nan
+        """The height rate to fly (m/s), NaN while an altitude is controlled."""
 
     @property
     def alt(self) -> float:
@@ -193,21 +233,43 @@ class AltitudeReference:
         return self.traj.v
 
     def initialize(self, alt: float, alt_rate: float) -> None:
-        self.traj.reset(0.0, alt_rate if math.isfinite(alt_rate) else 0.0, alt if math.isfinite(alt) else 0.0)
+        alt = alt if math.isfinite(alt) else 0.0
+        alt_rate = alt_rate if math.isfinite(alt_rate) else 0.0
+        self.traj.reset(0.0, alt_rate, alt)
+        self.rate_traj.reset(0.0, alt_rate, alt)
 
-    def update(self, dt: float, alt_sp: float, target_climb: float, target_sink: float, vert_acc: float,
-               climb_max: float, sink_max: float) -> None:
+    def update(self, dt: float, alt_sp: float, rate_sp: float, alt: float, alt_rate: float, target_climb: float,
+               target_sink: float, vert_acc: float, climb_max: float, sink_max: float) -> None:
+        """One step towards alt_sp, or at the height rate rate_sp where that is not NaN."""
         if not dt > FLT_EPSILON:
             return
+        alt = alt if math.isfinite(alt) else 0.0
+        rt = self.rate_traj
+        rt.traj.max_jerk, rt.accel, rt.sink_max, rt.climb_max = JERK_MAX, vert_acc, sink_max, climb_max
+        rt.vel_sp_feedback = rate_sp
+        control_altitude = True
+        if math.isfinite(rate_sp):
+            rt.position_estimate = alt
+            rt.update(dt, rate_sp)
+            alt_sp = rt.locked
+            control_altitude = math.isfinite(alt_sp)
+        else:
+            rt.reset(0.0, alt_rate, alt_sp)
         traj = self.traj
-        traj.max_jerk, traj.max_accel = JERK_MAX, vert_acc
-        traj.max_vel = climb_max if climb_max > sink_max else sink_max
-        delta = alt_sp - traj.x
-        rate = (1.0 if delta >= 0.0 else -1.0) * max_speed_from_distance(JERK_MAX, vert_acc, abs(delta), 0.0)
-        climb = target_climb if target_climb < climb_max else climb_max
-        sink = target_sink if target_sink < sink_max else sink_max
-        traj.update_durations(clamp(rate, -sink, climb))
-        traj.update_traj(dt)
+        if control_altitude:
+            traj.max_jerk, traj.max_accel = JERK_MAX, vert_acc
+            traj.max_vel = climb_max if climb_max > sink_max else sink_max
+            delta = alt_sp - traj.x
+            rate = (1.0 if delta >= 0.0 else -1.0) * max_speed_from_distance(JERK_MAX, vert_acc, abs(delta), 0.0)
+            climb = target_climb if target_climb < climb_max else climb_max
+            sink = target_sink if target_sink < sink_max else sink_max
+            traj.update_durations(clamp(rate, -sink, climb))
+            traj.update_traj(dt)
+            self.rate_direct = math.nan
+        else:
+            traj.v = traj.v0 = rt.v
+            traj.x = traj.x0 = alt
+            self.rate_direct = rt.v
 
 
 class TecsControl:
@@ -244,7 +306,7 @@ class TecsControl:
         self.pitch_integ = self.throttle_integ = 0.0
 
     def _set_points(self, alt_ref: float, alt_ref_rate: float, tas_sp: float, alt: float, tas: float,
-                    airspeed: bool, underspeed: bool) -> tuple[float, float]:
+                    airspeed: bool, underspeed: bool, rate_direct: float = math.nan) -> tuple[float, float]:
         """The airspeed and altitude loops' rate set-points, then underspeed detection; (SPE, SKE) rate set-points."""
         tas_pos = tas if tas > FLT_EPSILON else FLT_EPSILON
         if airspeed:  # first-order airspeed response, within half the climb / sink energy rates
@@ -252,8 +314,11 @@ class TecsControl:
                                      0.5 * self.ste_max / tas_pos)
         else:
             self.tas_rate_sp = 0.0
-        self.alt_rate_sp = clamp((alt_ref - alt) * self.alt_gain + self.alt_rate_ff * alt_ref_rate, -self.sink_max,
-                                 self.climb_max)
+        if math.isfinite(rate_direct):  # a height rate is flown directly
+            self.alt_rate_sp = rate_direct
+        else:
+            self.alt_rate_sp = clamp((alt_ref - alt) * self.alt_gain + self.alt_rate_ff * alt_ref_rate,
+                                     -self.sink_max, self.climb_max)
         if underspeed:  # ramped in over 15 % of trim below the minimum airspeed less 15 % of trim (both bounds)
             bound = TAS_ERROR_PERCENTAGE * self.eas_trim
             fully = self.tas_min - 2.0 * bound
@@ -309,12 +374,13 @@ class TecsControl:
         self.ste_rate_filtered = spe_est
         self.throttle_setpoint = self._throttle_output(self._ste_rate_sp(spe_sp, ske_sp), airspeed)
 
-    def update(self, dt: float, alt_ref: float, alt_ref_rate: float, tas_sp: float, alt: float, alt_rate: float,
-               tas: float, tas_rate: float, airspeed: bool, underspeed: bool) -> None:
-        """TECSControl::update for an altitude reference (no direct height-rate set-point)."""
+    def update(self, dt: float, alt_ref: float, alt_ref_rate: float, rate_direct: float, tas_sp: float, alt: float,
+               alt_rate: float, tas: float, tas_rate: float, airspeed: bool, underspeed: bool) -> None:
+        """TECSControl::update: the altitude loop on the reference, or the direct height rate where not NaN."""
         if not dt > FLT_EPSILON:
             return
-        spe_sp, ske_sp = self._set_points(alt_ref, alt_ref_rate, tas_sp, alt, tas, airspeed, underspeed)
+        spe_sp, ske_sp = self._set_points(alt_ref, alt_ref_rate, tas_sp, alt, tas, airspeed, underspeed,
+                                          rate_direct)
         spe_est, ske_est = alt_rate * G, tas * tas_rate
         tas_pos = tas if tas > FLT_EPSILON else FLT_EPSILON
 
@@ -433,9 +499,10 @@ class Tecs:
     def update(self, t: float, alt: float, alt_sp: float, eas_sp: float, eas: float, eas2tas: float,
                thr_min: float, thr_max: float, thr_trim: float, thr_trim_adjusted: float, pitch_min: float,
                pitch_max: float, target_climb: float, target_sink: float, alt_rate: float,
-               landed: bool = False) -> None:
+               hgt_rate_sp: float = math.nan, landed: bool = False) -> None:
         """TECS::update at sim time t (s): height alt (m) to alt_sp at calibrated airspeed eas_sp (m/s), within
-        the throttle and pitch (rad) limits given, climbing / sinking towards alt_sp at the target rates. Landed, it
+        the throttle and pitch (rad) limits given, climbing / sinking towards alt_sp at the target rates, or at the
+        height rate hgt_rate_sp (m/s, up positive) where it is not NaN. Landed, it
         initialises instead, as fw_pos_control does on the ground (with this step's limits, which PX4 has from the
         ground roll's calls)."""
         c = self.control
@@ -455,7 +522,8 @@ class Tecs:
         f = self.airspeed_filter
         f.update(dt, eas, self.eas_trim, self.airspeed_enabled)
         ref = self.reference
-        ref.update(dt, alt_sp, target_climb, target_sink, self.vert_acc, self.climb_max, self.sink_max)
+        ref.update(dt, alt_sp, hgt_rate_sp, alt, alt_rate, target_climb, target_sink, self.vert_acc, self.climb_max,
+                   self.sink_max)
         tas = eas2tas * f.speed
         tas_min, tas_max = eas2tas * self.eas_min, eas2tas * self.eas_max
         tas_sp = eas_sp * eas2tas
@@ -463,6 +531,6 @@ class Tecs:
         if r > FLT_EPSILON:
             tas_sp = tas_min * r + (1.0 - r) * tas_sp
         tas_sp = clamp(tas_sp, tas_min, tas_max)
-        c.update(dt, ref.alt, ref.alt_rate, tas_sp, alt, alt_rate, tas, eas2tas * f.speed_rate,
+        c.update(dt, ref.alt, ref.alt_rate, ref.rate_direct, tas_sp, alt, alt_rate, tas, eas2tas * f.speed_rate,
                  self.airspeed_enabled, self.detect_underspeed_enabled)
         self.timestamp = t

@@ -342,8 +342,9 @@ def test_card_flying_into_a_no_fly_zone_is_a_breach_and_gf_action_reacts(tmp_pat
 def test_card_land_mode_circles_down_round_where_it_was_entered_towards_0_m_amsl(tmp_path):
     """PX4's Land mode drops the previous setpoint, so its fixed-wing position controller lands in a circle: round
     the point where Land was entered at NAV_LOITER_RAD (80 m), down at the landing airspeed (FW_LND_AIRSPD unset:
-    FW_AIRSPD_MIN, 10 m/s) x sin(atan FW_LND_ANG) = 0.87 m/s, towards set_land_item's 0 m AMSL: on this field
-    (300 m AMSL) that is 300 m below the ground, so there is no flare and the motor stays under TECS."""
+    FW_AIRSPD_MIN, 10 m/s) x sin(atan FW_LND_ANG) = 0.87 m/s, TECS's height-rate set-point, reached at FW_T_VERT_ACC
+    (7 m/s^2) within 0.2 s, towards set_land_item's 0 m AMSL: on this field (300 m AMSL) that is 300 m below the
+    ground, so there is no flare and the motor stays under TECS."""
     nav, texts, _ = make_nav(tmp_path, 0)
     assert nav.arm(gcs_ok=True) is None
     fly_to(nav, 200.0, 100.0, 60.0, 1.0)
@@ -352,9 +353,14 @@ def test_card_land_mode_circles_down_round_where_it_was_entered_towards_0_m_amsl
     orbit = land.circle.orbit
     assert (orbit.x, orbit.y, orbit.radius, orbit.clockwise) == (200.0, 100.0, 80.0, True)
     slope = math.radians(5.0)
-    assert land.height_setpoint(11.0) == pytest.approx(60.0 - 10.0 * 10.0 * slope / math.sqrt(slope * slope + 1.0))
-    assert land.height_setpoint(1000.0) == -ALT  # 0 m AMSL
-    fly_to(nav, 280.0, 100.0, 40.0, 2.5)  # on the circle, sinking (after more than DT_MAX: TECS starts afresh there)
+    sink = 10.0 * slope / math.sqrt(slope * slope + 1.0)
+    assert land.sink_rate() == pytest.approx(sink) and land.circle.land_z == -ALT  # 0 m AMSL
+    nav.state.airspeed = nav.state.airspeed_cas = 10.0  # at the landing airspeed
+    fly_to(nav, 280.0, 100.0, 40.0, 2.5)  # on the circle (after more than DT_MAX: TECS starts afresh there)
+    for k in range(1, 11):
+        fly_to(nav, 280.0, 100.0, 40.0, 2.5 + 0.02 * k)
+    assert nav.tecs.reference.rate_direct == pytest.approx(-sink)
+    assert nav.tecs.control.alt_rate_sp == pytest.approx(-sink)
     assert nav.landed_state() == m.MAV_LANDED_STATE_LANDING and nav.out.throttle > 0.0
     fly_to(nav, 280.0, 100.0, 0.5, 4.0)  # at the ground, still far above the landing point
     assert "Landing, flaring" not in texts and nav.landed_state() == m.MAV_LANDED_STATE_LANDING
@@ -368,7 +374,7 @@ def test_card_land_mode_flares_below_fw_lnd_flalt_on_a_field_at_sea_level(tmp_pa
     fly_to(nav, 200.0, 100.0, 60.0, 1.0)
     assert nav.set_mode(NavMode.LAND) is None
     land = nav.modes[NavMode.LAND]
-    assert land.height_setpoint(1000.0) == 0.0
+    assert land.circle.land_z == 0.0
     fly_to(nav, 280.0, 100.0, 40.0, 2.5)  # after more than DT_MAX: TECS starts afresh there
     assert "Landing, flaring" not in texts and nav.out.throttle > 0.0
     fly_to(nav, 280.0, 100.0, 2.5, 4.0)  # below FW_LND_FLALT

@@ -24,12 +24,14 @@ def stand(alt: float = 100.0, eas: float = 15.0, eas2tas: float = 1.0) -> Tecs:
 
 
 def fly(tecs: Tecs, seconds: float, alt: float = 100.0, alt_sp: float = 100.0, eas: float = 15.0,
-        eas_sp: float = 15.0, eas2tas: float = 1.0, climb: float = 3.0, sink: float = 2.0, t0: float = 0.0) -> float:
-    """Update TECS every DT for `seconds` after t0 with the aircraft held where the arguments say; the end time."""
+        eas_sp: float = 15.0, eas2tas: float = 1.0, climb: float = 3.0, sink: float = 2.0, t0: float = 0.0,
+        rate: float = math.nan) -> float:
+    """Update TECS every DT for `seconds` after t0 with the aircraft held where the arguments say (`rate`: a
+    height-rate set-point instead of alt_sp); the end time."""
     n = round(seconds / DT)
     for k in range(1, n + 1):
         tecs.update(t0 + k * DT, alt, alt_sp, eas_sp, eas, eas2tas, 0.0, 1.0, TRIM, TRIM, math.radians(-25.0),
-                    math.radians(25.0), climb, sink, 0.0)
+                    math.radians(25.0), climb, sink, 0.0, rate)
     return t0 + n * DT
 
 
@@ -70,6 +72,32 @@ def test_card_target_rates_are_capped_by_fw_t_clmb_max_and_fw_t_sink_max():
     tecs = stand()
     fly(tecs, 3.0, alt_sp=-100.0, sink=10.0)
     assert tecs.reference.alt_rate == pytest.approx(-4.0, abs=1e-9)
+
+
+def test_card_a_height_rate_set_point_is_flown_directly_reached_at_fw_t_vert_acc():
+    """PX4's circular landing commands a sink rate: it is smoothed at FW_T_VERT_ACC and flown as the height-rate
+    set-point, whatever the altitude set-point says. ManualVelocitySmoothingZ advances before it takes the new
+    set-point, so 5 steps (0.1 s) in it has moved 4: 0.08 s x 7 m/s^2 less the 7 ms jerk ramp's 0.5 x 7 x 0.007."""
+    tecs = stand()
+    t = fly(tecs, 0.1, alt_sp=200.0, rate=-1.5)
+    assert tecs.reference.rate_direct == pytest.approx(-(0.08 * 7.0 - 0.5 * 7.0 * 0.007), abs=1e-6)
+    t = fly(tecs, 0.4, alt_sp=200.0, rate=-1.5, t0=t)
+    assert tecs.reference.rate_direct == pytest.approx(-1.5, abs=1e-9)
+    assert tecs.control.alt_rate_sp == tecs.reference.rate_direct
+    assert tecs.throttle_setpoint < TRIM and tecs.pitch_setpoint < 0.0
+    fly(tecs, 2.0, rate=-10.0, t0=t)
+    assert tecs.reference.rate_direct == pytest.approx(-4.0, abs=1e-9), "within FW_T_SINK_MAX"
+
+
+def test_card_a_zero_height_rate_once_settled_locks_the_height_and_the_altitude_loop_takes_over():
+    tecs = stand()
+    t = fly(tecs, 1.0, rate=-1.5)
+    t = fly(tecs, 1.0, rate=0.0, t0=t)
+    ref = tecs.reference
+    assert math.isnan(ref.rate_direct) and ref.rate_traj.lock_active
+    assert ref.alt == pytest.approx(100.0, abs=0.05) and ref.alt_rate == pytest.approx(0.0, abs=1e-6)
+    fly(tecs, 0.5, rate=-1.5, t0=t)
+    assert not ref.rate_traj.lock_active and ref.rate_direct < 0.0
 
 
 @pytest.mark.parametrize(("eas", "ratio"), [(8.0, 0.0), (7.75, 0.0), (6.625, 0.5), (5.5, 1.0), (5.0, 1.0)])

@@ -1,8 +1,9 @@
 """Land (PX4's land.cpp with FixedwingPositionControl's circular landing): PX4's Land mode puts the landing
 point where the mode was entered and drops the previous setpoint, so its fixed-wing position controller lands
 in a circle (FW_POSCTRL_MODE_AUTO_LANDING_CIRCULAR) rather than on a line: it orbits that point at
-NAV_LOITER_RAD, sinks at the glide slope's rate at the landing airspeed, and flares below FW_LND_FLALT above
-the landing point, a point of no return. PX4's set_land_item gives that point the altitude 0 m AMSL (absolute,
+NAV_LOITER_RAD, sinks at the glide slope's rate at the landing airspeed (TECS's height-rate set-point, as
+control_auto_landing_circular gives it), and flares below FW_LND_FLALT above the landing point, a point of no
+return. PX4's set_land_item gives that point the altitude 0 m AMSL (absolute,
 not above home), so on a field above sea level PX4 never flares: it meets the ground still sinking under TECS
 and taxis round the circle (measured on PX4 476b5d5594 at the 300 m AMSL airfield). PX4 goes on orbiting in the
 flare with the bank limited near the ground; here the flare is wings level, as the straight approach's is."""
@@ -29,12 +30,10 @@ class CirclePhase(Enum):
 
 @dataclass
 class LandingCircle:
-    """The orbit landed on, the landing point's height (ENU m), and where and when the descent began."""
+    """The orbit landed on and the landing point's height (ENU m)."""
 
     orbit: Orbit
     land_z: float
-    start_z: float
-    start_t: float
     phase: CirclePhase = CirclePhase.DESCEND
 
 
@@ -51,17 +50,12 @@ class CircularLandMode(NavigatorMode):
         land_z = -nav.origin.alt_amsl_m if nav.origin is not None else nav.ground_z  # 0 m AMSL, as set_land_item
         if land_z is None:
             land_z = s.z
-        self.circle = LandingCircle(Orbit(s.x, s.y, land_z, nav.p["NAV_LOITER_RAD"], True), land_z, s.z, s.t)
+        self.circle = LandingCircle(Orbit(s.x, s.y, land_z, nav.p["NAV_LOITER_RAD"], True), land_z)
 
     def sink_rate(self) -> float:
         """The glide slope's sink rate at the landing airspeed (m/s), as PX4 computes it: V x sin(atan(angle))."""
         slope = math.radians(self.nav.p["FW_LND_ANG"])
         return landing_airspeed(self.nav.p) * slope / math.sqrt(slope * slope + 1.0)
-
-    def height_setpoint(self, t: float) -> float:
-        """Down from the height the mode was entered at, at the sink rate, to the landing point's height."""
-        c = self.circle
-        return max(c.start_z - self.sink_rate() * (t - c.start_t), c.land_z)
 
     def on_active(self, s: State, dt: float) -> None:
         nav, c = self.nav, self.circle
@@ -76,8 +70,8 @@ class CircularLandMode(NavigatorMode):
             return
         o = c.orbit
         roll_sp, cas = nav.guide_loiter(s, o.x, o.y, o.radius, o.clockwise, landing_airspeed(nav.p))
-        nav.fly(s, nav.roll_near_ground(roll_sp, s, c.land_z), self.height_setpoint(s.t), cas, dt,
-                landing_sink=landing_max_sink(nav.p, math.radians(nav.p["FW_LND_ANG"])))
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, c.land_z), s.z, cas, dt,
+                landing_sink=landing_max_sink(nav.p, math.radians(nav.p["FW_LND_ANG"])), height_rate=-self.sink_rate())
 
     def landing(self) -> bool:
         return True
