@@ -478,14 +478,6 @@ class Tecs:
     def throttle_setpoint(self) -> float:
         return self.control.throttle_setpoint
 
-    @property
-    def undersped(self) -> bool:
-        """TECS mode UNDERSPEED (else NORMAL), as tecs_status reports it."""
-        return self.control.ratio_undersped > FLT_EPSILON
-
-    def reset_integrals(self) -> None:
-        self.control.reset_integrals()
-
     def initialize(self, t: float, alt: float, alt_rate: float, eas: float, eas2tas: float) -> None:
         """TECS::initialize: reference at the present altitude and rate, filter at the present airspeed."""
         self.reference.initialize(alt, alt_rate)

@@ -40,7 +40,7 @@ def test_card_level_at_the_set_point_and_trim_airspeed_is_trim_throttle_and_zero
     fly(tecs, 2.0)
     assert tecs.throttle_setpoint == pytest.approx(TRIM, abs=1e-12)
     assert tecs.pitch_setpoint == pytest.approx(0.0, abs=1e-12)
-    assert not tecs.undersped
+    assert tecs.control.ratio_undersped == 0.0
 
 
 def test_card_an_altitude_step_is_followed_at_the_reference_models_climb_then_sink_rate():
@@ -108,7 +108,6 @@ def test_card_underspeed_ramps_in_between_15_and_30_percent_of_trim_below_the_mi
     fly(tecs, 0.1, eas=eas)
     c = tecs.control
     assert c.ratio_undersped == pytest.approx(ratio, abs=1e-9)
-    assert tecs.undersped == (ratio > 0.0)
     if ratio == 1.0:
         assert tecs.throttle_setpoint == 1.0
     else:
@@ -142,7 +141,8 @@ def test_card_airspeed_less_tecs_takes_the_trim_airspeed_and_holds_its_throttle_
     blind.airspeed_enabled = False
     fly(blind, 60.0, alt=80.0, eas=8.0)
     assert blind.airspeed_filter.speed == pytest.approx(15.0, abs=0.05)
-    assert blind.control.tas_rate_sp == 0.0 and blind.control.throttle_integ == 0.0 and not blind.undersped
+    c = blind.control
+    assert c.tas_rate_sp == 0.0 and c.throttle_integ == 0.0 and c.ratio_undersped == 0.0
     seeing = stand(alt=80.0, eas=15.0)
     fly(seeing, 5.0, alt=80.0)
     assert seeing.control.throttle_integ > 0.0
