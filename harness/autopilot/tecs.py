@@ -19,8 +19,12 @@ radians.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from harness.autopilot.control import G, clamp
+
+if TYPE_CHECKING:
+    from harness.autopilot.params import ParamStore
 
 FLT_EPSILON = 1.1920929e-07
 """float's epsilon, PX4's threshold; also the floor of the airspeed TECS divides by, where C++ would make an
@@ -428,7 +432,7 @@ class Tecs:
     """PX4's class TECS: one `update` per position-control step on the sim clock; `pitch_setpoint` and
     `throttle_setpoint` are its outputs (pitch without FW_PSP_OFF, as in PX4)."""
 
-    def __init__(self, p) -> None:
+    def __init__(self, p: ParamStore) -> None:
         self.control = TecsControl()
         self.airspeed_filter = AirspeedFilter()
         self.reference = AltitudeReference()
@@ -441,7 +445,7 @@ class Tecs:
         """Sim time of the last update or initialisation (TECS's _update_timestamp); None: never run."""
         self.configure(p)
 
-    def configure(self, p) -> None:
+    def configure(self, p: ParamStore) -> None:
         """fw_pos_control's parameters_update: the FW_T_* (and airspeed, slew) parameters as TECS's setters take
         them; called again whenever a parameter changes."""
         c = self.control
@@ -494,9 +498,8 @@ class Tecs:
                hgt_rate_sp: float = math.nan, landed: bool = False) -> None:
         """TECS::update at sim time t (s): height alt (m) to alt_sp at calibrated airspeed eas_sp (m/s), within
         the throttle and pitch (rad) limits given, climbing / sinking towards alt_sp at the target rates, or at the
-        height rate hgt_rate_sp (m/s, up positive) where it is not NaN. Landed, it
-        initialises instead, as fw_pos_control does on the ground (with this step's limits, which PX4 has from the
-        ground roll's calls)."""
+        height rate hgt_rate_sp (m/s, up positive) where it is not NaN. Landed, it initialises instead, as
+        fw_pos_control does on the ground (with this step's limits, which PX4 has from the ground roll's calls)."""
         c = self.control
         c.tas_min = eas2tas * self.eas_min
         c.pitch_max, c.pitch_min = pitch_max, pitch_min
