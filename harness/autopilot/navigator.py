@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from harness.autopilot import mission as mp
 from harness.autopilot.control import AttitudeControl, State, clamp
 from harness.autopilot.geofence import Geofence
+from harness.autopilot.land_detector import FixedwingLandDetector
 from harness.autopilot.modes import NAMES, NavMode
 from harness.autopilot.navigation.base import SEV_CRITICAL, SEV_INFO, SEV_WARNING, NavigatorMode, Orbit
 from harness.autopilot.navigation.hold import HoldMode
@@ -154,6 +155,7 @@ class Navigator:
         self.home_forced = False
         self.ground_z: float | None = None
         self.landed = True
+        self.land_detector = FixedwingLandDetector()
         self.mission_raw: list[mp.Item] = []
         self.fence_raw: list[mp.Item] = []
         self.rally_raw: list[mp.Item] = []
@@ -346,7 +348,7 @@ class Navigator:
         self._estimate_wind(s, dt)
         if self.ground_z is None:
             self._first_state(s)
-        self._update_landed(s)
+        self._update_landed(s, dt)
         if self.landed:
             self._was_in_air = False
         elif not self._was_in_air:  # update_in_air_states
@@ -392,17 +394,19 @@ class Navigator:
             self.ground_z = s.z
         self._convert_plans()
 
-    def _update_landed(self, s: State) -> None:
-        """Landed below 1 m, slow and level; airborne again only above 2 m *and* faster over the ground than
-        PX4's LNDFW_VEL_XY_MAX: PX4's fixed-wing land detector trusts speeds, not height, and a GPS height
-        wanders by metres on the runway (which must not read as a flight and a landing)."""
+    def _update_landed(self, s: State, dt: float) -> None:
+        """Airborne once PX4's fixed-wing land detector says so (`land_detector`: filtered speeds, no height, so a
+        GPS height wandering by metres on the runway reads as no flight; on a takeoff it trips during the ground
+        roll, as PX4's does); landed again below 1 m, slow and level."""
         agl = s.z - (self.ground_z if self.ground_z is not None else s.z)
         gs = math.hypot(s.ve, s.vn)
+        if self.armed:
+            self.land_detector.update(s, dt)
         if self.landed:
-            if agl > 2.0 and gs > self.p["LNDFW_VEL_XY_MAX"]:
+            if self.armed and self.land_detector.flying(self.p):
                 self.landed = False
                 self._has_flown = True
-        elif agl < 1.0 and gs < 3.0 and abs(s.vu) < 0.5:
+        elif agl < 1.0 and gs < 3.0 and abs(s.vu) < 0.5 and not self.land_detector.flying(self.p):
             self.landed = True
             self.launch.line = None
             self._touchdown_t = s.t
@@ -469,11 +473,33 @@ class Navigator:
         underspeed: bool = True,
         height_rate: float | None = None,
     ) -> None:
-        """Roll set-point (from `guide_*`), TECS → pitch and throttle, attitude loops → surfaces: fw_pos_control's
-        tecs_update_pitch_throttle. `cas_sp` is a calibrated airspeed, as PX4's airspeed set-points are; pitch_min /
-        pitch_max (rad) replace FW_P_LIM_MIN / _MAX; thr_force pins TECS's throttle limits (PX4's glide and flare
-        do so), pitch_force the pitch. A takeoff climbs at FW_T_CLMB_MAX and detects underspeed below the takeoff
-        airspeed; a landing (landing_sink: its desired maximum sink rate) tightens the altitude loop by
+        """Roll set-point (from `guide_*`), TECS → pitch and throttle (`update_tecs`), attitude loops → surfaces;
+        pitch_force replaces TECS's pitch."""
+        self.update_tecs(s, z_sp, cas_sp, pitch_min, thr_force, pitch_max, takeoff, landing_sink, underspeed,
+                         height_rate)
+        tecs = self.tecs
+        pitch_sp = (tecs.pitch_setpoint if pitch_force is None else pitch_force) + self.tecs_call.psp_off
+        out = self.out
+        out.roll, out.pitch, out.yaw = self.att.update(s, roll_sp, pitch_sp, dt, integrate=not self.landed)
+        out.throttle = min(tecs.throttle_setpoint, 1.0)
+
+    def update_tecs(
+        self,
+        s: State,
+        z_sp: float,
+        cas_sp: float,
+        pitch_min: float | None = None,
+        thr_force: float | None = None,
+        pitch_max: float | None = None,
+        takeoff: bool = False,
+        landing_sink: float | None = None,
+        underspeed: bool = True,
+        height_rate: float | None = None,
+    ) -> None:
+        """fw_pos_control's tecs_update_pitch_throttle. `cas_sp` is a calibrated airspeed, as PX4's airspeed
+        set-points are; pitch_min / pitch_max (rad) replace FW_P_LIM_MIN / _MAX; thr_force pins TECS's throttle
+        limits (PX4's glide and flare do so). A takeoff climbs at FW_T_CLMB_MAX and detects underspeed below the
+        takeoff airspeed; a landing (landing_sink: its desired maximum sink rate) tightens the altitude loop by
         FW_LND_THRTC_SC and detects underspeed below the landing airspeed; `underspeed` False: none (the flare).
         `height_rate` (m/s, up positive) is flown instead of z_sp (TECS's hgt_rate_sp)."""
         c, tecs = self.tecs_call, self.tecs
@@ -494,10 +520,6 @@ class Navigator:
         tecs.update(s.t, s.z, z_sp, cas_sp, s.airspeed_cas, s.eas2tas, thr_min, thr_max, c.thr_trim,
                     c.trim_throttle(thr_min, thr_max, cas_sp, s.eas2tas), lo - c.psp_off, hi - c.psp_off, climb,
                     sink, s.vu, math.nan if height_rate is None else height_rate, landed=self.landed)
-        pitch_sp = (tecs.pitch_setpoint if pitch_force is None else pitch_force) + c.psp_off
-        out = self.out
-        out.roll, out.pitch, out.yaw = self.att.update(s, roll_sp, pitch_sp, dt, integrate=not self.landed)
-        out.throttle = min(tecs.throttle_setpoint, 1.0)
 
     def takeoff_airspeed(self) -> float:
         """PX4's takeoff airspeed (calibrated): FW_TKO_AIRSPD, or FW_AIRSPD_MIN where it is unset (≤ 0)."""

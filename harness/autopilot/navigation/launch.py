@@ -85,20 +85,25 @@ class Launch(NavigatorMode):
         if s.z - nav.ground_z >= p["FW_CLMBOUT_DIFF"]:
             self.climbed_out = True
         ramp = clamp((s.t - self.started_t) / p["RWTO_RAMP_TIME"], 0.0, 1.0) if p["RWTO_RAMP_TIME"] > 0 else 1.0
-        if self.rotated_t is None and nav.landed and (ramp < 1.0 or s.airspeed_cas < self.rotation_airspeed()):
+        z_sp = nav.ground_z + p["FW_CLMBOUT_DIFF"] + 20.0
+        taxi = math.radians(p["RWTO_PSP"])
+        lo, hi = taxi - TAXI_PITCH_MARGIN_RAD, taxi + TAXI_PITCH_MARGIN_RAD
+        if self.rotated_t is None and (ramp < 1.0 or s.airspeed_cas < self.rotation_airspeed()):
+            # TECS runs on the ground roll as in control_auto_takeoff, its integrators reset (resetIntegrators):
+            # once the land detector says airborne, its altitude reference climbs before the rotation
+            nav.tecs.control.reset_integrals()
+            nav.update_tecs(s, z_sp, nav.takeoff_airspeed(), pitch_min=lo, pitch_max=hi, takeoff=True)
             heading_err = wrap_pi(line.course - s.heading)  # ground roll: wings level, rudder on the course
             out = nav.out
-            out.roll, out.pitch, _ = nav.att.update(s, 0.0, math.radians(p["RWTO_PSP"]), dt, integrate=False)
+            out.roll, out.pitch, _ = nav.att.update(s, 0.0, taxi, dt, integrate=False)
             idle = p["FW_THR_IDLE"]  # THROTTLE_RAMP: idle to RWTO_MAX_THR over RWTO_RAMP_TIME, no rotation before
             out.yaw, out.throttle = clamp(-2.0 * heading_err, -1.0, 1.0), idle + (thr - idle) * ramp
             return
         if self.rotated_t is None:
             self.rotated_t = s.t
         roll_sp, cas = nav.guide_line(s, line.x, line.y, *self.takeoff_target(line), nav.takeoff_airspeed())
-        z_sp = nav.ground_z + p["FW_CLMBOUT_DIFF"] + 20.0
         fade = clamp((s.t - self.rotated_t) / max(p["RWTO_ROT_TIME"], 1e-3), 0.0, 1.0)
-        taxi = math.radians(p["RWTO_PSP"])  # the pitch limits open from the taxi pitch over RWTO_ROT_TIME
-        lo, hi = taxi - TAXI_PITCH_MARGIN_RAD, taxi + TAXI_PITCH_MARGIN_RAD
+        # the pitch limits open from the taxi pitch over RWTO_ROT_TIME
         pmin = lo + (math.radians(p["FW_TKO_PITCH_MIN"]) - lo) * fade
         pmax = hi + (math.radians(p["FW_P_LIM_MAX"]) - hi) * fade
         nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), z_sp, cas, dt, pitch_min=pmin, pitch_max=pmax,
