@@ -420,3 +420,21 @@ def test_card_runway_launch_ramps_the_throttle_then_rotates_and_turns_for_the_ta
     assert nav.npfg.roll_setpoint > 0.0, "turning right, towards the takeoff waypoint east of the runway"
     _, be = nav.npfg.bearing
     assert be > 0.0
+
+
+def test_card_the_waypoints_a_mission_takeoff_climbed_past_are_passed_when_it_is_reached(tmp_path):
+    """PX4's mission: after the takeoff the previous set-point is the takeoff's, at the item's position, so the
+    waypoints the climb flew past along their legs are passed at once (PX4 476b5d5594's scenario 1: items 0, 1, 2
+    reached on one step at 100 m), not flown back to from where the climb ended."""
+    nav, _, reached = make_nav(tmp_path, 0)  # a flying start at (0, 0) heading east
+    lat, lon, _ = nav.origin.point_to_geodetic(400.0, 0.0, 0.0)
+    takeoff = Item(0, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_TAKEOFF, 1, 1, 0, 0, 0, math.nan,
+                   round(lat * 1e7), round(lon * 1e7), 100.0, MISSION)
+    nav.set_plan(MISSION, [takeoff, waypoint(nav, 1, 420.0, 0.0), waypoint(nav, 2, 440.0, 20.0),
+                           waypoint(nav, 3, 800.0, 0.0)])
+    assert nav.arm(gcs_ok=True) is None and nav.set_mode(NavMode.MISSION) is None
+    fly_to(nav, 600.0, 0.0, 99.0, 1.0)  # climbing, past the takeoff waypoint and items 1 and 2
+    assert reached == []
+    fly_to(nav, 610.0, 0.0, 100.5, 2.0)  # above the takeoff altitude
+    assert reached == [0, 1, 2] and nav.mission_mode.progress.cur == 3
+    assert nav.leg_start == pytest.approx((440.0, 20.0), abs=0.01)

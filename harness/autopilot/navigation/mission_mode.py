@@ -155,11 +155,11 @@ class MissionMode(NavigatorMode):
         nav.notify(SEV_INFO, "Mission finished, loitering")
 
     def _advance(self, s: State, reached: NavItem) -> None:
-        """On to the next item; its leg starts at the item reached (where the aircraft is after a takeoff or
-        an item without a position)."""
+        """On to the next item; its leg starts at the item reached, a takeoff's too (mission.cpp's previous
+        set-point is the last current one, and a takeoff's has the item's position: the waypoints the climb
+        passed are then passed at once), or where the aircraft is after an item without a position."""
         self._reached(reached.seq)
-        has_leg_end = reached.has_position and reached.command != mav.MAV_CMD_NAV_TAKEOFF
-        self.nav.leg_start = (reached.x, reached.y) if has_leg_end else (s.x, s.y)
+        self.nav.leg_start = (reached.x, reached.y) if reached.has_position else (s.x, s.y)
         self._set_current(self.progress.cur + 1)
         self._enter_item()
 
