@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from harness.autopilot.control import State, clamp, wrap_pi
 from harness.autopilot.modes import NavMode
-from harness.autopilot.navigation.base import SEV_INFO, NavigatorMode, course_over_ground
+from harness.autopilot.navigation.base import SEV_INFO, NavigatorMode
 
 if TYPE_CHECKING:
     from harness.autopilot.navigator import Navigator
@@ -69,7 +69,7 @@ class Launch(NavigatorMode):
 
     def on_activation(self) -> None:
         s = self.nav.state
-        self.line = LaunchLine(s.x, s.y, course_over_ground(s))
+        self.line = LaunchLine(s.x, s.y, s.heading)  # RunwayTakeoff::init's initial yaw: the heading, not the course
         self.climbed_out = False
         self.started_t = s.t
         self.rotated_t = None
