@@ -15,11 +15,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from harness.autopilot import mission as mp
-from harness.autopilot.control import AttitudeControl, State, Tecs, clamp
+from harness.autopilot.control import AttitudeControl, State, clamp
 from harness.autopilot.geofence import Geofence
+from harness.autopilot.land_detector import FixedwingLandDetector
 from harness.autopilot.modes import NAMES, NavMode
 from harness.autopilot.navigation.base import SEV_CRITICAL, SEV_INFO, SEV_WARNING, NavigatorMode, Orbit
 from harness.autopilot.navigation.hold import HoldMode
+from harness.autopilot.navigation.land import landing_airspeed
 from harness.autopilot.navigation.land_circular import CircularLandMode
 from harness.autopilot.navigation.launch import Launch
 from harness.autopilot.navigation.mission_mode import MissionMode, NavItem
@@ -27,6 +29,7 @@ from harness.autopilot.navigation.rtl import ReturnMode
 from harness.autopilot.navigation.takeoff import TakeoffMode
 from harness.autopilot.npfg import Npfg, NpfgSettings
 from harness.autopilot.params import ParamStore
+from harness.autopilot.tecs import Tecs
 from planner.geodesy import GeodeticOrigin
 
 mav = mp.mavlink
@@ -36,6 +39,10 @@ WIND_FUSION_AIRSPEED_M_S = 8.0
 WIND_ESTIMATE_TAU_S = 5.0
 """Time constant of the wind estimate NPFG flies with (the embedded autopilot has no EKF: the wind is the ground
 velocity less the air velocity along the heading, low-passed; PX4's EKF2 estimate settles within seconds)."""
+DENSITY_SCALE_MAX = math.sqrt(1.225 / 0.7363)
+"""calculateTrimThrottle scales the trim throttle by sqrt(rho0 / rho) (kg/m^3), at most as at 5000 m AMSL."""
+WEIGHT_RATIO_LIMITS = (0.5, 2.0)
+"""fw_pos_control's MIN_WEIGHT_RATIO / MAX_WEIGHT_RATIO for WEIGHT_GROSS / WEIGHT_BASE."""
 GF_MODES = {GF_HOLD: NavMode.HOLD, GF_RTL: NavMode.RTL, GF_LAND: NavMode.LAND}
 """GF_ACTION values that switch mode (Warn only warns, Terminate stops the motor and the surfaces)."""
 
@@ -54,6 +61,73 @@ class Outputs:
         self.roll = self.pitch = self.yaw = self.throttle = 0.0
 
 
+@dataclass(slots=True)
+class TecsCall:
+    """The parameters fw_pos_control's tecs_update_pitch_throttle and its callers read, cached per parameter change
+    (a ParamStore lookup per step each would cost more than TECS itself)."""
+
+    psp_off: float
+    p_lim_min: float
+    p_lim_max: float
+    thr_min: float
+    thr_max: float
+    thr_trim: float
+    climb_sp: float
+    sink_sp: float
+    climb_max: float
+    alt_tc: float
+    land_alt_tc: float
+    airspeed_min: float
+    trim_below: float
+    """Trim throttle per m/s below FW_AIRSPD_TRIM (FW_THR_ASPD_MIN's slope), 0 where unset."""
+    trim_above: float
+    airspeed_trim: float
+    weight_scale: float
+    """sqrt(WEIGHT_GROSS / WEIGHT_BASE) within the weight ratio limits, 1 where unset."""
+
+    @classmethod
+    def from_params(cls, p: ParamStore) -> TecsCall:
+        trim, as_trim, as_min, as_max = p["FW_THR_TRIM"], p["FW_AIRSPD_TRIM"], p["FW_AIRSPD_MIN"], p["FW_AIRSPD_MAX"]
+        below = above = 0.0
+        if p["FW_THR_ASPD_MIN"] > 0.0 and as_trim != as_min:
+            below = (trim - p["FW_THR_ASPD_MIN"]) / (as_trim - as_min)
+        if p["FW_THR_ASPD_MAX"] > 0.0 and as_max != as_trim:
+            above = (p["FW_THR_ASPD_MAX"] - trim) / (as_max - as_trim)
+        weight = 1.0
+        if p["WEIGHT_BASE"] > 0.0 and p["WEIGHT_GROSS"] > 0.0:
+            weight = math.sqrt(clamp(p["WEIGHT_GROSS"] / p["WEIGHT_BASE"], *WEIGHT_RATIO_LIMITS))
+        return cls(
+            psp_off=math.radians(p["FW_PSP_OFF"]),
+            p_lim_min=math.radians(p["FW_P_LIM_MIN"]),
+            p_lim_max=math.radians(p["FW_P_LIM_MAX"]),
+            thr_min=p["FW_THR_MIN"],
+            thr_max=p["FW_THR_MAX"],
+            thr_trim=trim,
+            climb_sp=p["FW_T_CLMB_R_SP"],
+            sink_sp=p["FW_T_SINK_R_SP"],
+            climb_max=p["FW_T_CLMB_MAX"],
+            alt_tc=p["FW_T_ALT_TC"],
+            land_alt_tc=p["FW_LND_THRTC_SC"] * p["FW_T_ALT_TC"],
+            airspeed_min=as_min,
+            trim_below=below,
+            trim_above=above,
+            airspeed_trim=as_trim,
+            weight_scale=weight,
+        )
+
+    def trim_throttle(self, thr_min: float, thr_max: float, cas_sp: float, eas2tas: float) -> float:
+        """calculateTrimThrottle: FW_THR_TRIM mapped to the airspeed set-point through FW_THR_ASPD_MIN / _MAX (where
+        set), scaled for the weight and by sqrt(rho0 / rho), the true over equivalent airspeed (PX4 has rho from
+        the baro)."""
+        trim = self.thr_trim
+        if cas_sp < self.airspeed_trim:
+            trim -= self.trim_below * (self.airspeed_trim - cas_sp)
+        elif cas_sp > self.airspeed_trim:
+            trim += self.trim_above * (cas_sp - self.airspeed_trim)
+        density = clamp(eas2tas, 1.0, DENSITY_SCALE_MAX)
+        return clamp(trim * self.weight_scale * density, thr_min, thr_max)
+
+
 class Navigator:
     """Commander + navigator + position/attitude control for one fixed-wing vehicle."""
 
@@ -67,6 +141,7 @@ class Navigator:
         self.p = params
         self.notify = notify
         self.tecs = Tecs(params)
+        self.tecs_call = TecsCall.from_params(params)
         self.att = AttitudeControl(params)
         self.npfg = Npfg(NpfgSettings.from_params(params))
         self.wind_ne = (0.0, 0.0)
@@ -80,6 +155,7 @@ class Navigator:
         self.home_forced = False
         self.ground_z: float | None = None
         self.landed = True
+        self.land_detector = FixedwingLandDetector()
         self.mission_raw: list[mp.Item] = []
         self.fence_raw: list[mp.Item] = []
         self.rally_raw: list[mp.Item] = []
@@ -100,6 +176,7 @@ class Navigator:
         """GF_ACTION's mode after a breach, for the commander's failsafe to enter (`Failsafe.update`): PX4 delays a
         Return or Land by COM_FAIL_ACT_T in Hold there, as for every other failsafe."""
         self._has_flown = False  # since arming: only the first ground roll is a takeoff
+        self._was_in_air = False  # fw_pos_control's: TECS initialises once on leaving the ground
         self._touchdown_t: float | None = None
         self.launch = Launch(self)
         self.mission_mode = MissionMode(self, on_reached, on_current)
@@ -183,7 +260,6 @@ class Navigator:
             if not self.home_forced:
                 self.home = (s.x, s.y, s.z)
                 self._convert_plans()
-            self.tecs.reset()
             self.att.reset()
             self.airspeed_sp = self.p["FW_AIRSPD_TRIM"]
             self.notify(SEV_INFO, "Armed by external command")
@@ -264,6 +340,7 @@ class Navigator:
         if self.p.version != self._params_version:
             self._params_version = self.p.version
             self.tecs.configure(self.p)
+            self.tecs_call = TecsCall.from_params(self.p)
             self.att.configure(self.p)
             self.npfg.settings = NpfgSettings.from_params(self.p)
             self.npfg.period_s = self.npfg.settings.period_s
@@ -271,7 +348,12 @@ class Navigator:
         self._estimate_wind(s, dt)
         if self.ground_z is None:
             self._first_state(s)
-        self._update_landed(s)
+        self._update_landed(s, dt)
+        if self.landed:
+            self._was_in_air = False
+        elif not self._was_in_air:  # update_in_air_states
+            self._was_in_air = True
+            self.tecs.initialize(s.t, s.z, s.vu, s.airspeed_cas, s.eas2tas)
         if s.t >= self._next_fence_check:
             self._next_fence_check = s.t + 0.5
             self._check_fence(s)
@@ -312,17 +394,19 @@ class Navigator:
             self.ground_z = s.z
         self._convert_plans()
 
-    def _update_landed(self, s: State) -> None:
-        """Landed below 1 m, slow and level; airborne again only above 2 m *and* faster over the ground than
-        PX4's LNDFW_VEL_XY_MAX: PX4's fixed-wing land detector trusts speeds, not height, and a GPS height
-        wanders by metres on the runway (which must not read as a flight and a landing)."""
+    def _update_landed(self, s: State, dt: float) -> None:
+        """Airborne once PX4's fixed-wing land detector says so (`land_detector`: filtered speeds, no height, so a
+        GPS height wandering by metres on the runway reads as no flight; on a takeoff it trips during the ground
+        roll, as PX4's does); landed again below 1 m, slow and level."""
         agl = s.z - (self.ground_z if self.ground_z is not None else s.z)
         gs = math.hypot(s.ve, s.vn)
+        if self.armed:
+            self.land_detector.update(s, dt)
         if self.landed:
-            if agl > 2.0 and gs > self.p["LNDFW_VEL_XY_MAX"]:
+            if self.armed and self.land_detector.flying(self.p):
                 self.landed = False
                 self._has_flown = True
-        elif agl < 1.0 and gs < 3.0 and abs(s.vu) < 0.5:
+        elif agl < 1.0 and gs < 3.0 and abs(s.vu) < 0.5 and not self.land_detector.flying(self.p):
             self.landed = True
             self.launch.line = None
             self._touchdown_t = s.t
@@ -384,18 +468,58 @@ class Navigator:
         thr_force: float | None = None,
         pitch_force: float | None = None,
         pitch_max: float | None = None,
+        takeoff: bool = False,
+        landing_sink: float | None = None,
+        underspeed: bool = True,
+        height_rate: float | None = None,
     ) -> None:
-        """Roll set-point (from `guide_*`), TECS → pitch and throttle (or the forced ones), attitude loops →
-        surfaces; `cas_sp` is a calibrated airspeed, as PX4's airspeed set-points are."""
-        pitch_sp, thr = self.tecs.update(
-            s.z, s.vu, s.airspeed, z_sp, cas_sp, s.roll, dt, pitch_min, thr_force, s.eas2tas, pitch_max
-        )
-        if pitch_force is not None:
-            pitch_sp = pitch_force
-        pitch_sp += math.radians(self.p["FW_PSP_OFF"])
+        """Roll set-point (from `guide_*`), TECS → pitch and throttle (`update_tecs`), attitude loops → surfaces;
+        pitch_force replaces TECS's pitch."""
+        self.update_tecs(s, z_sp, cas_sp, pitch_min, thr_force, pitch_max, takeoff, landing_sink, underspeed,
+                         height_rate)
+        tecs = self.tecs
+        pitch_sp = (tecs.pitch_setpoint if pitch_force is None else pitch_force) + self.tecs_call.psp_off
         out = self.out
         out.roll, out.pitch, out.yaw = self.att.update(s, roll_sp, pitch_sp, dt, integrate=not self.landed)
-        out.throttle = thr
+        out.throttle = min(tecs.throttle_setpoint, 1.0)
+
+    def update_tecs(
+        self,
+        s: State,
+        z_sp: float,
+        cas_sp: float,
+        pitch_min: float | None = None,
+        thr_force: float | None = None,
+        pitch_max: float | None = None,
+        takeoff: bool = False,
+        landing_sink: float | None = None,
+        underspeed: bool = True,
+        height_rate: float | None = None,
+    ) -> None:
+        """fw_pos_control's tecs_update_pitch_throttle. `cas_sp` is a calibrated airspeed, as PX4's airspeed
+        set-points are; pitch_min / pitch_max (rad) replace FW_P_LIM_MIN / _MAX; thr_force pins TECS's throttle
+        limits (PX4's glide and flare do so). A takeoff climbs at FW_T_CLMB_MAX and detects underspeed below the
+        takeoff airspeed; a landing (landing_sink: its desired maximum sink rate) tightens the altitude loop by
+        FW_LND_THRTC_SC and detects underspeed below the landing airspeed; `underspeed` False: none (the flare).
+        `height_rate` (m/s, up positive) is flown instead of z_sp (TECS's hgt_rate_sp)."""
+        c, tecs = self.tecs_call, self.tecs
+        lo = c.p_lim_min if pitch_min is None else pitch_min
+        hi = c.p_lim_max if pitch_max is None else pitch_max
+        thr_min, thr_max = (c.thr_min, c.thr_max) if thr_force is None else (thr_force, thr_force)
+        climb, sink, alt_tc, eas_min = c.climb_sp, c.sink_sp, c.alt_tc, c.airspeed_min
+        if takeoff:
+            climb = c.climb_max
+            eas_min = min(eas_min, self.takeoff_airspeed())
+        elif landing_sink is not None:
+            sink, alt_tc = landing_sink, c.land_alt_tc
+            eas_min = min(eas_min, landing_airspeed(self.p))
+        tecs.set_altitude_error_time_constant(alt_tc)
+        tecs.eas_min = eas_min
+        tecs.detect_underspeed_enabled = underspeed
+        tecs.control.load_factor = 1.0 / math.cos(s.roll)  # vehicle_attitude_poll's, from the roll flown
+        tecs.update(s.t, s.z, z_sp, cas_sp, s.airspeed_cas, s.eas2tas, thr_min, thr_max, c.thr_trim,
+                    c.trim_throttle(thr_min, thr_max, cas_sp, s.eas2tas), lo - c.psp_off, hi - c.psp_off, climb,
+                    sink, s.vu, math.nan if height_rate is None else height_rate, landed=self.landed)
 
     def takeoff_airspeed(self) -> float:
         """PX4's takeoff airspeed (calibrated): FW_TKO_AIRSPD, or FW_AIRSPD_MIN where it is unset (≤ 0)."""

@@ -25,7 +25,7 @@ def make_nav(tmp_path, gf_action: int) -> tuple[Navigator, list, list]:
     nav = Navigator(ParamStore(f), lambda sev, t: texts.append(t), reached.append, lambda seq: None)
     nav.set_origin(LAT, LON, ALT)
     s = nav.state
-    s.valid, s.airspeed, s.ve = True, 15.0, 15.0
+    s.valid, s.airspeed, s.airspeed_cas, s.ve = True, 15.0, 15.0, 15.0
     s.lat_deg, s.lon_deg, s.alt_m = LAT, LON, ALT
     nav.step(s)  # ground level = here
     return nav, texts, reached
@@ -342,8 +342,9 @@ def test_card_flying_into_a_no_fly_zone_is_a_breach_and_gf_action_reacts(tmp_pat
 def test_card_land_mode_circles_down_round_where_it_was_entered_towards_0_m_amsl(tmp_path):
     """PX4's Land mode drops the previous setpoint, so its fixed-wing position controller lands in a circle: round
     the point where Land was entered at NAV_LOITER_RAD (80 m), down at the landing airspeed (FW_LND_AIRSPD unset:
-    FW_AIRSPD_MIN, 10 m/s) x sin(atan FW_LND_ANG) = 0.87 m/s, towards set_land_item's 0 m AMSL: on this field
-    (300 m AMSL) that is 300 m below the ground, so there is no flare and the motor stays under TECS."""
+    FW_AIRSPD_MIN, 10 m/s) x sin(atan FW_LND_ANG) = 0.87 m/s, TECS's height-rate set-point, reached at FW_T_VERT_ACC
+    (7 m/s^2) within 0.2 s, towards set_land_item's 0 m AMSL: on this field (300 m AMSL) that is 300 m below the
+    ground, so there is no flare and the motor stays under TECS."""
     nav, texts, _ = make_nav(tmp_path, 0)
     assert nav.arm(gcs_ok=True) is None
     fly_to(nav, 200.0, 100.0, 60.0, 1.0)
@@ -352,11 +353,16 @@ def test_card_land_mode_circles_down_round_where_it_was_entered_towards_0_m_amsl
     orbit = land.circle.orbit
     assert (orbit.x, orbit.y, orbit.radius, orbit.clockwise) == (200.0, 100.0, 80.0, True)
     slope = math.radians(5.0)
-    assert land.height_setpoint(11.0) == pytest.approx(60.0 - 10.0 * 10.0 * slope / math.sqrt(slope * slope + 1.0))
-    assert land.height_setpoint(1000.0) == -ALT  # 0 m AMSL
-    fly_to(nav, 280.0, 100.0, 40.0, 2.0)  # on the circle, sinking
+    sink = 10.0 * slope / math.sqrt(slope * slope + 1.0)
+    assert land.sink_rate() == pytest.approx(sink) and land.circle.land_z == -ALT  # 0 m AMSL
+    nav.state.airspeed = nav.state.airspeed_cas = 10.0  # at the landing airspeed
+    fly_to(nav, 280.0, 100.0, 40.0, 2.5)  # on the circle (after more than DT_MAX: TECS starts afresh there)
+    for k in range(1, 11):
+        fly_to(nav, 280.0, 100.0, 40.0, 2.5 + 0.02 * k)
+    assert nav.tecs.reference.rate_direct == pytest.approx(-sink)
+    assert nav.tecs.control.alt_rate_sp == pytest.approx(-sink)
     assert nav.landed_state() == m.MAV_LANDED_STATE_LANDING and nav.out.throttle > 0.0
-    fly_to(nav, 280.0, 100.0, 0.5, 3.0)  # at the ground, still far above the landing point
+    fly_to(nav, 280.0, 100.0, 0.5, 4.0)  # at the ground, still far above the landing point
     assert "Landing, flaring" not in texts and nav.landed_state() == m.MAV_LANDED_STATE_LANDING
 
 
@@ -368,12 +374,12 @@ def test_card_land_mode_flares_below_fw_lnd_flalt_on_a_field_at_sea_level(tmp_pa
     fly_to(nav, 200.0, 100.0, 60.0, 1.0)
     assert nav.set_mode(NavMode.LAND) is None
     land = nav.modes[NavMode.LAND]
-    assert land.height_setpoint(1000.0) == 0.0
-    fly_to(nav, 280.0, 100.0, 40.0, 2.0)
+    assert land.circle.land_z == 0.0
+    fly_to(nav, 280.0, 100.0, 40.0, 2.5)  # after more than DT_MAX: TECS starts afresh there
     assert "Landing, flaring" not in texts and nav.out.throttle > 0.0
-    fly_to(nav, 280.0, 100.0, 2.5, 3.0)  # below FW_LND_FLALT
+    fly_to(nav, 280.0, 100.0, 2.5, 4.0)  # below FW_LND_FLALT
     assert "Landing, flaring" in texts and nav.out.throttle == 0.0
-    fly_to(nav, 280.0, 100.0, 6.0, 4.0)  # ballooning above it again does not end the flare
+    fly_to(nav, 280.0, 100.0, 6.0, 5.5)  # ballooning above it again does not end the flare
     assert nav.out.throttle == 0.0 and texts.count("Landing, flaring") == 1
 
 
@@ -406,7 +412,7 @@ def test_card_runway_launch_ramps_the_throttle_then_rotates_and_turns_for_the_ta
     s.t += 0.1
     nav.step(s)
     assert nav.launch.rotated_t == pytest.approx(2.1), "rotation at the end of the ramp"
-    assert nav.tecs.last_pitch_sp == pytest.approx(math.radians(0.01)), "pitch held at the taxi pitch at rotation"
+    assert abs(nav.tecs.pitch_setpoint) <= math.radians(0.01), "pitch in the taxi band at rotation"
     s.z, s.vu = 3.0, 1.0
     for _ in range(5):
         s.t += 0.1
@@ -414,3 +420,21 @@ def test_card_runway_launch_ramps_the_throttle_then_rotates_and_turns_for_the_ta
     assert nav.npfg.roll_setpoint > 0.0, "turning right, towards the takeoff waypoint east of the runway"
     _, be = nav.npfg.bearing
     assert be > 0.0
+
+
+def test_card_the_waypoints_a_mission_takeoff_climbed_past_are_passed_when_it_is_reached(tmp_path):
+    """PX4's mission: after the takeoff the previous set-point is the takeoff's, at the item's position, so the
+    waypoints the climb flew past along their legs are passed at once (PX4 476b5d5594's scenario 1: items 0, 1, 2
+    reached on one step at 100 m), not flown back to from where the climb ended."""
+    nav, _, reached = make_nav(tmp_path, 0)  # a flying start at (0, 0) heading east
+    lat, lon, _ = nav.origin.point_to_geodetic(400.0, 0.0, 0.0)
+    takeoff = Item(0, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_TAKEOFF, 1, 1, 0, 0, 0, math.nan,
+                   round(lat * 1e7), round(lon * 1e7), 100.0, MISSION)
+    nav.set_plan(MISSION, [takeoff, waypoint(nav, 1, 420.0, 0.0), waypoint(nav, 2, 440.0, 20.0),
+                           waypoint(nav, 3, 800.0, 0.0)])
+    assert nav.arm(gcs_ok=True) is None and nav.set_mode(NavMode.MISSION) is None
+    fly_to(nav, 600.0, 0.0, 99.0, 1.0)  # climbing, past the takeoff waypoint and items 1 and 2
+    assert reached == []
+    fly_to(nav, 610.0, 0.0, 100.5, 2.0)  # above the takeoff altitude
+    assert reached == [0, 1, 2] and nav.mission_mode.progress.cur == 3
+    assert nav.leg_start == pytest.approx((440.0, 20.0), abs=0.01)

@@ -155,11 +155,11 @@ class MissionMode(NavigatorMode):
         nav.notify(SEV_INFO, "Mission finished, loitering")
 
     def _advance(self, s: State, reached: NavItem) -> None:
-        """On to the next item; its leg starts at the item reached (where the aircraft is after a takeoff or
-        an item without a position)."""
+        """On to the next item; its leg starts at the item reached, a takeoff's too (mission.cpp's previous
+        set-point is the last current one, and a takeoff's has the item's position: the waypoints the climb
+        passed are then passed at once), or where the aircraft is after an item without a position."""
         self._reached(reached.seq)
-        has_leg_end = reached.has_position and reached.command != mav.MAV_CMD_NAV_TAKEOFF
-        self.nav.leg_start = (reached.x, reached.y) if has_leg_end else (s.x, s.y)
+        self.nav.leg_start = (reached.x, reached.y) if reached.has_position else (s.x, s.y)
         self._set_current(self.progress.cur + 1)
         self._enter_item()
 
@@ -232,7 +232,7 @@ class MissionMode(NavigatorMode):
             return
         line = nav.launch.takeoff_line(s)
         roll_sp, cas = nav.guide_line(s, line.x, line.y, *nav.launch.takeoff_target(line), nav.takeoff_airspeed())
-        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), it.z + TAKEOFF_CLEARANCE_M, cas, dt)
+        nav.fly(s, nav.roll_near_ground(roll_sp, s, nav.ground_z), it.z + TAKEOFF_CLEARANCE_M, cas, dt, takeoff=True)
 
     def _return_item(self, s: State, it: NavItem, dt: float) -> None:
         """Fly home at max(RTL_RETURN_ALT above home, the item's altitude); reached within NAV_LOITER_RAD."""
