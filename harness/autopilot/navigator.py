@@ -175,7 +175,7 @@ class Navigator:
         self.fence_action: NavMode | None = None
         """GF_ACTION's mode after a breach, for the commander's failsafe to enter (`Failsafe.update`): PX4 delays a
         Return or Land by COM_FAIL_ACT_T in Hold there, as for every other failsafe."""
-        self._has_flown = False  # since arming: only the first ground roll is a takeoff
+        self._has_flown = False  # since arming: only the first launch (or a flying start) is a takeoff
         self._was_in_air = False  # fw_pos_control's: TECS initialises once on leaving the ground
         self._touchdown_t: float | None = None
         self.launch = Launch(self)
@@ -255,7 +255,7 @@ class Navigator:
             return reason
         if not self.armed:
             self.armed = True
-            self._has_flown = False
+            self._has_flown = not self.landed  # armed in the air (a flying start): no launch
             s = self.state
             if not self.home_forced:
                 self.home = (s.x, s.y, s.z)
@@ -361,16 +361,17 @@ class Navigator:
         if not self.armed or self.terminated:
             out.zero()
             return out
-        if self.landed and self.launch.line is None:
-            if (
-                self.mode in (NavMode.TAKEOFF, NavMode.MISSION)
-                and not self.mission_mode.progress.done
-                and not self._has_flown
-            ):
-                self.launch.on_activation()
-            else:
-                out.zero()
-                return out
+        if (
+            self.launch.line is None
+            and not self._has_flown
+            and self.mode in (NavMode.TAKEOFF, NavMode.MISSION)
+            and not self.mission_mode.progress.done
+        ):  # not gated on "landed": in wind above LNDFW_AIRSPD_MAX the parked aircraft is "in air" already
+            self._has_flown = True
+            self.launch.on_activation()
+        elif self.landed and self.launch.line is None:
+            out.zero()
+            return out
         if self.launch.active:
             self.launch.on_active(s, dt)
         else:
@@ -405,7 +406,6 @@ class Navigator:
         if self.landed:
             if self.armed and self.land_detector.flying(self.p):
                 self.landed = False
-                self._has_flown = True
         elif agl < 1.0 and gs < 3.0 and abs(s.vu) < 0.5 and not self.land_detector.flying(self.p):
             self.landed = True
             self.launch.line = None

@@ -82,3 +82,30 @@ def test_card_tecs_climbs_from_the_in_air_moment_so_its_reference_is_above_the_r
     assert in_air_t is not None and nav.launch.rotated_t > in_air_t + 0.5
     assert s.z == 0.0 and reference > 0.5, "the reference climbs on the runway"
     assert max(map(abs, integrators)) < 1e-3, "reset before each roll step's update: one step's integration only"
+
+
+def test_card_parked_in_a_wind_above_lndfw_airspd_max_it_is_in_air_yet_still_launches(tmp_path):
+    """PX4's test is airspeed too: armed on the runway nose into an 8 m/s wind (> LNDFW_AIRSPD_MAX 6 m/s) the
+    aircraft reads "in air" within a second, standing still; the mission's start must still begin the runway
+    takeoff (RunwayTakeoff does not look at the land detector), not fly the mission from the ground."""
+    texts: list[str] = []
+    f = tmp_path / "p.params"
+    f.write_text("")
+    nav = Navigator(ParamStore(f), lambda sev, t: texts.append(t), lambda seq: None, lambda seq: None)
+    nav.set_origin(LAT, LON, ALT)
+    s = nav.state
+    s.valid, s.heading, s.airspeed, s.airspeed_cas = True, math.pi / 2, 8.0, 8.0
+    s.lat_deg, s.lon_deg, s.alt_m = LAT, LON, ALT
+    nav.step(s)
+    assert nav.landed and nav.arm(gcs_ok=True) is None
+    for k in range(1, 51):
+        s.t = 0.02 * k
+        nav.step(s)
+    assert not nav.landed, "in air by PX4's test, standing still (Hold then has TECS's throttle, as control_auto's)"
+    lat, lon, _ = nav.origin.point_to_geodetic(0.0, 400.0, 0.0)
+    nav.set_plan(MISSION, [Item(0, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_TAKEOFF, 1, 1, 0, 0, 0,
+                                math.nan, round(lat * 1e7), round(lon * 1e7), 100.0, MISSION)])
+    assert nav.set_mode(NavMode.MISSION) is None
+    s.t += 0.02
+    nav.step(s)
+    assert "Takeoff: launch" in texts and nav.launch.active
