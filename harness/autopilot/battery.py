@@ -175,7 +175,7 @@ class SitlBattery:
                 -1, 0, CHARGE_STATES[self.warning], [0, 0, 0, 0], 0, 0,
             )
         voltages = [min(int(self.voltage_filtered_v * 1000.0), 65534)] + [65535] * 9
-        time_remaining = max(int(self.time_remaining_s), 1) if math.isfinite(self.time_remaining_s) else 0
+        time_remaining = max(_px4_int(self.time_remaining_s), 1) if math.isfinite(self.time_remaining_s) else 0
         return mavlink.MAVLink_battery_status_message(
             0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 32767, voltages,
             int(self.current_filtered_a * 100), 0, -1, round(self.remaining * 100.0), time_remaining,
@@ -188,3 +188,11 @@ class SitlBattery:
             return 65535, -1, -1
         return (int(self.voltage_filtered_v * 1000.0), int(self.current_filtered_a * 100),
                 math.ceil(self.remaining * 100.0))
+
+
+def _px4_int(x: float) -> int:
+    """C's (int) cast as PX4's BATTERY_STATUS stream applies it on x86 SITL: truncation, and INT32_MIN for a value
+    beyond int32 (cvttsd2si's "integer indefinite"), so an hours-long time remaining at a near-zero current goes out as
+    max(INT32_MIN, 1) = 1 s, as PX4 sends it, instead of overflowing the message's int32."""
+    return int(x) if -2**31 <= x < 2**31 else -2**31
+

@@ -108,3 +108,16 @@ def test_card_a_disarmed_pack_is_full_again_but_the_estimate_does_not_climb(para
     fly(battery, 60.0, 70.0, armed=False, throttle=0.0)
     assert battery.state_of_charge_sim == 1.0 and before < battery.remaining < before + 0.01
     assert math.isfinite(battery.time_remaining_s)
+
+
+def test_card_after_13_minutes_armed_the_time_remaining_still_packs_as_px4_sends_it(params):
+    """PX4 SITL measures no current, so the average current decays from BAT_AVRG_CURRENT towards 0 A while armed and
+    the time remaining grows as its inverse: past int32's 2^31 s after about 740 s. PX4's stream casts it to int on
+    x86 (INT32_MIN beyond the range) and sends max(that, 1) = 1 s; the message must still pack (an embedded flight
+    armed longer than that once stopped the autopilot process with struct.error)."""
+    battery = SitlBattery(params)
+    fly(battery, 0.0, 800.0, throttle=0.0)
+    assert battery.time_remaining_s > 2**31
+    status = battery.battery_status()
+    assert status.time_remaining == 1
+    assert len(status.pack(mavlink.MAVLink(None, 1, 1))) > 0
