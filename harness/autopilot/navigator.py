@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from harness.autopilot import mission as mp
 from harness.autopilot.control import AttitudeControl, State, clamp
@@ -464,19 +465,12 @@ class Navigator:
         z_sp: float,
         cas_sp: float,
         dt: float,
-        pitch_min: float | None = None,
-        thr_force: float | None = None,
         pitch_force: float | None = None,
-        pitch_max: float | None = None,
-        takeoff: bool = False,
-        landing_sink: float | None = None,
-        underspeed: bool = True,
-        height_rate: float | None = None,
+        **tecs_options: Any,
     ) -> None:
-        """Roll set-point (from `guide_*`), TECS → pitch and throttle (`update_tecs`), attitude loops → surfaces;
-        pitch_force replaces TECS's pitch."""
-        self.update_tecs(s, z_sp, cas_sp, pitch_min, thr_force, pitch_max, takeoff, landing_sink, underspeed,
-                         height_rate)
+        """Roll set-point (from `guide_*`), TECS → pitch and throttle (`update_tecs`, which takes and documents
+        `tecs_options`), attitude loops → surfaces; pitch_force replaces TECS's pitch."""
+        self.update_tecs(s, z_sp, cas_sp, **tecs_options)
         tecs = self.tecs
         pitch_sp = (tecs.pitch_setpoint if pitch_force is None else pitch_force) + self.tecs_call.psp_off
         out = self.out
