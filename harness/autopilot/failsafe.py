@@ -15,6 +15,11 @@ Battery: below BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR of charge PX4's warnin
 armed); COM_LOW_BAT_ACT turns critical into Return (1, 3) or Land (2) and emergency into Land (2, 3) or
 Return (1), delayed in Hold the same way; low only warns.
 
+Attitude failure (the failure detector's roll or pitch beyond FD_FAIL_R / FD_FAIL_P, PX4's fd_critical_failure):
+within COM_LKDOWN_TKO + COM_SPOOLUP_TIME of arming the vehicle disarms ("Disarmed by failsafe"); later it
+terminates where the flight-termination circuit breaker CBRK_FLIGHTTERM is not set (121212, PX4's default, sets
+it), else only warns; PX4's text is "Failsafe activated" each time. Before arming, the health check denies arming.
+
 Position accuracy (estimatorCheck.cpp, failsafe.cpp): while the position is dead-reckoned (GPS lost) its
 horizontal accuracy eph grows; above COM_POS_LOW_EPH, flying Mission or Hold, Return (PX4's "Local position
 estimate has low accuracy" is a MAVLink event, not a STATUSTEXT: its flight sent none), delayed in Hold the same
@@ -37,6 +42,8 @@ DLL_ACTIONS = {1: NavMode.HOLD, 2: NavMode.RTL, 3: NavMode.LAND}
 """NAV_DLL_ACT values that are a mode (5 Terminate and 6 Lockdown are handled apart)."""
 NAV_DLL_TERMINATE = 5
 NAV_DLL_LOCKDOWN = 6
+CBRK_FLIGHTTERM_KEY = 121212
+"""CBRK_FLIGHTTERM at this value disables flight termination (circuit_breaker_constants.h)."""
 BATTERY_NONE, BATTERY_LOW, BATTERY_CRITICAL, BATTERY_EMERGENCY = 0, 1, 2, 3
 """battery_status warning levels (MAV_BATTERY_CHARGE_STATE order)."""
 BATTERY_TEXTS = {
@@ -71,6 +78,7 @@ class Failsafe:
         self._position_warned = False
         self._accuracy_action = False
         """Whether the failsafe mode now in force is the low position accuracy's Return (it clears with it)."""
+        self._attitude_failed = False
 
     def update(self, t: float, gcs_quiet_s: float | None, nav, battery_fraction: float = 1.0,
                eph_m: float | None = None) -> None:
@@ -79,6 +87,7 @@ class Failsafe:
         the pack's remaining charge; `eph_m` the dead-reckoned position's horizontal accuracy (None: GPS-aided)."""
         self._battery(t, battery_fraction, nav)
         self._position_accuracy(t, eph_m, nav)
+        self._attitude_failure(t, nav)
         if nav.fence_action is not None:
             mode, nav.fence_action = nav.fence_action, None
             self._trigger_mode(t, mode, nav)
@@ -125,6 +134,19 @@ class Failsafe:
         mode = BATTERY_ACTIONS.get((level, act))
         if mode is not None and not nav.landed and nav.mode != mode and nav.mode != NavMode.LAND:
             self._trigger_mode(t, mode, nav)
+
+    def _attitude_failure(self, t: float, nav) -> None:
+        """fd_critical_failure's action once, when the failure detector's flag rises while armed (failsafe.cpp)."""
+        failed = nav.armed and nav.failure_detector.failure is not None
+        rising = failed and not self._attitude_failed
+        self._attitude_failed = failed
+        if not rising:
+            return
+        self._notify(mav.MAV_SEVERITY_CRITICAL, "Failsafe activated")
+        if t < nav.armed_t + self.p["COM_LKDOWN_TKO"] + self.p["COM_SPOOLUP_TIME"]:
+            nav.disarm(force=True, by="failsafe")
+        elif round(self.p["CBRK_FLIGHTTERM"]) != CBRK_FLIGHTTERM_KEY:
+            nav.terminated = True
 
     def _position_accuracy(self, t: float, eph_m: float | None, nav) -> None:
         """COM_POS_LOW_EPH's Return, cleared when the accuracy comes back; the warning near

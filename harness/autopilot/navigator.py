@@ -17,6 +17,7 @@ from typing import Any
 
 from harness.autopilot import mission as mp
 from harness.autopilot.control import AttitudeControl, State, clamp
+from harness.autopilot.failure_detector import FailureDetector
 from harness.autopilot.geofence import Geofence
 from harness.autopilot.land_detector import FixedwingLandDetector
 from harness.autopilot.modes import NAMES, NavMode
@@ -150,6 +151,8 @@ class Navigator:
         self._params_version = params.version
         self.mode = NavMode.HOLD
         self.armed = False
+        self.armed_t = 0.0
+        """Sim time of the last arming (vehicle_status.armed_time)."""
         self.terminated = False
         self.origin: GeodeticOrigin | None = None
         self.home: tuple[float, float, float] | None = None
@@ -157,6 +160,7 @@ class Navigator:
         self.ground_z: float | None = None
         self.landed = True
         self.land_detector = FixedwingLandDetector()
+        self.failure_detector = FailureDetector(params)
         self.mission_raw: list[mp.Item] = []
         self.fence_raw: list[mp.Item] = []
         self.rally_raw: list[mp.Item] = []
@@ -248,7 +252,7 @@ class Navigator:
             return "flight terminated, reboot required"
         if self.fence_violation() is not None:
             return "vehicle outside geofence"
-        return None
+        return self.failure_detector.failure
 
     def arm(self, gcs_ok: bool) -> str | None:
         reason = self.prearm_ok(gcs_ok)
@@ -258,6 +262,7 @@ class Navigator:
             self.armed = True
             self._has_flown = not self.landed  # armed in the air (a flying start): no launch
             s = self.state
+            self.armed_t = s.t
             if not self.home_forced:
                 self.home = (s.x, s.y, s.z)
                 self._convert_plans()
@@ -266,13 +271,14 @@ class Navigator:
             self.notify(SEV_INFO, "Armed by external command")
         return None
 
-    def disarm(self, force: bool = False) -> str | None:
+    def disarm(self, force: bool = False, by: str = "external command") -> str | None:
+        """Disarm (PX4's "Disarmed by {reason}"); in the air only when forced."""
         if not self.landed and not force:
             return "in air: disarm refused (use force)"
         if self.armed:
             self.armed = False
             self.launch.line = None
-            self.notify(SEV_INFO, "Disarmed by external command" if not self.landed or force else "Disarmed")
+            self.notify(SEV_INFO, f"Disarmed by {by}" if not self.landed or force else "Disarmed")
         return None
 
     def set_mode(self, mode: NavMode, reason: str = "") -> str | None:
@@ -350,6 +356,7 @@ class Navigator:
         if self.ground_z is None:
             self._first_state(s)
         self._update_landed(s, dt)
+        self._detect_attitude_failure(s)
         if self.landed:
             self._was_in_air = False
         elif not self._was_in_air:  # update_in_air_states
@@ -423,6 +430,15 @@ class Navigator:
             self._touchdown_t = None
             self.armed = False
             self.notify(SEV_INFO, "Disarmed by landing")
+
+    def _detect_attitude_failure(self, s: State) -> None:
+        """PX4's failure detector, in every mode this autopilot flies (each controls the attitude; Manual is
+        refused); its health check says a new failure at once, as PX4's reporter says a changed result."""
+        before = self.failure_detector.failure
+        self.failure_detector.update(s.t, s.roll, s.pitch)
+        failure = self.failure_detector.failure
+        if failure is not None and failure != before:
+            self.notify(SEV_CRITICAL, f"Preflight Fail: {failure}")
 
     def _check_fence(self, s: State) -> None:
         if not self.armed or self.landed:

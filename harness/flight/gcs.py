@@ -9,8 +9,9 @@ from __future__ import annotations
 import asyncio
 import json
 import time
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Sequence
 from contextlib import asynccontextmanager
+from pathlib import Path
 from typing import Any
 
 from mavsdk.logging import LogLevel, log_subscribe
@@ -55,27 +56,56 @@ async def _greet(system: Any) -> None:
     await MavlinkDirectAsync(system).send_message(MavlinkMessage("HEARTBEAT", fields_json=json.dumps(fields)))
 
 
+PREFLIGHT_FAIL = "Preflight Fail: "
+"""How PX4's health checks (and the embedded autopilot's) begin the text of a failed check."""
+
+
+def last_preflight_failure(texts: Sequence[str], console_log: Path | None) -> str | None:
+    """The newest failed pre-flight check the autopilot announced: among the STATUSTEXTs heard, else on its console
+    (PX4 says a check's result when it changes, so a ground station that came later never heard it)."""
+    lines = list(texts)
+    if console_log is not None and console_log.is_file():
+        lines = [*console_log.read_text(errors="replace").splitlines(), *lines]
+    failed = [line[line.index(PREFLIGHT_FAIL):].strip() for line in lines if PREFLIGHT_FAIL in line]
+    return failed[-1] if failed else None
+
+
 async def wait_armable(system: Any, sim_time: Callable[[], float], alive: Callable[[], bool],
-                       sim_timeout_s: float = 120.0, wall_minimum_s: float = 15.0, wall_guard_s: float = 120.0) -> None:
+                       sim_timeout_s: float = 120.0, wall_minimum_s: float = 15.0, wall_guard_s: float = 120.0,
+                       console_log: Path | None = None) -> None:
     """Until the autopilot reports it can arm (its pre-arm checks on the simulator's sensors).
 
     Bounded by sim time, but never by less than `wall_minimum_s` of wall time: one pre-arm check, a
     ground-station heartbeat, runs on MAVSDK's wall clock (1 Hz), and at 100× real time 120 s of sim time
-    pass in about a second; and never by more than `wall_guard_s`, for a clock that is held meanwhile."""
+    pass in about a second; and never by more than `wall_guard_s`, for a clock that is held meanwhile (a caller
+    that holds it passes `sim_timeout_s` 0: nothing on the vehicle changes then but the ground station's check).
+    The error quotes the newest failed pre-flight check (`last_preflight_failure`), which says why."""
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
     telemetry = TelemetryAsync(system)  # listening for SYS_STATUS before the greeting that the answer reports
-    await _greet(system)
-    deadline = sim_time() + sim_timeout_s
-    wall0 = time.monotonic()
-    while not (await telemetry.health()).is_armable:
-        if not alive():
-            raise RuntimeError("the autopilot process died before it was armable")
-        wall = time.monotonic() - wall0
-        if (sim_time() > deadline and wall > wall_minimum_s) or wall > wall_guard_s:
-            raise RuntimeError(f"the autopilot never became armable within {sim_timeout_s:g} s of sim time "
-                               f"({wall:.0f} s of wall time)")
-        await asyncio.sleep(0.05)
+    texts: list[str] = []
+
+    async def listen() -> None:
+        async for status in telemetry.subscribe_status_text():
+            texts.append(status.text.rstrip("\t"))
+
+    listener = asyncio.ensure_future(listen())
+    try:
+        await _greet(system)
+        sim0 = sim_time()
+        wall0 = time.monotonic()
+        while not (await telemetry.health()).is_armable:
+            if not alive():
+                raise RuntimeError("the autopilot process died before it was armable")
+            wall = time.monotonic() - wall0
+            if (sim_time() >= sim0 + sim_timeout_s and wall > wall_minimum_s) or wall > wall_guard_s:
+                failure = last_preflight_failure(texts, console_log)
+                said = f": {failure}" if failure else ""
+                raise RuntimeError(f"the autopilot never became armable in {sim_time() - sim0:.1f} s of sim time "
+                                   f"({wall:.0f} s of wall time){said}")
+            await asyncio.sleep(0.05)
+    finally:
+        listener.cancel()
 
 
 async def start_mission(mission_raw: Any, sim_time: Callable[[], float], sim_timeout_s: float = 10.0,

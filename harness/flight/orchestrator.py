@@ -398,7 +398,9 @@ class Flight:
             async with ground_station(address) as system:  # listening while the clock runs to ARM_AT_S: heard at once
                 if self.synchronous:
                     await self._advance(sitl, ARM_AT_S)
-                await wait_armable(system, self._sim_time, sitl.autopilot_alive)
+                await wait_armable(system, self._sim_time, sitl.autopilot_alive,
+                                   sim_timeout_s=0.0 if self.synchronous else 120.0,  # a held clock changes nothing
+                                   console_log=sitl.options.console_log)
                 await self._configure_fence(system, writer)
                 mission_raw = MissionRawAsync(system)
                 fence = [i.to_mavsdk() for i in fence_items(self.fence, self.plan.origin)]

@@ -17,6 +17,7 @@ import time
 from collections.abc import AsyncIterator, Awaitable, Callable, Sequence
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Generic, NamedTuple, TypeVar
 
 from harness.flight.gcs import ground_station, start_mission, wait_armable
@@ -69,13 +70,16 @@ def do_item(command: int, p1: float = 0.0, p2: float = 0.0) -> MissionItem:
 class AutopilotTester:
     """One MAVSDK ground station on one vehicle; `async with AutopilotTester.connect(…) as tester:`."""
 
-    def __init__(self, system: Any, truth: Truth, origin: GeodeticOrigin, alive: Callable[[], bool]) -> None:
+    def __init__(self, system: Any, truth: Truth, origin: GeodeticOrigin, alive: Callable[[], bool],
+                 console_log: Path | None = None) -> None:
         from mavsdk.asyncio.plugins.action.action import ActionAsync
         from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
         from mavsdk.asyncio.plugins.param.param import ParamAsync
         from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
         self.system, self.truth, self.origin, self.alive = system, truth, origin, alive
+        self.console_log = console_log
+        """Where the autopilot's console goes: what it says there that a late ground station never hears."""
         self.telemetry, self.action = TelemetryAsync(system), ActionAsync(system)
         self.mission_raw, self.param = MissionRawAsync(system), ParamAsync(system)
         self.modes: list[Seen[str]] = []
@@ -88,10 +92,10 @@ class AutopilotTester:
     @classmethod
     @asynccontextmanager
     async def connect(cls, address: str, truth: Truth, origin: GeodeticOrigin, alive: Callable[[], bool],
-                      timeout_s: float = 20.0) -> AsyncIterator[AutopilotTester]:
+                      timeout_s: float = 20.0, console_log: Path | None = None) -> AsyncIterator[AutopilotTester]:
         """The tester on the first autopilot heard on `address`, watching it until the block ends."""
         async with ground_station(address, timeout_s) as system:
-            tester = cls(system, truth, origin, alive)
+            tester = cls(system, truth, origin, alive, console_log)
             t = tester.telemetry
             watchers = [asyncio.ensure_future(w) for w in (
                 tester._watch(t.subscribe_flight_mode(), tester.modes, lambda m: m.name, changes_only=True),
@@ -127,7 +131,7 @@ class AutopilotTester:
 
     async def wait_until_ready(self) -> None:
         """Until the vehicle can arm (its pre-arm checks on the simulator's sensors, a ground station heard)."""
-        await wait_armable(self.system, self.truth.poll, self.alive)
+        await wait_armable(self.system, self.truth.poll, self.alive, console_log=self.console_log)
 
     async def arm(self) -> None:
         await self.action.arm()

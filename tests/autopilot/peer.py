@@ -56,8 +56,10 @@ class PeerTruth:
         return self.rows[-1].t_s if self.rows else 0.0
 
 
-def fly(tmp_path_factory, flight: Callable[[AutopilotTester], Awaitable[R]]) -> R:
-    """Start the simulator peer and the autopilot, fly `flight` with a tester on them, stop both."""
+def fly(tmp_path_factory, flight: Callable[[AutopilotTester], Awaitable[R]],
+        wind: tuple[float, float, str] | None = None) -> R:
+    """Start the simulator peer and the autopilot, fly `flight` with a tester on them, stop both; in `wind`
+    (m/s, from °, turbulence) where given, else HARNESS_SIM_WIND's or calm air."""
     instance = free_instance(px4=bool(PX4_BUILD))
     rundir = tmp_path_factory.mktemp("flight")
     truth = PeerTruth(rundir / "truth.jsonl")
@@ -68,7 +70,7 @@ def fly(tmp_path_factory, flight: Callable[[AutopilotTester], Awaitable[R]]) -> 
                                  console_log=rundir / "autopilot.log", ulog_path=rundir / "flight.ulg")
     py = os.environ.get("HARNESS_SIM_PYTHON") or sys.executable
     sim = subprocess.Popen([py, str(REPO / "tests" / "autopilot" / "sim_peer.py"), str(CHECKOUT), str(instance),
-                            str(EXCHANGE_HZ), str(truth.path), *WIND],
+                            str(EXCHANGE_HZ), str(truth.path), *(map(str, wind) if wind else WIND)],
                            cwd=CHECKOUT, env={**os.environ, "PYTHONPATH": str(CHECKOUT)})
     try:
         time.sleep(1.0)
@@ -76,7 +78,7 @@ def fly(tmp_path_factory, flight: Callable[[AutopilotTester], Awaitable[R]]) -> 
 
         async def run() -> R:
             async with AutopilotTester.connect(f"udpin://0.0.0.0:{GCS_BASE_PORT + instance}", truth, HOME,
-                                               autopilot.alive) as tester:
+                                               autopilot.alive, console_log=rundir / "autopilot.log") as tester:
                 return await flight(tester)
 
         result = asyncio.run(run())

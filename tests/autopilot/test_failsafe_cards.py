@@ -1,7 +1,10 @@
 """Failsafe cards with a hand-set state (no simulator): each NAV_DLL_ACT and COM_LOW_BAT_ACT against PX4's
-commander (failsafe.cpp, framework.cpp), the COM_FAIL_ACT_T hold first, and what a returning link does."""
+commander (failsafe.cpp, framework.cpp), the COM_FAIL_ACT_T hold first, what a returning link does, and the
+failure detector's attitude check (FailureDetector.cpp) before and after arming."""
 
 from __future__ import annotations
+
+import math
 
 import pytest
 
@@ -28,6 +31,61 @@ def flying(tmp_path, **params: float) -> tuple[Navigator, Failsafe, list[str]]:
     nav.home, nav.ground_z, nav.landed = (0.0, 0.0, 0.0), 0.0, False
     nav.armed = True
     return nav, Failsafe(store, lambda sev, t: texts.append(t)), texts
+
+
+def parked(tmp_path, **params: float) -> tuple[Navigator, Failsafe, list[str]]:
+    """Disarmed on its gear at home in Hold (as PX4 boots), with these parameters over the defaults."""
+    nav, fs, texts = flying(tmp_path, **params)
+    nav.armed, nav.landed = False, True
+    s = nav.state
+    s.airspeed = s.ve = s.z = 0.0
+    s.alt_m = ALT
+    texts.clear()
+    return nav, fs, texts
+
+
+def tilted(nav: Navigator, fs: Failsafe, t0: float, t1: float, roll_deg: float, pitch_deg: float = 0.0,
+           dt: float = 0.04) -> None:
+    """Step the failsafe and the navigator from t0 to t1 with the aircraft held at this roll and pitch."""
+    s, t = nav.state, t0
+    while t < t1 - 1e-9:
+        s.t, s.roll, s.pitch = t, math.radians(roll_deg), math.radians(pitch_deg)
+        fs.update(t, 0.0, nav)
+        nav.step(s)
+        t += dt
+
+
+def test_card_a_maja_turned_over_on_its_gear_is_refused_arming_until_it_is_upright(tmp_path):
+    """PX4's failure detector runs while disarmed (Hold controls the attitude): roll beyond FD_FAIL_R (60°) for
+    FD_FAIL_R_TTRI (0.3 s) fails the health check, said once as "Preflight Fail: Attitude failure (roll)"."""
+    nav, fs, texts = parked(tmp_path)
+    tilted(nav, fs, 0.0, 0.2, 180.0)
+    assert nav.prearm_ok(True) is None, "flagged before FD_FAIL_R_TTRI"
+    tilted(nav, fs, 0.2, 2.0, 180.0)
+    assert nav.prearm_ok(True) == "Attitude failure (roll)"
+    assert nav.arm(True) == "Attitude failure (roll)" and not nav.armed
+    assert texts == ["Preflight Fail: Attitude failure (roll)"]
+    tilted(nav, fs, 2.0, 2.1, 0.0)
+    assert nav.prearm_ok(True) is None, "the flag falls at once with the attitude back within the limit"
+    tilted(nav, fs, 2.1, 3.0, 5.0, pitch_deg=-75.0)
+    assert nav.prearm_ok(True) == "Attitude failure (pitch)"
+
+
+def test_card_an_attitude_failure_right_after_arming_disarms_later_it_only_warns_or_terminates(tmp_path):
+    """fd_critical_failure (failsafe.cpp): within COM_LKDOWN_TKO + COM_SPOOLUP_TIME (3 + 1 s) of arming it
+    disarms; later the flight-termination circuit breaker CBRK_FLIGHTTERM (121212: PX4's default) leaves a
+    warning, and with it cleared the flight is terminated."""
+    nav, fs, texts = parked(tmp_path)
+    tilted(nav, fs, 10.0, 10.2, 0.0)
+    assert nav.arm(True) is None and nav.armed_t == pytest.approx(10.16)
+    tilted(nav, fs, 12.0, 13.0, 70.0)
+    assert not nav.armed and texts[-2:] == ["Failsafe activated", "Disarmed by failsafe"]
+    for breaker, terminated in ((121212, False), (0, True)):
+        nav, fs, texts = flying(tmp_path, CBRK_FLIGHTTERM=breaker)
+        nav.armed_t = 0.0
+        tilted(nav, fs, 20.0, 21.0, -70.0)
+        assert nav.armed and nav.terminated == terminated
+        assert texts.count("Failsafe activated") == 1
 
 
 def run(nav: Navigator, fs: Failsafe, t0: float, t1: float, quiet_from: float | None, battery: float = 1.0,

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from mavsdk.exceptions import MavsdkError
 
 from harness.mission import Fence, MissionItem, fence_items
 from harness.mission.items import (
@@ -372,3 +373,44 @@ def test_card_uturn_on_a_sampled_arc_lags_no_more_than_the_guidance_predicts(utu
     print(f"U-turn: radial RMS {rms(arc):.1f} m (bound {bound:.1f} m), return leg RMS {rms(back):.2f} m")
     assert len(arc) > 100 and rms(arc) <= bound
     assert rms(back) <= 2.0
+
+
+GALE = (9.0, 270.0, "none")
+"""9 m/s from 270°, behind the parked Maja's left quarter (it faces RUNWAY_DEG): at its stall speed FW_AIRSPD_STALL,
+it lifts the light aircraft over onto its back within the simulator's first second."""
+
+
+@dataclass(frozen=True)
+class Gale:
+    tester: AutopilotTester
+    armable: bool
+    arm_refused: bool
+    banks_deg: list[float]
+    console: str
+
+
+async def stand_in_a_gale(t: AutopilotTester) -> Gale:
+    await t.sleep_for(10.0)
+    armable = (await t.telemetry.health()).is_armable
+    try:
+        await t.arm()
+        refused = False
+    except MavsdkError:
+        refused = True
+    await t.sleep_for(2.0)
+    return Gale(t, armable, refused, [r.bank_deg for r in t.truth.rows], t.console_log.read_text())
+
+
+@pytest.fixture(scope="module")
+def gale(tmp_path_factory) -> Gale:
+    return fly(tmp_path_factory, stand_in_a_gale, wind=GALE)
+
+
+def test_card_a_maja_the_wind_turned_over_on_its_gear_cannot_be_armed(gale):
+    """PX4's failure detector: a roll beyond FD_FAIL_R (60°) fails the health check while disarmed; the vehicle is
+    not armable and arming is refused. The health check says "Preflight Fail: Attitude failure (roll)" once, when
+    it fails (PX4 reports a changed result, not a refused arming): on the console, whether or not a ground station
+    was listening then."""
+    assert min(gale.banks_deg[-20:]) > 150.0, "the precondition: the gale left the Maja on its back"
+    assert not gale.armable and gale.arm_refused
+    assert "Preflight Fail: Attitude failure (roll)" in gale.console
