@@ -1,7 +1,8 @@
 """Runs a simulator checkout's `harness.sim` (the peer across the wire, not imported by the autopilot)
 as a separate process and records ground truth for the flight cards.
 
-Usage: python sim_peer.py CHECKOUT INSTANCE RATE_HZ OUT.jsonl [WIND_MPS FROM_DEG TURBULENCE].
+Usage: python sim_peer.py CHECKOUT INSTANCE RATE_HZ OUT.jsonl [WIND_MPS FROM_DEG TURBULENCE]; the environment's
+HARNESS_SIM_SPEED_FACTOR paces the simulator (unset: as fast as the autopilot answers).
 Writes one JSON line per 0.1 s of sim time, [t, east, north, up, roll, pitch, yaw_ned, tas,
 throttle, on_ground], plus {"event": kind, "t": ..., "message": ...} lines for the simulator's
 events. Stops on SIGINT/SIGTERM.
@@ -10,6 +11,7 @@ events. Stops on SIGINT/SIGTERM.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import time
@@ -24,7 +26,9 @@ def main() -> int:
     wind = WindSettings()
     if len(sys.argv) > 5:
         wind = WindSettings(float(sys.argv[5]), float(sys.argv[6]), turbulence=sys.argv[7], seed=1)
-    sim = Simulator(SimConfig(instance=instance, exchange_rate_hz=rate, wind=wind))
+    factor = os.environ.get("HARNESS_SIM_SPEED_FACTOR")
+    sim = Simulator(SimConfig(instance=instance, exchange_rate_hz=rate, wind=wind,
+                              speed_factor=float(factor) if factor else None))
     with open(out_path, "w", buffering=1) as out:
         return _serve(sim, out)
 
