@@ -19,7 +19,7 @@ from collections.abc import Awaitable, Callable
 from pathlib import Path
 from typing import TypeVar
 
-from harness.flight.sitl import MAJA_PARAMS, AutopilotProcess
+from harness.flight.sitl import MAJA_PARAMS, PX4_MAX_SPEED_FACTOR, AutopilotProcess
 from harness.tester import AutopilotTester, TruthRow
 from planner.geodesy import THESIS_AIRFIELD
 from tests.autopilot.sitl import GCS_BASE_PORT, REPO, free_instance, stop_process
@@ -29,11 +29,6 @@ HOME = THESIS_AIRFIELD
 """The simulator's default home (the thesis airfield): the cards' ENU origin."""
 PX4_BUILD = os.environ.get("HARNESS_PX4_BUILD")
 EXCHANGE_HZ = int(os.environ.get("HARNESS_SIM_EXCHANGE_HZ", "250" if PX4_BUILD else "50"))
-PX4_SPEED_FACTOR = 5.0
-"""Real PX4 flies on the simulator's lockstep clock and declares its ground station lost after COM_DL_LOSS_T (10 s)
-of that clock without a heartbeat, while MAVSDK sends one a wall second: above 10× real time PX4 loses the tester
-and fails safe (RTL) mid-card. Since the simulator side got faster (session 11) it ran PX4 at about 12×, and 10 of 16
-cards failed that way; at 5× a heartbeat comes every 5 s of PX4's clock."""
 WIND = os.environ["HARNESS_SIM_WIND"].split(",") if os.environ.get("HARNESS_SIM_WIND") else []
 R = TypeVar("R")
 
@@ -74,7 +69,7 @@ def fly(tmp_path_factory, flight: Callable[[AutopilotTester], Awaitable[R]],
                                  px4_build=Path(PX4_BUILD) if PX4_BUILD else None,
                                  console_log=rundir / "autopilot.log", ulog_path=rundir / "flight.ulg")
     py = os.environ.get("HARNESS_SIM_PYTHON") or sys.executable
-    pace = {"HARNESS_SIM_SPEED_FACTOR": str(PX4_SPEED_FACTOR)} if PX4_BUILD else {}
+    pace = {"HARNESS_SIM_SPEED_FACTOR": str(PX4_MAX_SPEED_FACTOR)} if PX4_BUILD else {}
     sim = subprocess.Popen([py, str(REPO / "tests" / "autopilot" / "sim_peer.py"), str(CHECKOUT), str(instance),
                             str(EXCHANGE_HZ), str(truth.path), *(map(str, wind) if wind else WIND)],
                            cwd=CHECKOUT, env={**os.environ, "PYTHONPATH": str(CHECKOUT), **pace})

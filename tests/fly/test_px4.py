@@ -13,11 +13,14 @@ from harness.cli import main
 from harness.flight.sitl import (
     MAJA_PARAMS,
     PX4_BUILD_ENV,
+    PX4_MAX_SPEED_FACTOR,
     AutopilotChoice,
     AutopilotProcess,
+    SitlOptions,
     px4_build_from,
     px4_params_script,
 )
+from harness.sim.server import SimConfig
 from planner.errors import InputError
 
 PX4_BUILD = os.environ.get(PX4_BUILD_ENV)
@@ -99,6 +102,16 @@ def test_card_real_px4_flies_scenario1_through_the_harness_and_keeps_its_ulog(tm
     assert estimate.completed and estimate.mission_finished
     # PX4 publishes a global position only once its EKF is aligned, so compare the time on the path
     assert abs(estimate.path_time_s - s.path_time_s) < 3.0
+
+
+@pytest.mark.parametrize(("asked", "px4", "embedded"), [
+    (None, PX4_MAX_SPEED_FACTOR, None), (20.0, PX4_MAX_SPEED_FACTOR, 20.0), (2.0, 2.0, 2.0)])
+def test_real_px4_is_flown_no_faster_than_it_keeps_its_ground_station(asked, px4, embedded):
+    """Above 10x real time PX4 misses MAVSDK's 1 Hz heartbeat for COM_DL_LOSS_T (10 s) of its clock and fails safe:
+    the simulator paces PX4 to at most PX4_MAX_SPEED_FACTOR; the embedded autopilot runs at what was asked."""
+    sim = SimConfig(speed_factor=asked)
+    assert SitlOptions(sim, "px4").sim_config().speed_factor == px4
+    assert SitlOptions(sim, "embedded").sim_config().speed_factor == embedded
 
 
 def test_autopilot_process_refuses_an_unknown_autopilot():
