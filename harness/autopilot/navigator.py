@@ -32,15 +32,11 @@ from harness.autopilot.navigation.takeoff import TakeoffMode
 from harness.autopilot.npfg import Npfg, NpfgSettings
 from harness.autopilot.params import ParamStore
 from harness.autopilot.tecs import Tecs
+from harness.autopilot.wind_estimator import WindEstimator
 from planner.geodesy import GeodeticOrigin
 
 mav = mp.mavlink
 GF_NONE, GF_WARN, GF_HOLD, GF_RTL, GF_TERMINATE, GF_LAND = range(6)
-WIND_FUSION_AIRSPEED_M_S = 8.0
-"""EKF2_ARSP_THR of PX4's rc.fw_defaults: EKF2 fuses the airspeed, and so estimates the wind, only above it."""
-WIND_ESTIMATE_TAU_S = 5.0
-"""Time constant of the wind estimate NPFG flies with (the embedded autopilot has no EKF: the wind is the ground
-velocity less the air velocity along the heading, low-passed; PX4's EKF2 estimate settles within seconds)."""
 DENSITY_SCALE_MAX = math.sqrt(1.225 / 0.7363)
 """calculateTrimThrottle scales the trim throttle by sqrt(rho0 / rho) (kg/m^3), at most as at 5000 m AMSL."""
 WEIGHT_RATIO_LIMITS = (0.5, 2.0)
@@ -146,8 +142,8 @@ class Navigator:
         self.tecs_call = TecsCall.from_params(params)
         self.att = AttitudeControl(params)
         self.npfg = Npfg(NpfgSettings.from_params(params))
-        self.wind_ne = (0.0, 0.0)
-        """The wind estimate (north, east, m/s) NPFG flies with: zero until the first airborne airspeed fusion."""
+        self.wind = WindEstimator(params)
+        """The wind estimate NPFG flies with (EKF2's wind states): zero until the first airborne airspeed fusion."""
         self._params_version = params.version
         self.mode = NavMode.HOLD
         self.armed = False
@@ -352,10 +348,10 @@ class Navigator:
             self.npfg.settings = NpfgSettings.from_params(self.p)
             self.npfg.period_s = self.npfg.settings.period_s
         self.npfg.dt = dt
-        self._estimate_wind(s, dt)
         if self.ground_z is None:
             self._first_state(s)
         self._update_landed(s, dt)
+        self.wind.update(s, dt, not self.landed)
         self._detect_attitude_failure(s)
         if self.landed:
             self._was_in_air = False
@@ -463,17 +459,6 @@ class Navigator:
             self.notify(SEV_CRITICAL, "Flight termination active")
 
     # ------------------------------------------------------------------ guidance, shared by the modes
-    def _estimate_wind(self, s: State, dt: float) -> None:
-        """The wind estimate: ground velocity less the air velocity along the heading (no sideslip, as EKF2's
-        synthetic sideslip fusion assumes), low-passed, while airborne above WIND_FUSION_AIRSPEED_M_S."""
-        if self.landed or s.airspeed < WIND_FUSION_AIRSPEED_M_S or dt <= 0.0:
-            return
-        horizontal = math.sqrt(max(s.airspeed * s.airspeed - s.vu * s.vu, 0.0))
-        wn = s.vn - horizontal * math.sin(s.heading)
-        we = s.ve - horizontal * math.cos(s.heading)
-        k = dt / (WIND_ESTIMATE_TAU_S + dt)
-        self.wind_ne = (self.wind_ne[0] + k * (wn - self.wind_ne[0]), self.wind_ne[1] + k * (we - self.wind_ne[1]))
-
     def fly(
         self,
         s: State,
@@ -556,19 +541,19 @@ class Navigator:
                         cas_sp: float) -> tuple[float, float]:
         """(roll set-point, calibrated airspeed) along the leg (ax, ay) → (bx, by): PX4's navigateWaypoints."""
         return self._guide(s, cas_sp, self.npfg.navigate_waypoints, (ay, ax), (by, bx), (s.y, s.x), (s.vn, s.ve),
-                           self.wind_ne)
+                           self.wind.wind_ne)
 
     def guide_line(self, s: State, ax: float, ay: float, bx: float, by: float,
                    cas_sp: float) -> tuple[float, float]:
         """(roll set-point, calibrated airspeed) along the infinite line through A towards B: navigateLine."""
         return self._guide(s, cas_sp, self.npfg.navigate_line, (ay, ax), (by, bx), (s.y, s.x), (s.vn, s.ve),
-                           self.wind_ne)
+                           self.wind.wind_ne)
 
     def guide_loiter(self, s: State, cx: float, cy: float, radius: float, cw: bool,
                      cas_sp: float) -> tuple[float, float]:
         """(roll set-point, calibrated airspeed) round the circle at (cx, cy): navigateLoiter."""
         return self._guide(s, cas_sp, self.npfg.navigate_loiter, (cy, cx), (s.y, s.x), radius, not cw,
-                           (s.vn, s.ve), self.wind_ne)
+                           (s.vn, s.ve), self.wind.wind_ne)
 
     def fly_line(self, s: State, ax: float, ay: float, bx: float, by: float, z_sp: float, dt: float,
                  cas_sp: float | None = None) -> None:
