@@ -67,7 +67,17 @@ FENCE_CYLINDER_MARGIN_M = 10.0
 GROUND_SPEED_MARGIN_M_S = 3.0
 """The aircraft must still make this much ground speed flying straight into the wind at trim airspeed."""
 ARM_AT_S = 5.0
-"""Sim time at which the ground station arms and starts the mission (the clock held meanwhile)."""
+"""Sim time from which the ground station arms and starts the mission (the clock held meanwhile), once the
+aircraft stands still on its gear (`AT_REST_*`)."""
+AT_REST_GROUND_SPEED_M_S = 0.1
+AT_REST_YAW_RATE_RPS = math.radians(1.0)
+AT_REST_STEP_S = 0.5
+AT_REST_WAIT_MAX_S = 30.0
+"""Parked with the wind behind it the Maja weathervanes on its gear for seconds (from 270° at 5 m/s it turns from
+68° to 274° in about 9 s): the ground station arms only once it stands (ground speed and yaw rate below these,
+looked at every AT_REST_STEP_S of sim time, at most AT_REST_WAIT_MAX_S past ARM_AT_S), as a pilot would, and as PX4's
+estimator needs (its tilt alignment waits for a still aircraft: PX4 armed at 8–11 s in the fidelity campaign, 274°);
+armed mid-turn the launch ran along 303° and the climb-out lay up to 28 m off PX4's."""
 GCS_TICK_S = 1.0
 """Sim time between two looks of the ground station at the vehicle (the clock held for each)."""
 FREE_TICK_WALL_S = 0.1
@@ -397,7 +407,7 @@ class Flight:
             address = self.proxy.mavsdk_address if self.proxy is not None else sitl.options.mavsdk_address
             async with ground_station(address) as system:  # listening while the clock runs to ARM_AT_S: heard at once
                 if self.synchronous:
-                    await self._advance(sitl, ARM_AT_S)
+                    await self._advance_until_at_rest(sitl)
                 await wait_armable(system, self._sim_time, sitl.autopilot_alive,
                                    sim_timeout_s=0.0 if self.synchronous else 120.0,  # a held clock changes nothing
                                    console_log=sitl.options.console_log)
@@ -417,6 +427,19 @@ class Flight:
             message = f"the autopilot refused a ground-station command ({exc}); its console log says why"
             self._event(writer, "error", message, "error")
             return False, message
+
+    async def _advance_until_at_rest(self, sitl: Sitl) -> None:
+        """To ARM_AT_S, then on in AT_REST_STEP_S while the aircraft still rolls or turns on the ground."""
+        t = ARM_AT_S
+        await self._advance(sitl, t)
+        while t < ARM_AT_S + AT_REST_WAIT_MAX_S and not self._at_rest():
+            t += AT_REST_STEP_S
+            await self._advance(sitl, t)
+
+    def _at_rest(self) -> bool:
+        s = self._latest.state if self._latest else None
+        return s is None or (s.ground_speed_m_s < AT_REST_GROUND_SPEED_M_S
+                             and abs(s.rates_frd_rps[2]) < AT_REST_YAW_RATE_RPS)
 
     async def _advance(self, sitl: Sitl, t_s: float) -> None:
         """Let the simulator run to sim time `t_s` and hold there."""

@@ -10,7 +10,15 @@ import threading
 import pytest
 
 from harness.cli import main
-from harness.flight.orchestrator import Flight, FlightOptions, check_wind
+from harness.compare import whole_flight
+from harness.flight.orchestrator import (
+    ARM_AT_S,
+    AT_REST_GROUND_SPEED_M_S,
+    AT_REST_YAW_RATE_RPS,
+    Flight,
+    FlightOptions,
+    check_wind,
+)
 from harness.flight.sitl import AutopilotChoice
 from harness.log import read_log
 from harness.mission import mission_for_scenario
@@ -44,6 +52,22 @@ def test_card_scenario3_with_5_m_s_wind_completes_and_images_every_field(scenari
     # the issue's goal at 5 m/s: RMS ≤ 2 m, p95 ≤ 5 m on coverage segments, coverage ≥ 99.5 %
     assert s.xte_segments_rms_m <= 2.0 and s.xte_segments_p95_m <= 5.0
     assert s.xte_turns_rms_m <= 5.0
+
+
+def test_card_parked_in_a_quartering_tailwind_the_maja_is_launched_only_once_it_stands_still(scenario3_wind5):
+    """5 m/s from 270° behind the Maja parked facing 68°: it weathervanes on its gear for seconds. The ground station
+    arms once it stands still, as a pilot would and as PX4's estimator waits for, so the launch runs along the
+    heading it came to rest on, not along one it swung through."""
+    _, result = scenario3_wind5
+    track = result.track
+    at_arm_at = int(abs(track.t_s - ARM_AT_S).argmin())
+    launch = whole_flight(track).start
+    yaw_rate = abs(math.remainder(track.heading_rad[launch - 1] - track.heading_rad[launch - 2], math.tau)) / (
+        track.t_s[launch - 1] - track.t_s[launch - 2])
+    assert track.ground_speed_m_s[at_arm_at] > 1.0, "the precondition: at ARM_AT_S the Maja still swings round"
+    assert track.t_s[launch] > ARM_AT_S + 2.0
+    assert track.ground_speed_m_s[launch - 1] < AT_REST_GROUND_SPEED_M_S + 0.05
+    assert yaw_rate < 2 * AT_REST_YAW_RATE_RPS
 
 
 def test_the_log_reads_back_with_every_channel_and_monotonic_sim_time(scenario3_wind5):
