@@ -109,9 +109,11 @@ def condition_fidelity(condition: Condition, flights: list[tuple[Row, Row]], tra
         {k: float(np.mean([d[k] for d in deviations])) for k in (*DEVIATION_KEYS, "matched_ratio")})
 
 
-def fidelity_report(rows: Sequence[Row], out_dir: Path, turn_radius_m: dict[str, float]) -> list[ConditionFidelity]:
+def fidelity_report(rows: Sequence[Row], out_dir: Path, turn_radius_m: dict[str, float],
+                    progress: Callable[[int, int], None] | None = None) -> list[ConditionFidelity]:
     """Every condition's fidelity, its tracks read from the flights' logs under `out_dir`; written to
-    out_dir/fidelity.json and out_dir/fidelity.md. Empty (and nothing written) without a pair."""
+    out_dir/fidelity.json and out_dir/fidelity.md. Empty (and nothing written) without a pair. `progress(done,
+    total)` after each condition: a PX4 flight's log at 250 Hz takes seconds to read."""
     by_condition = pairs(rows)
     if not by_condition:
         return []
@@ -119,8 +121,11 @@ def fidelity_report(rows: Sequence[Row], out_dir: Path, turn_radius_m: dict[str,
     def track_of(row: Row) -> Track:
         return read_log(out_dir / row.log).truth
 
-    report = [condition_fidelity(c, flights, track_of, math.pi * turn_radius_m[flights[0][0].spec.scenario])
-              for c, flights in by_condition.items()]
+    report = []
+    for c, flights in by_condition.items():
+        report.append(condition_fidelity(c, flights, track_of, math.pi * turn_radius_m[flights[0][0].spec.scenario]))
+        if progress is not None:
+            progress(len(report), len(by_condition))
     (out_dir / "fidelity.json").write_text(json.dumps(
         {"goal": FIDELITY_GOAL, "metrics": FIDELITY_METRICS, "conditions": [c.to_dict() for c in report]},
         indent=1, allow_nan=True))

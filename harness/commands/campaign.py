@@ -28,7 +28,7 @@ from harness.commands.args import (
     plan_from_args,
 )
 from harness.compare import FIDELITY_GOAL, FIDELITY_METRICS, within_goal
-from harness.console import report_console
+from harness.console import progress_bar, report_console
 from harness.flight.sitl import EXCHANGE_RATE_HZ, MAJA_PARAMS
 from harness.mission.source import FlyableMission
 from harness.sim.wind import TURBULENCE_LEVELS
@@ -122,7 +122,8 @@ def run(args: argparse.Namespace) -> int:
     write_json(args.out / "campaign.json", rows, settings, run_info)
     plots = plot_campaign(rows, args.out) if rows else []
     print_campaign(console, rows, run_info)
-    fidelity = fidelity_report(rows, args.out, {n: p.plan.turn_radius_m for n, p in plans.items()})
+    with progress_bar(err, "fidelity to PX4: both autopilots' logs", "conditions") as update:
+        fidelity = fidelity_report(rows, args.out, {n: p.plan.turn_radius_m for n, p in plans.items()}, update)
     print_fidelity(console, fidelity, args.out / "fidelity.md")
     console.print(f"campaign: {args.out / 'campaign.csv'}, {args.out / 'campaign.json'}, "
                   f"plots {', '.join(p.name for p in plots)}; flight logs in {args.out / 'flights'}")

@@ -10,14 +10,20 @@ from __future__ import annotations
 import json
 import math
 import struct
+import zlib
+from collections.abc import Iterator
 from dataclasses import dataclass, field
+from io import BytesIO
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import orjson
+import zstandard
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
-from mcap.records import Channel, Footer, Message, Schema
-from mcap.stream_reader import StreamReader
+from mcap.opcode import Opcode
+from mcap.records import Channel, Schema
 
 from harness.log.writer import truth_message
 from harness.mission.build import Mission
@@ -151,31 +157,97 @@ class FlightLog:
         return m[-1]["score"] if m else None
 
 
+def _decode(data: bytes) -> dict[str, Any]:
+    """One message's JSON: orjson (5× json.loads on a 250 Hz PX4 flight's 140,000 truth records), json where it
+    refuses (a NaN literal, as logs written before the writer used orjson may hold)."""
+    try:
+        return orjson.loads(data)
+    except orjson.JSONDecodeError:
+        return json.loads(data)
+
+
+MAGIC = b"\x89MCAP0\r\n"
+_RECORD = struct.Struct("<BQ")
+"""A record's opcode and body length."""
+_CHUNK = struct.Struct("<QQQII")
+"""A chunk's start and end time, uncompressed size and CRC, and its compression name's length."""
+_MESSAGE = struct.Struct("<HIQQ")
+"""A message's channel id, sequence, log time and publish time, before its data."""
+_U64 = struct.Struct("<Q")
+
+
+def _records(buf: bytes | memoryview, at: int) -> Iterator[tuple[int, memoryview]]:
+    """(opcode, body) of each whole record in `buf` from `at`; stops at the first one cut off."""
+    view, end = memoryview(buf), len(buf)
+    while at + 9 <= end:
+        opcode, length = _RECORD.unpack_from(view, at)
+        at += 9
+        if at + length > end:
+            return
+        yield opcode, view[at:at + length]
+        at += length
+
+
+def _chunk_records(body: memoryview) -> memoryview:
+    """A chunk's records, decompressed and checked against its CRC (ValueError when it does not match)."""
+    _start, _end, size, crc, name_length = _CHUNK.unpack_from(body, 0)
+    at = _CHUNK.size
+    compression = bytes(body[at:at + name_length]).decode()
+    at += name_length
+    (length,) = _U64.unpack_from(body, at)
+    data = body[at + 8:at + 8 + length]
+    if compression == "zstd":  # the writer's
+        raw = zstandard.decompress(data, size)
+    elif compression == "":
+        raw = bytes(data)
+    else:
+        raise ValueError(f"unsupported chunk compression {compression!r}")
+    if crc and zlib.crc32(raw) != crc:
+        raise ValueError("chunk CRC mismatch")
+    return memoryview(raw)
+
+
 def read_log(path: str | Path) -> FlightLog:
-    """All messages of a flight log, decoded; a log cut off mid-write reads up to its last whole chunk."""
+    """All messages of a flight log, decoded; a log cut off mid-write reads up to its last whole chunk.
+
+    The records are cut out with `struct` rather than the mcap library's StreamReader (its per-record Python
+    was half of reading a PX4 flight's 190,000 messages); schemas and channels still go through its record
+    classes, and every chunk's CRC is checked as StreamReader's `validate_crcs` did."""
     path = Path(path)
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, int]] = {}
     messages: dict[str, list[dict[str, Any]]] = {}
     times: list[int] = []
     truncated = True
+
+    def take(opcode: int, body: memoryview) -> None:
+        if opcode == Opcode.MESSAGE:
+            channel_id, _seq, log_time, _pub = _MESSAGE.unpack_from(body, 0)
+            messages[channels[channel_id][0]].append(_decode(body[_MESSAGE.size:]))
+            times.append(log_time)
+        elif opcode == Opcode.CHANNEL:
+            c = Channel.read(ReadDataStream(BytesIO(body)))
+            channels[c.id] = (c.topic, c.schema_id)
+            messages.setdefault(c.topic, [])
+        elif opcode == Opcode.SCHEMA:
+            sc = Schema.read(ReadDataStream(BytesIO(body)))
+            schemas[sc.id] = sc.name
+
     try:
-        with open(path, "rb") as f:
-            for record in StreamReader(f, validate_crcs=True).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record.name
-                elif isinstance(record, Channel):
-                    channels[record.id] = (record.topic, record.schema_id)
-                    messages.setdefault(record.topic, [])
-                elif isinstance(record, Message):
-                    topic = channels[record.channel_id][0]
-                    messages[topic].append(json.loads(record.data))
-                    times.append(record.log_time)
-                elif isinstance(record, Footer):
-                    truncated = False
+        data = path.read_bytes()
+        if not data.startswith(MAGIC):
+            raise ValueError("no MCAP magic")
+        for opcode, body in _records(data, len(MAGIC)):
+            if opcode == Opcode.CHUNK:
+                for inner, inner_body in _records(_chunk_records(body), 0):
+                    take(inner, inner_body)
+            elif opcode == Opcode.FOOTER:
+                truncated = False
+            else:
+                take(opcode, body)
     except FileNotFoundError:
         raise InputError(f"no such log: {path}") from None
-    except (McapError, struct.error, EOFError, ValueError) as exc:
+    except (McapError, struct.error, EOFError, ValueError, KeyError, zstandard.ZstdError) as exc:
         if not times and not channels:
             raise InputError(f"{path}: not a readable MCAP log ({exc.__class__.__name__}: {exc})") from None
     topics = {topic: schemas.get(sid, "") for topic, sid in channels.values()}
