@@ -29,6 +29,8 @@ SIDESLIP_MIN_SPEED_M_S = 7.0
 INIT_SIDESLIP_VAR = math.radians(15.0) ** 2
 INIT_YAW_VAR = math.radians(1.0) ** 2
 """The heading's variance at the reset: the state's attitude is the simulator's, so a small one."""
+INITIAL_WIND_VAR = 1.0
+"""resetWindToZero's variance (m²/s²): EKF2's initial_wind_uncertainty, set as the variance."""
 WIND_NSD_CLIMB_SCALER = 0.5
 """EKF2's wind_vel_nsd_scaler: the process noise grows by this times the height rate (m/s)."""
 
@@ -51,35 +53,44 @@ class WindEstimator:
             self.active = False
             return
         tas_var = (min(max(self.p["EKF2_EAS_NOISE"], 0.5), 5.0) * min(max(s.eas2tas, 0.9), 10.0)) ** 2
+        threshold = self.p["EKF2_ARSP_THR"]
+        airspeed_fused = threshold > 0.0  # EKF2_ARSP_THR <= 0 turns airspeed fusion off
+        sideslip_fused = round(self.p["EKF2_FUSE_BETA"]) == 1
         if not self.active:
-            if s.airspeed <= self.p["EKF2_ARSP_THR"]:
-                return
-            self._reset(s, tas_var)
+            if airspeed_fused and s.airspeed > threshold:
+                self._reset(s, tas_var)
+            elif sideslip_fused and not airspeed_fused:
+                self._start_at_zero(s)  # controlBetaFusion's resetWindToZero
             return
         q = (self.p["EKF2_WIND_NSD"] * (1.0 + WIND_NSD_CLIMB_SCALER * abs(s.vu))) ** 2 * dt
         self._p[0] += q
         self._p[2] += q
-        if s.t >= self._next_airspeed_t:
+        if airspeed_fused and s.t >= self._next_airspeed_t:
             self._next_airspeed_t = s.t + AIRSPEED_PERIOD_S
-            if s.airspeed > self.p["EKF2_ARSP_THR"]:
+            if s.airspeed > threshold:
                 self._fuse_airspeed(s, tas_var)
-        if s.t >= self._next_sideslip_t and round(self.p["EKF2_FUSE_BETA"]) == 1:
+        if sideslip_fused and s.t >= self._next_sideslip_t:
             self._next_sideslip_t = s.t + SIDESLIP_PERIOD_S
             self._fuse_sideslip(s)
+
+    def _start(self, s: State, wind_ne: tuple[float, float], covariance: list[float]) -> None:
+        self.wind_ne, self._p, self.active = wind_ne, covariance, True
+        self._next_airspeed_t = s.t + AIRSPEED_PERIOD_S
+        self._next_sideslip_t = s.t + SIDESLIP_PERIOD_S
+
+    def _start_at_zero(self, s: State) -> None:
+        """Without airspeed fusion the sideslip starts the estimate: zero wind, variance INITIAL_WIND_VAR."""
+        self._start(s, (0.0, 0.0), [INITIAL_WIND_VAR, 0.0, INITIAL_WIND_VAR])
 
     def _reset(self, s: State, tas_var: float) -> None:
         """resetWindUsingAirspeed: the wind from the heading and the true airspeed, P = J R Jᵀ over heading,
         sideslip (15°) and airspeed (the velocity's variance left out: GPS-aided it is centimetres)."""
         psi = 0.5 * math.pi - s.heading  # yaw from north
         c, sn, v = math.cos(psi), math.sin(psi), s.airspeed
-        self.wind_ne = (s.vn - v * c, s.ve - v * sn)
         angle_var = INIT_YAW_VAR + INIT_SIDESLIP_VAR
-        self._p = [v * v * sn * sn * angle_var + c * c * tas_var,
-                   -v * v * sn * c * angle_var + sn * c * tas_var,
-                   v * v * c * c * angle_var + sn * sn * tas_var]
-        self.active = True
-        self._next_airspeed_t = s.t + AIRSPEED_PERIOD_S
-        self._next_sideslip_t = s.t + SIDESLIP_PERIOD_S
+        self._start(s, (s.vn - v * c, s.ve - v * sn), [v * v * sn * sn * angle_var + c * c * tas_var,
+                                                       -v * v * sn * c * angle_var + sn * c * tas_var,
+                                                       v * v * c * c * angle_var + sn * sn * tas_var])
 
     def _fuse(self, h_n: float, h_e: float, innovation: float, variance: float, gate: float) -> None:
         """A scalar measurement with Jacobian (h_n, h_e) on the wind; innovation = predicted − observed; rejected

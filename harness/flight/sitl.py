@@ -37,12 +37,12 @@ PX4_MAX_INSTANCE = 9
 EXCHANGE_RATE_HZ = {"embedded": 25, "px4": 250}
 """The embedded autopilot agrees 25 Hz with 10 JSBSim sub-steps (docs/BENCHMARKS.md); PX4 needs 250 Hz."""
 LOCKSTEP_FROM_START = {"embedded"}
+"""Autopilots that answer the first HIL_SENSOR at once: no real-time boot stream (PX4 needs one)."""
 PX4_MAX_SPEED_FACTOR = 5.0
 """The fastest real PX4 is flown (the simulator paces to it): PX4 declares its ground station lost after COM_DL_LOSS_T
 (10 s) of its lockstep clock without a heartbeat, and MAVSDK sends one each wall second, so above 10x real time PX4
 loses the ground station and fails safe (RTL). At 5x a heartbeat comes every 5 s of PX4's clock. (The flight cards
 met it: their simulator peer ran PX4 at about 12x, and 10 of 16 cards ended in RTL.)"""
-"""Autopilots that answer the first HIL_SENSOR at once: no real-time boot stream (PX4 needs one)."""
 PX4_BUILD_ENV = "HARNESS_PX4_BUILD"
 PX4_SIM_MODEL = "jsbsim_rascal"
 """PX4's airframe 1033_jsbsim_rascal: a fixed-wing for an external simulator whose outputs are our map."""

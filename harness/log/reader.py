@@ -163,7 +163,7 @@ def _decode(data: bytes) -> dict[str, Any]:
     try:
         return orjson.loads(data)
     except orjson.JSONDecodeError:
-        return json.loads(data)
+        return json.loads(bytes(data))
 
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -250,5 +250,7 @@ def read_log(path: str | Path) -> FlightLog:
     except (McapError, struct.error, EOFError, ValueError, KeyError, zstandard.ZstdError) as exc:
         if not times and not channels:
             raise InputError(f"{path}: not a readable MCAP log ({exc.__class__.__name__}: {exc})") from None
+    if not times and not channels:
+        raise InputError(f"{path}: not a readable MCAP log (no channel or message after its magic)")
     topics = {topic: schemas.get(sid, "") for topic, sid in channels.values()}
     return FlightLog(path, topics, messages, np.array(times, dtype=np.int64), truncated)

@@ -91,3 +91,14 @@ def test_card_the_estimate_follows_a_wind_change_over_tens_of_seconds_and_is_hel
     assert early > 4.5 and late < 3.0
     w.update(flown(t + dt, 0.0, wind_ne=(3.0, 3.0)), dt, in_air=False)
     assert not w.active and math.hypot(*w.wind_ne) == late
+
+
+def test_card_ekf2_arsp_thr_0_turns_airspeed_fusion_off_so_the_sideslip_alone_starts_the_estimate_at_zero(tmp_path):
+    """PX4's own defaults (EKF2_ARSP_THR 0: no airspeed fusion; EKF2_FUSE_BETA 0: no sideslip fusion) estimate no
+    wind at all; with the sideslip alone the estimate starts at zero wind (controlBetaFusion's resetWindToZero)."""
+    for beta, active in ((0, False), (1, True)):
+        f = tmp_path / f"b{beta}.params"
+        f.write_text(f"1\t1\tEKF2_ARSP_THR\t0.0\t9\n1\t1\tEKF2_FUSE_BETA\t{beta}\t6\n")
+        w = WindEstimator(ParamStore(f))
+        w.update(flown(10.0, math.radians(68.0)), 0.04, in_air=True)
+        assert w.active == active and w.wind_ne == (0.0, 0.0)

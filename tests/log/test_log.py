@@ -14,8 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from mcap.writer import Writer
 
 from harness.log import CHANNELS, FlightLogWriter, Telemetry, read_log
+from harness.log.reader import MAGIC as MCAP_MAGIC
 from harness.log.writer import DECIMATION, quat_frd_ned_to_flu_enu
 from harness.mission import Home, build_mission, default_fence
 from harness.score import score_log
@@ -210,3 +212,20 @@ def test_reading_a_non_log_is_an_input_error(tmp_path):
         read_log(bad)
     with pytest.raises(InputError, match="no such log"):
         read_log(tmp_path / "missing.mcap")
+    for tail in (b"", b"\x00" * 64, bytes(range(256)) * 4):  # the magic, then nothing a record could be
+        bad.write_bytes(MCAP_MAGIC + tail)
+        with pytest.raises(InputError, match="not a readable MCAP log"):
+            read_log(bad)
+
+
+def test_a_log_with_a_nan_literal_still_reads(tmp_path):
+    """Logs written before the writer used orjson hold NaN as a JSON literal, which orjson refuses."""
+    path = tmp_path / "old.mcap"
+    with path.open("wb") as f:
+        w = Writer(f)
+        w.start()
+        channel = w.register_channel("/events", "json", w.register_schema("event", "jsonschema", b"{}"))
+        w.add_message(channel, log_time=5, data=b'{"t": NaN, "name": "x"}', publish_time=5)
+        w.finish()
+    log = read_log(path)
+    assert not log.truncated and math.isnan(log.messages["/events"][0]["t"])
