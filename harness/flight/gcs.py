@@ -101,8 +101,9 @@ async def wait_armable(system: Any, sim_time: Callable[[], float], alive: Callab
             if (sim_time() >= sim0 + sim_timeout_s and wall > wall_minimum_s) or wall > wall_guard_s:
                 failure = last_preflight_failure(texts, console_log)
                 said = f": {failure}" if failure else ""
-                raise RuntimeError(f"the autopilot never became armable in {sim_time() - sim0:.1f} s of sim time "
-                                   f"({wall:.0f} s of wall time){said}")
+                elapsed = sim_time() - sim0
+                when = f"in {elapsed:.1f} s of sim time" if elapsed > 0 else f"with the sim clock held at {sim0:.1f} s"
+                raise RuntimeError(f"the autopilot never became armable {when} ({wall:.0f} s of wall time){said}")
             await asyncio.sleep(0.05)
     finally:
         listener.cancel()

@@ -78,6 +78,9 @@ AT_REST_WAIT_MAX_S = 30.0
 looked at every AT_REST_STEP_S of sim time, at most AT_REST_WAIT_MAX_S past ARM_AT_S), as a pilot would, and as PX4's
 estimator needs (its tilt alignment waits for a still aircraft: PX4 armed at 8–11 s in the fidelity campaign, 274°);
 armed mid-turn the launch ran along 303° and the climb-out lay up to 28 m off PX4's."""
+HELD_ARMABLE_WALL_S = 5.0
+"""Wall time the ground station waits for an armable vehicle while the sim clock is held at the arming time: the
+greeting is answered at once (0.7 s in a normal flight), and nothing else on the vehicle moves."""
 GCS_TICK_S = 1.0
 """Sim time between two looks of the ground station at the vehicle (the clock held for each)."""
 FREE_TICK_WALL_S = 0.1
@@ -408,9 +411,12 @@ class Flight:
             async with ground_station(address) as system:  # listening while the clock runs to ARM_AT_S: heard at once
                 if self.synchronous:
                     await self._advance_until_at_rest(sitl)
-                await wait_armable(system, self._sim_time, sitl.autopilot_alive,
-                                   sim_timeout_s=0.0 if self.synchronous else 120.0,  # a held clock changes nothing
-                                   console_log=sitl.options.console_log)
+                if self.synchronous:  # on a held clock nothing changes but the greeting's answer: seconds
+                    await wait_armable(system, self._sim_time, sitl.autopilot_alive, sim_timeout_s=0.0,
+                                       wall_minimum_s=HELD_ARMABLE_WALL_S, console_log=sitl.options.console_log)
+                else:
+                    await wait_armable(system, self._sim_time, sitl.autopilot_alive,
+                                       console_log=sitl.options.console_log)
                 await self._configure_fence(system, writer)
                 mission_raw = MissionRawAsync(system)
                 fence = [i.to_mavsdk() for i in fence_items(self.fence, self.plan.origin)]

@@ -14,6 +14,7 @@ from harness.compare import whole_flight
 from harness.flight.orchestrator import (
     ARM_AT_S,
     AT_REST_GROUND_SPEED_M_S,
+    AT_REST_WAIT_MAX_S,
     AT_REST_YAW_RATE_RPS,
     Flight,
     FlightOptions,
@@ -172,3 +173,20 @@ def test_the_autopilot_dying_mid_flight_is_reported_and_the_log_is_kept(tmp_path
     assert log.count("/sim/truth") > 100
     assert any(e["name"] == "error" and "died" in e["message"] for e in log.events)
     assert math.isfinite(result.score.flight_time_s)
+
+
+def test_card_a_gale_that_turns_the_parked_maja_over_ends_the_flight_at_once_with_px4s_reason(tmp_path):
+    """9 m/s from 270° blows the parked Maja onto its back in the first sim second: the autopilot's failure detector
+    refuses to arm it (PX4 refuses it the same way, tests/autopilot/test_flight_cards.py), and `harness fly` says so
+    with the clock still held at the arming time instead of flying on to its sim timeout; the log is kept."""
+    scenario = load_scenario("scenario1")
+    plan = plan_scenario(scenario)
+    mission, fence = mission_for_scenario(scenario, plan)
+    options = FlightOptions(WindSettings(9.0, 270.0, seed=1), 1, AutopilotChoice(instance=free_instance()))
+    result = Flight(scenario, plan, mission, fence, tmp_path, options).run()
+    assert not result.completed
+    assert "never became armable" in result.reason and "Preflight Fail: Attitude failure (roll)" in result.reason
+    log = read_log(result.log_path)
+    assert log.truth.t_s[-1] <= ARM_AT_S + AT_REST_WAIT_MAX_S, "it gave up on the held clock, not at the sim timeout"
+    assert abs(math.degrees(log.truth.roll_rad[-1])) > 150.0, "the precondition: the Maja lies on its back"
+    assert any(e["name"] == "error" and "Attitude failure" in e["message"] for e in log.events)
