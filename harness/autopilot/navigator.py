@@ -268,13 +268,15 @@ class Navigator:
         return None
 
     def disarm(self, force: bool = False, by: str = "external command") -> str | None:
-        """Disarm (PX4's "Disarmed by {reason}"); in the air only when forced."""
+        """Disarm ("Disarmed by {reason}", as PX4's commander says it); in the air only when forced, else PX4's
+        "Disarming denied: not landed" and the reason returned."""
         if not self.landed and not force:
-            return "in air: disarm refused (use force)"
+            self.notify(SEV_CRITICAL, "Disarming denied: not landed")
+            return "not landed"
         if self.armed:
             self.armed = False
             self.launch.line = None
-            self.notify(SEV_INFO, f"Disarmed by {by}" if not self.landed or force else "Disarmed")
+            self.notify(SEV_INFO, f"Disarmed by {by}")
         return None
 
     def set_mode(self, mode: NavMode, reason: str = "") -> str | None:

@@ -713,15 +713,14 @@ class Vehicle:
         handler(self, msg, CommandArgs(msg.param1, msg.param2, msg.param3, lat, lon, alt))
 
     def _arm(self) -> str | None:
-        """Arm, or say why not as PX4 does ("Arming denied: …"); the reason, None once armed."""
-        reason = self.nav.arm(self.gcs_ok())
-        if reason is not None:
-            self._statustext(mavlink.MAV_SEVERITY_CRITICAL, f"Arming denied: {reason}")
-        return reason
+        """Arm; the reason it is refused, None once armed. Refused silently, as PX4's commander refuses a failed
+        health check (its checks announce a failure when it appears, "Preflight Fail: …")."""
+        return self.nav.arm(self.gcs_ok())
 
     def _arm_disarm(self, msg, a: CommandArgs) -> None:
+        """PX4's answer either way it is refused: TEMPORARILY_REJECTED (Commander::handle_command)."""
         reason = self._arm() if a.p1 >= 0.5 else self.nav.disarm(force=round(a.p2) == FORCE_MAGIC)
-        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED if reason is None else mavlink.MAV_RESULT_DENIED)
+        self._ack(msg, mavlink.MAV_RESULT_ACCEPTED if reason is None else mavlink.MAV_RESULT_TEMPORARILY_REJECTED)
 
     def _do_set_mode(self, msg, a: CommandArgs) -> None:
         mode = from_px4(round(a.p2), round(a.p3)) if round(a.p1) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED else None

@@ -271,13 +271,13 @@ def test_card_commands_are_acked_and_arming_needs_a_simulator_and_a_gcs(gcs):
     ):
         assert ver.capabilities & cap
 
-    ack, texts = command(gcs, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    assert ack.result == m.MAV_RESULT_DENIED and any("simulator not connected" in t for t in texts)
+    ack, texts = command(gcs, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)  # PX4: TEMPORARILY_REJECTED, no text
+    assert ack.result == m.MAV_RESULT_TEMPORARILY_REJECTED and not any("Arming" in t for t in texts)
     sys_status = gcs.recv("SYS_STATUS")
     assert not sys_status.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK
     gcs.heartbeat()
-    ack, texts = command(gcs, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    assert ack.result == m.MAV_RESULT_DENIED and any("simulator not connected" in t for t in texts)
+    ack, texts = command(gcs, m.MAV_CMD_COMPONENT_ARM_DISARM, 1)  # still no simulator
+    assert ack.result == m.MAV_RESULT_TEMPORARILY_REJECTED and not any("Arming" in t for t in texts)
 
     custom = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED  # PX4's answers to a mode it cannot enter yet (Commander.cpp):
     ack, texts = command(gcs, m.MAV_CMD_DO_SET_MODE, custom, 4, 4)  # no mission

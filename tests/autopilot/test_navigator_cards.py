@@ -101,6 +101,18 @@ def test_card_arming_is_refused_outside_the_fence_and_without_a_gcs(tmp_path):
     assert nav.home == pytest.approx((0.0, 0.0, 0.0))
 
 
+def test_card_disarming_in_the_air_is_refused_as_px4_refuses_it_unless_forced(tmp_path):
+    """Commander::disarm: not landed → "Disarming denied: not landed"; forced (21196) or landed → "Disarmed by …"."""
+    nav, texts, _ = make_nav(tmp_path, 3)
+    assert nav.arm(gcs_ok=True) is None
+    nav.landed = False
+    assert nav.disarm() == "not landed" and nav.armed and texts[-1] == "Disarming denied: not landed"
+    assert nav.disarm(force=True) is None and not nav.armed and texts[-1] == "Disarmed by external command"
+    assert nav.arm(gcs_ok=True) is None
+    nav.landed = True
+    assert nav.disarm() is None and not nav.armed and texts[-1] == "Disarmed by external command"
+
+
 def test_card_mission_do_items_run_at_once_and_are_reported_reached(tmp_path):
     nav, texts, reached = make_nav(tmp_path, 0)
     lat, lon, _ = nav.origin.point_to_geodetic(500.0, 0.0, 0.0)
