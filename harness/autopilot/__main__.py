@@ -44,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--home", default=None, help="home as lat,lon,alt (default: position at arming)")
     p.add_argument("--verbose", "-v", action="store_true", help="print status texts to stderr")
+    p.add_argument("--parent-pid", type=int, default=None, metavar="PID",
+                   help="stop once this process (the one that started the autopilot) is gone")
     return p
 
 
@@ -55,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         params = ParamStore(args.params)
         home = parse_home(args.home) if args.home is not None else None
         vehicle = Vehicle(args.instance, params, home, verbose=args.verbose)
+        vehicle.parent_pid = args.parent_pid
     except InputError as exc:
         print(f"harness.autopilot: error: {exc}", file=sys.stderr)
         return 2

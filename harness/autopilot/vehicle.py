@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+import os
 import select
 import socket
 import sys
@@ -162,6 +163,9 @@ class Vehicle:
         self.params = params
         self.verbose = verbose
         self._wall = wall_clock
+        self.parent_pid: int | None = None
+        """The process that started this one (`--parent-pid`): once it is gone, stop. None: not watched."""
+        self._next_parent_check_wall = 0.0
         self._mav = mavlink.MAVLink(None, srcSystem=self.sysid, srcComponent=self.compid)
         self._mav.robust_parsing = True
         self.gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -286,6 +290,13 @@ class Vehicle:
             self._streams(self.now())
         if wall - self._last_hb_wall >= 1.0:
             self._send_stream(mavlink.MAVLINK_MSG_ID_HEARTBEAT)
+        if self.parent_pid is not None and wall >= self._next_parent_check_wall:
+            self._next_parent_check_wall = wall + 1.0
+            if os.getppid() != self.parent_pid:
+                # The process that started it is gone (killed mid-start, before it could stop us): a stale
+                # autopilot would answer the next flight on this instance's ports.
+                print("autopilot: the process that started it is gone, stopping", file=sys.stderr, flush=True)
+                self.running = False
 
     # ------------------------------------------------------------------ simulator side
     def _receive_step(self) -> list[tuple]:

@@ -147,10 +147,10 @@ class SitlOptions:
 class AutopilotProcess:
     """The autopilot as its own process, joined to a simulator only through TCP 4560+instance.
 
-    Embedded: `python -m harness.autopilot --verbose` with the parameter file (its status texts on its console, as
-    PX4 prints its own). PX4: `bin/px4` of a SITL build in a
-    fresh temporary working directory (a stale parameters.bson would otherwise leak between runs), with
-    the parameter file as `px4-rc.params`; at stop its logger is stopped first so the ULog is complete
+    Embedded: `python -m harness.autopilot --verbose --parent-pid` with the parameter file (its status texts on its
+    console, as PX4 prints its own; it stops itself should this process die without stopping it). PX4: `bin/px4`
+    of a SITL build in a fresh temporary working directory (a stale parameters.bson would otherwise leak between
+    runs), with the parameter file as `px4-rc.params`; at stop its logger is stopped first so the ULog is complete
     and is copied to `ulog_path`. Stopped by PID, every wait bounded: PX4 ignores signals while it
     waits for the simulator."""
 
@@ -172,7 +172,8 @@ class AutopilotProcess:
         if self.px4_build is None:
             lat, lon, alt = self.home.lat_deg, self.home.lon_deg, self.home.alt_amsl_m
             return ([sys.executable, "-m", "harness.autopilot", "--instance", str(self.instance), "--params",
-                     str(self.params), "--home", f"{lat},{lon},{alt}", "--verbose"], dict(os.environ), REPO)
+                     str(self.params), "--home", f"{lat},{lon},{alt}", "--verbose", "--parent-pid", str(os.getpid())],
+                    dict(os.environ), REPO)
         self.workdir = Path(tempfile.mkdtemp(prefix=f"harness-px4-{self.instance}-"))
         (self.workdir / "px4-rc.params").write_text(px4_params_script(self.params))
         env = {**os.environ, "PX4_SIM_MODEL": PX4_SIM_MODEL, "PATH": f"{self.workdir}:{os.environ.get('PATH', '')}"}
