@@ -37,9 +37,16 @@ class FailureDetector:
     """The roll and pitch failure flags (vehicle_status.failure_detector_status FAILURE_ROLL / FAILURE_PITCH)."""
 
     def __init__(self, params: ParamStore) -> None:
-        self.p = params
+        self.configure(params)
         self._roll = Hysteresis()
         self._pitch = Hysteresis()
+
+    def configure(self, p: ParamStore) -> None:
+        """Cache the FD_FAIL_* parameters (called again whenever a parameter changes: this runs every step)."""
+        self._max_roll = abs(math.radians(p["FD_FAIL_R"]))
+        self._max_pitch = abs(math.radians(p["FD_FAIL_P"]))
+        self._roll_delay = p["FD_FAIL_R_TTRI"]
+        self._pitch_delay = p["FD_FAIL_P_TTRI"]
 
     @property
     def roll_failure(self) -> bool:
@@ -60,7 +67,5 @@ class FailureDetector:
         return None
 
     def update(self, t: float, roll_rad: float, pitch_rad: float) -> None:
-        max_roll = abs(math.radians(self.p["FD_FAIL_R"]))
-        max_pitch = abs(math.radians(self.p["FD_FAIL_P"]))
-        self._roll.update(max_roll > 0.0 and abs(roll_rad) > max_roll, t, self.p["FD_FAIL_R_TTRI"])
-        self._pitch.update(max_pitch > 0.0 and abs(pitch_rad) > max_pitch, t, self.p["FD_FAIL_P_TTRI"])
+        self._roll.update(self._max_roll > 0.0 and abs(roll_rad) > self._max_roll, t, self._roll_delay)
+        self._pitch.update(self._max_pitch > 0.0 and abs(pitch_rad) > self._max_pitch, t, self._pitch_delay)

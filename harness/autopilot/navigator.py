@@ -347,6 +347,8 @@ class Navigator:
             self.tecs.configure(self.p)
             self.tecs_call = TecsCall.from_params(self.p)
             self.att.configure(self.p)
+            self.wind.configure(self.p)
+            self.failure_detector.configure(self.p)
             self.npfg.settings = NpfgSettings.from_params(self.p)
             self.npfg.period_s = self.npfg.settings.period_s
         self.npfg.dt = dt

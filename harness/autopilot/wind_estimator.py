@@ -39,7 +39,7 @@ class WindEstimator:
     """EKF2's wind velocity states (north, east, m/s) and their 2×2 covariance."""
 
     def __init__(self, params: ParamStore) -> None:
-        self.p = params
+        self.configure(params)
         self.wind_ne = (0.0, 0.0)
         self.active = False
         self._p = [0.0, 0.0, 0.0]
@@ -47,29 +47,40 @@ class WindEstimator:
         self._next_airspeed_t = 0.0
         self._next_sideslip_t = 0.0
 
+    def configure(self, p: ParamStore) -> None:
+        """Cache the EKF2_* parameters (called again whenever a parameter changes: this runs every step)."""
+        self._eas_noise = min(max(p["EKF2_EAS_NOISE"], 0.5), 5.0)
+        self._airspeed_threshold = p["EKF2_ARSP_THR"]
+        self._airspeed_fused = self._airspeed_threshold > 0.0  # EKF2_ARSP_THR <= 0 turns airspeed fusion off
+        self._sideslip_fused = round(p["EKF2_FUSE_BETA"]) == 1
+        self._wind_nsd = p["EKF2_WIND_NSD"]
+        self._tas_gate = max(p["EKF2_TAS_GATE"], 1.0)
+        self._beta_var = p["EKF2_BETA_NOISE"] ** 2
+        self._beta_gate = max(p["EKF2_BETA_GATE"], 1.0)
+
+    def _tas_var(self, s: State) -> float:
+        """The true airspeed's variance: (EKF2_EAS_NOISE · EAS2TAS)², each within EKF2's bounds."""
+        return (self._eas_noise * min(max(s.eas2tas, 0.9), 10.0)) ** 2
+
     def update(self, s: State, dt: float, in_air: bool) -> None:
         """One step: predict over dt, then fuse what is due. Stops (keeping the last estimate) on the ground."""
         if not in_air:
             self.active = False
             return
-        tas_var = (min(max(self.p["EKF2_EAS_NOISE"], 0.5), 5.0) * min(max(s.eas2tas, 0.9), 10.0)) ** 2
-        threshold = self.p["EKF2_ARSP_THR"]
-        airspeed_fused = threshold > 0.0  # EKF2_ARSP_THR <= 0 turns airspeed fusion off
-        sideslip_fused = round(self.p["EKF2_FUSE_BETA"]) == 1
         if not self.active:
-            if airspeed_fused and s.airspeed > threshold:
-                self._reset(s, tas_var)
-            elif sideslip_fused and not airspeed_fused:
+            if self._airspeed_fused and s.airspeed > self._airspeed_threshold:
+                self._reset(s)
+            elif self._sideslip_fused and not self._airspeed_fused:
                 self._start_at_zero(s)  # controlBetaFusion's resetWindToZero
             return
-        q = (self.p["EKF2_WIND_NSD"] * (1.0 + WIND_NSD_CLIMB_SCALER * abs(s.vu))) ** 2 * dt
+        q = (self._wind_nsd * (1.0 + WIND_NSD_CLIMB_SCALER * abs(s.vu))) ** 2 * dt
         self._p[0] += q
         self._p[2] += q
-        if airspeed_fused and s.t >= self._next_airspeed_t:
+        if self._airspeed_fused and s.t >= self._next_airspeed_t:
             self._next_airspeed_t = s.t + AIRSPEED_PERIOD_S
-            if s.airspeed > threshold:
-                self._fuse_airspeed(s, tas_var)
-        if sideslip_fused and s.t >= self._next_sideslip_t:
+            if s.airspeed > self._airspeed_threshold:
+                self._fuse_airspeed(s)
+        if self._sideslip_fused and s.t >= self._next_sideslip_t:
             self._next_sideslip_t = s.t + SIDESLIP_PERIOD_S
             self._fuse_sideslip(s)
 
@@ -82,12 +93,12 @@ class WindEstimator:
         """Without airspeed fusion the sideslip starts the estimate: zero wind, variance INITIAL_WIND_VAR."""
         self._start(s, (0.0, 0.0), [INITIAL_WIND_VAR, 0.0, INITIAL_WIND_VAR])
 
-    def _reset(self, s: State, tas_var: float) -> None:
+    def _reset(self, s: State) -> None:
         """resetWindUsingAirspeed: the wind from the heading and the true airspeed, P = J R Jᵀ over heading,
         sideslip (15°) and airspeed (the velocity's variance left out: GPS-aided it is centimetres)."""
         psi = 0.5 * math.pi - s.heading  # yaw from north
         c, sn, v = math.cos(psi), math.sin(psi), s.airspeed
-        angle_var = INIT_YAW_VAR + INIT_SIDESLIP_VAR
+        angle_var, tas_var = INIT_YAW_VAR + INIT_SIDESLIP_VAR, self._tas_var(s)
         self._start(s, (s.vn - v * c, s.ve - v * sn), [v * v * sn * sn * angle_var + c * c * tas_var,
                                                        -v * v * sn * c * angle_var + sn * c * tas_var,
                                                        v * v * c * c * angle_var + sn * sn * tas_var])
@@ -106,13 +117,13 @@ class WindEstimator:
         self.wind_ne = (wn - kn * innovation, we - ke * innovation)
         self._p = [pnn - kn * phn, pne - kn * phe, pee - ke * phe]
 
-    def _fuse_airspeed(self, s: State, tas_var: float) -> None:
+    def _fuse_airspeed(self, s: State) -> None:
         wn, we = self.wind_ne
         rn, re, rd = s.vn - wn, s.ve - we, -s.vu
         predicted = math.sqrt(rn * rn + re * re + rd * rd)
         if predicted < 1e-3:
             return
-        self._fuse(-rn / predicted, -re / predicted, predicted - s.airspeed, tas_var, max(self.p["EKF2_TAS_GATE"], 1.0))
+        self._fuse(-rn / predicted, -re / predicted, predicted - s.airspeed, self._tas_var(s), self._tas_gate)
 
     def _fuse_sideslip(self, s: State) -> None:
         """Zero sideslip observed: β ≈ v_y / v_x of the air-relative velocity in the body frame (small angles)."""
@@ -132,4 +143,4 @@ class WindEstimator:
         # dβ/dwind = -dβ/dv_rel; dβ/dv_rel = (y·bx - x·by) / bx²
         h_n = -(y_n * bx - x_n * by) / (bx * bx)
         h_e = -(y_e * bx - x_e * by) / (bx * bx)
-        self._fuse(h_n, h_e, by / bx, self.p["EKF2_BETA_NOISE"] ** 2, max(self.p["EKF2_BETA_GATE"], 1.0))
+        self._fuse(h_n, h_e, by / bx, self._beta_var, self._beta_gate)

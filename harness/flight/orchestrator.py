@@ -409,14 +409,12 @@ class Flight:
         try:
             address = self.proxy.mavsdk_address if self.proxy is not None else sitl.options.mavsdk_address
             async with ground_station(address) as system:  # listening while the clock runs to ARM_AT_S: heard at once
-                if self.synchronous:
-                    await self._advance_until_at_rest(sitl)
+                held = {}
                 if self.synchronous:  # on a held clock nothing changes but the greeting's answer: seconds
-                    await wait_armable(system, self._sim_time, sitl.autopilot_alive, sim_timeout_s=0.0,
-                                       wall_minimum_s=HELD_ARMABLE_WALL_S, console_log=sitl.options.console_log)
-                else:
-                    await wait_armable(system, self._sim_time, sitl.autopilot_alive,
-                                       console_log=sitl.options.console_log)
+                    await self._advance_until_at_rest(sitl)
+                    held = {"sim_timeout_s": 0.0, "wall_minimum_s": HELD_ARMABLE_WALL_S}
+                await wait_armable(system, self._sim_time, sitl.autopilot_alive, console_log=sitl.options.console_log,
+                                   **held)
                 await self._configure_fence(system, writer)
                 mission_raw = MissionRawAsync(system)
                 fence = [i.to_mavsdk() for i in fence_items(self.fence, self.plan.origin)]

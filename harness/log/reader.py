@@ -24,6 +24,7 @@ from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Schema
+from mcap.writer import MCAP0_MAGIC
 
 from harness.log.writer import truth_message
 from harness.mission.build import Mission
@@ -166,7 +167,6 @@ def _decode(data: bytes) -> dict[str, Any]:
         return json.loads(bytes(data))
 
 
-MAGIC = b"\x89MCAP0\r\n"
 _RECORD = struct.Struct("<BQ")
 """A record's opcode and body length."""
 _CHUNK = struct.Struct("<QQQII")
@@ -235,9 +235,9 @@ def read_log(path: str | Path) -> FlightLog:
 
     try:
         data = path.read_bytes()
-        if not data.startswith(MAGIC):
+        if not data.startswith(MCAP0_MAGIC):
             raise ValueError("no MCAP magic")
-        for opcode, body in _records(data, len(MAGIC)):
+        for opcode, body in _records(data, len(MCAP0_MAGIC)):
             if opcode == Opcode.CHUNK:
                 for inner, inner_body in _records(_chunk_records(body), 0):
                     take(inner, inner_body)

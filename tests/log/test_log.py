@@ -14,10 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
-from mcap.writer import Writer
+from mcap.writer import MCAP0_MAGIC, Writer
 
 from harness.log import CHANNELS, FlightLogWriter, Telemetry, read_log
-from harness.log.reader import MAGIC as MCAP_MAGIC
 from harness.log.writer import DECIMATION, quat_frd_ned_to_flu_enu
 from harness.mission import Home, build_mission, default_fence
 from harness.score import score_log
@@ -213,7 +212,7 @@ def test_reading_a_non_log_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="no such log"):
         read_log(tmp_path / "missing.mcap")
     for tail in (b"", b"\x00" * 64, bytes(range(256)) * 4):  # the magic, then nothing a record could be
-        bad.write_bytes(MCAP_MAGIC + tail)
+        bad.write_bytes(MCAP0_MAGIC + tail)
         with pytest.raises(InputError, match="not a readable MCAP log"):
             read_log(bad)
 

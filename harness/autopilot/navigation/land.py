@@ -33,11 +33,15 @@ def landing_airspeed(p: ParamStore) -> float:
     return p["FW_LND_AIRSPD"] if p["FW_LND_AIRSPD"] > 0.0 else p["FW_AIRSPD_MIN"]
 
 
+def glide_sink_rate(p: ParamStore, glide_slope: float) -> float:
+    """The glide slope's sink rate at the landing airspeed (m/s), as fw_pos_control computes it: V sin(atan(slope))."""
+    return landing_airspeed(p) * glide_slope / math.sqrt(glide_slope * glide_slope + 1.0)
+
+
 def landing_max_sink(p: ParamStore, glide_slope: float) -> float:
-    """The maximum sink rate TECS is given in a landing (m/s): opened to the glide slope's sink at the landing airspeed,
-    V sin(atan(slope)), within FW_T_SINK_R_SP and FW_T_SINK_MAX, as fw_pos_control's landings open it."""
-    glide_sink = landing_airspeed(p) * glide_slope / math.sqrt(glide_slope * glide_slope + 1.0)
-    return min(max(glide_sink, p["FW_T_SINK_R_SP"]), p["FW_T_SINK_MAX"])
+    """The maximum sink rate TECS is given in a landing (m/s): opened to the glide slope's sink rate, within
+    FW_T_SINK_R_SP and FW_T_SINK_MAX, as fw_pos_control's landings open it."""
+    return min(max(glide_sink_rate(p, glide_slope), p["FW_T_SINK_R_SP"]), p["FW_T_SINK_MAX"])
 
 
 def approach_here(nav: Navigator) -> Approach:

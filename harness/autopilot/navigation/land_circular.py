@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from harness.autopilot.control import State
 from harness.autopilot.navigation.base import SEV_INFO, NavigatorMode, Orbit
-from harness.autopilot.navigation.land import flare, landing_airspeed, landing_max_sink
+from harness.autopilot.navigation.land import flare, glide_sink_rate, landing_airspeed, landing_max_sink
 
 if TYPE_CHECKING:
     from harness.autopilot.navigator import Navigator
@@ -53,9 +53,8 @@ class CircularLandMode(NavigatorMode):
         self.circle = LandingCircle(Orbit(s.x, s.y, land_z, nav.p["NAV_LOITER_RAD"], True), land_z)
 
     def sink_rate(self) -> float:
-        """The glide slope's sink rate at the landing airspeed (m/s), as PX4 computes it: V x sin(atan(angle))."""
-        slope = math.radians(self.nav.p["FW_LND_ANG"])
-        return landing_airspeed(self.nav.p) * slope / math.sqrt(slope * slope + 1.0)
+        """The glide slope's sink rate (m/s); control_auto_landing_circular takes FW_LND_ANG in radians as the slope."""
+        return glide_sink_rate(self.nav.p, math.radians(self.nav.p["FW_LND_ANG"]))
 
     def on_active(self, s: State, dt: float) -> None:
         nav, c = self.nav, self.circle
