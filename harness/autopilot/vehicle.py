@@ -57,6 +57,7 @@ from harness.autopilot.sensorfail import (
     dead_reckoning_eph_m,
 )
 from harness.autopilot.simlink import SimLink, state_from_hil
+from harness.linkpoll import LinkPoll
 
 GCS_BASE_PORT = 14540
 QGC_PORT = 14550
@@ -173,6 +174,7 @@ class Vehicle:
         self.gcs.setblocking(False)
         self.peers: list[tuple[str, int]] = [("127.0.0.1", GCS_BASE_PORT + instance), ("127.0.0.1", QGC_PORT)]
         self.sim = SimLink(instance, self.sysid)
+        self._link_poll = LinkPoll()
         self.nav = Navigator(params, self._statustext, self._item_reached, self._mission_current)
         self.failsafe = Failsafe(params, self._statustext)
         self._gcs_heard_t: float | None = None
@@ -265,7 +267,9 @@ class Vehicle:
                     self._next_connect_wall = wall + 0.5
                     self.sim.try_connect()
                 socks = [self.gcs, self.sim.sock] if self.sim.connected else [self.gcs]
-                ready = select_readable(socks, 0.05)
+                ready = self._link_poll.ready(socks) if self.sim.connected else []
+                if not ready:
+                    ready = select_readable(socks, 0.05)
                 if self.sim.connected and self.sim.sock in ready:
                     self._on_sim(self._receive_step())
                 if self.gcs in ready:

@@ -1,0 +1,56 @@
+"""Waiting for the other side of the simulator link: poll the socket a little before sleeping on it.
+
+In lockstep the simulator and the embedded autopilot take turns, each answering the other within a few hundred
+microseconds. Sleeping in `select` for such an answer costs more than the wait on a virtual machine: the other
+side's send has to wake a halted vCPU (an interrupt through the hypervisor), and the woken core comes back
+slower, so JSBSim's step, the sensor models and both sends all took longer. Polling the socket meanwhile keeps
+the core awake (`harness fly scenario3 --wind 5`: docs/BENCHMARKS.md, session 13).
+
+Polling pays only while the other side has a core of its own. On a machine with more flights than cores the
+answer comes later than the budget and the poll is CPU taken from the process that should answer, so a poll
+that runs out makes the next waits sleep at once, twice as many after each further miss (at most
+`MAX_SLEEPS`), and a poll that is answered makes polling the rule again. Only the time of the waiting changes,
+never what is sent or in which order: the same seed flies the same flight with or without it.
+"""
+
+from __future__ import annotations
+
+import select
+import socket
+import time
+
+POLL_BUDGET_S = 0.001
+"""Wall time a wait polls before it sleeps: a few of the other side's answers (0.2-0.5 ms here)."""
+MAX_SLEEPS = 1024
+"""Waits that sleep without polling after a run of misses, at most (40 sim seconds at 25 Hz)."""
+
+
+class LinkPoll:
+    """Polls sockets for readability for up to `budget_s` of wall time, backing off while polls go unanswered."""
+
+    def __init__(self, budget_s: float = POLL_BUDGET_S) -> None:
+        self.budget_s = budget_s
+        self._sleeps_left = 0
+        self._sleeps_after_miss = 1
+
+    def ready(self, socks: list[socket.socket]) -> list[socket.socket]:
+        """The sockets of `socks` readable within the budget (polled without sleeping); [] when none became
+        readable or polling is backing off: the caller then sleeps in `select` as it would without polling."""
+        if self.budget_s <= 0.0:
+            return []
+        if self._sleeps_left:
+            self._sleeps_left -= 1
+            return []
+        deadline = time.perf_counter() + self.budget_s
+        while True:
+            try:
+                readable = select.select(socks, [], [], 0.0)[0]
+            except InterruptedError:
+                readable = []
+            if readable:
+                self._sleeps_after_miss = 1
+                return readable
+            if time.perf_counter() >= deadline:
+                self._sleeps_left = self._sleeps_after_miss
+                self._sleeps_after_miss = min(2 * self._sleeps_after_miss, MAX_SLEEPS)
+                return []
