@@ -28,6 +28,7 @@ from harness.autopilot.battery import SitlBattery
 from harness.autopilot.control import State
 from harness.autopilot.failsafe import Failsafe
 from harness.autopilot.feasibility import RangeNotices, Situation, check_mission
+from harness.autopilot.linkpoll import LinkPoll
 from harness.autopilot.modes import (
     NAMES,
     NAV_STATE_NAMES,
@@ -57,7 +58,6 @@ from harness.autopilot.sensorfail import (
     dead_reckoning_eph_m,
 )
 from harness.autopilot.simlink import SimLink, state_from_hil
-from harness.linkpoll import LinkPoll
 
 GCS_BASE_PORT = 14540
 QGC_PORT = 14550

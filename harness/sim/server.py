@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from harness.linkpoll import POLL_BUDGET_S, LinkPoll
 from harness.mavwire import FramePacker, FrameReader
 from harness.sim.actuators import SurfaceCommands, surfaces_from_controls
 from harness.sim.fdm import FDM_DT_S, FdmState, MajaFdm
@@ -157,8 +156,6 @@ class Simulator:
         self._hil_state = FramePacker(mavlink2.MAVLink_hil_state_quaternion_message, self._mav)
         self._rx = FrameReader(mavlink2.MAVLink_hil_actuator_controls_message)
         self._pending_controls: deque = deque()
-        self._link_poll = LinkPoll(POLL_BUDGET_S if config.speed_factor is None else 0.0)
-        """Paced runs sleep between steps anyway: polling for the answer would only burn a core."""
         self._subscribers: list[Callable[[TruthSample], None]] = []
         self._event_queues: list[queue.Queue] = []
         self._stop = threading.Event()
@@ -515,9 +512,7 @@ class Simulator:
             if self._stop.is_set():
                 return None
             remaining = max(0.0, deadline - time.monotonic())
-            readable = self._link_poll.ready([self._conn]) if timeout_s > 0.0 else []
-            if not readable:
-                readable, _, _ = select.select([self._conn], [], [], min(remaining, 0.1))
+            readable, _, _ = select.select([self._conn], [], [], min(remaining, 0.1))
             if not readable:
                 if remaining <= 0.1:
                     return None

@@ -1,4 +1,4 @@
-"""Card: waiting for the lockstep answer polls while answers come quickly and sleeps while they do not."""
+"""Card: the autopilot waiting for the next step polls while steps come quickly and sleeps while they do not."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import socket
 
 import pytest
 
-from harness.linkpoll import MAX_SLEEPS, LinkPoll
+from harness.autopilot.linkpoll import MAX_SLEEPS, LinkPoll
 
 
 @pytest.fixture
@@ -59,7 +59,7 @@ def test_the_backoff_is_bounded(link):
     assert poll._sleeps_after_miss == MAX_SLEEPS
 
 
-def test_a_paced_link_never_polls(link):
+def test_a_zero_budget_never_polls(link):
     near, far = link
     far.send(b"x")
     assert LinkPoll(budget_s=0.0).ready([near]) == []

@@ -1,14 +1,18 @@
-"""Waiting for the other side of the simulator link: poll the socket a little before sleeping on it.
+"""Waiting for the simulator's next step: poll the link a little before sleeping on it.
 
-In lockstep the simulator and the embedded autopilot take turns, each answering the other within a few hundred
-microseconds. Sleeping in `select` for such an answer costs more than the wait on a virtual machine: the other
-side's send has to wake a halted vCPU (an interrupt through the hypervisor), and the woken core comes back
-slower, so JSBSim's step, the sensor models and both sends all took longer. Polling the socket meanwhile keeps
-the core awake (`harness fly scenario3 --wind 5`: docs/BENCHMARKS.md, session 13).
+In lockstep the simulator and the autopilot take turns; the simulator's turn (JSBSim's ten sub-steps, the sensor
+models) takes a few hundred microseconds. Sleeping in `select` for it costs more than the wait on a virtual
+machine: the simulator's send has to wake a halted vCPU (an interrupt through the hypervisor) and the woken core
+comes back slower. Polling the socket meanwhile keeps the core awake (`harness fly scenario3 --wind 5`:
+docs/BENCHMARKS.md, session 13).
 
-Polling pays only while the other side has a core of its own. On a machine with more flights than cores the
-answer comes later than the budget and the poll is CPU taken from the process that should answer, so a poll
-that runs out makes the next waits sleep at once, twice as many after each further miss (at most
+Only the autopilot polls, a process with one thread. The simulator shares its process with the ground station's
+threads (MAVSDK's callbacks, the link proxy, asyncio): a thread polling there keeps the GIL from them for a switch
+interval at a time, and the proxy heard the vehicle's status texts half a second of sim time late.
+
+Polling pays only while the simulator has a core of its own. With more flights than cores, or a simulator paced
+to a speed factor, the step comes later than the budget and the poll is CPU taken from the processes that should
+run; so a poll that runs out makes the next waits sleep at once, twice as many after each further miss (at most
 `MAX_SLEEPS`), and a poll that is answered makes polling the rule again. Only the time of the waiting changes,
 never what is sent or in which order: the same seed flies the same flight with or without it.
 """
@@ -20,7 +24,7 @@ import socket
 import time
 
 POLL_BUDGET_S = 0.001
-"""Wall time a wait polls before it sleeps: a few of the other side's answers (0.2-0.5 ms here)."""
+"""Wall time a wait polls before it sleeps: about twice the simulator's turn (0.3-0.5 ms here)."""
 MAX_SLEEPS = 1024
 """Waits that sleep without polling after a run of misses, at most (40 sim seconds at 25 Hz)."""
 
