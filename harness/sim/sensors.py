@@ -2,7 +2,7 @@
 
 PX4 marks a sensor stale when its value repeats, so every sample carries white noise; the GPS
 position also wanders (first-order Gauss-Markov) as a real receiver's does. All noise comes from
-one numpy Generator seeded per run, so a run is reproducible.
+numpy Generators seeded per run, so a run is reproducible.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ if TYPE_CHECKING:
     from planner.geodesy import GeodeticOrigin
 
 EARTH_RADIUS_M = 6378137.0
+NOISE_BLOCK = 1200
+"""Standard normals drawn at once (100 exchanges of IMU noise, 133 GPS fixes)."""
 
 
 @dataclass(frozen=True)
@@ -85,25 +87,45 @@ def ned_to_body(roll: float, pitch: float, yaw: float, v) -> tuple[float, float,
             (cr * sp * cy + sr * sy) * vn + (cr * sp * sy - sr * cy) * ve + cr * cp * vd)
 
 
+class StandardNormals:
+    """A Generator's standard normals handed out a few at a time from blocks drawn at once: the numbers, and their
+    order, of drawing them a few at a time (numpy draws a block one value after the other), without a numpy call
+    at every exchange on the simulator's serial path."""
+
+    def __init__(self, rng: np.random.Generator, block: int = NOISE_BLOCK) -> None:
+        self._rng = rng
+        self._block = block
+        self._values: list[float] = []
+        self._next = 0
+
+    def take(self, k: int) -> list[float]:
+        i = self._next
+        if i + k > len(self._values):
+            self._values = self._values[i:] + self._rng.standard_normal(self._block).tolist()
+            i = 0
+        self._next = i + k
+        return self._values[i:i + k]
+
+
 class SensorModel:
     """Noisy IMU/mag/baro/airspeed and GPS samples from the true state."""
 
     def __init__(self, seed: int, home: GeodeticOrigin, noise: NoiseSettings | None = None,
                  mag_year: float = 2026.0) -> None:
         self.noise = noise or NoiseSettings()
-        self._rng = np.random.default_rng(seed)
-        self._gps_rng = np.random.default_rng((seed, 1))
+        self._imu_normals = StandardNormals(np.random.default_rng(seed))
+        self._gps_normals = StandardNormals(np.random.default_rng((seed, 1)))
         """Its own stream: the GPS wander is then the same function of sim time for a seed whatever the
         exchange rate (25 Hz embedded, 250 Hz PX4), so two autopilots fly through the same GPS error."""
-        self._mag_ned = earth_field_ned_gauss(home.lat_deg, home.lon_deg, home.alt_amsl_m, mag_year)
-        self._gps_walk = np.zeros(3)
+        self._mag_ned = tuple(earth_field_ned_gauss(home.lat_deg, home.lon_deg, home.alt_amsl_m, mag_year).tolist())
+        self._gps_walk = (0.0, 0.0, 0.0)
         n = self.noise
-        self._imu_sigma = np.repeat([n.accel_m_s2, n.gyro_rps, n.mag_gauss, n.baro_hpa, n.diff_pressure_hpa,
-                                     n.temperature_degc], [3, 3, 3, 1, 1, 1])
+        self._imu_sigma = (3 * (n.accel_m_s2,) + 3 * (n.gyro_rps,) + 3 * (n.mag_gauss,)
+                           + (n.baro_hpa, n.diff_pressure_hpa, n.temperature_degc))
 
     def imu(self, state: FdmState) -> ImuSample:
-        """One IMU/mag/baro/airspeed sample: the 12 noise values in one draw, in the order of the fields."""
-        w = (self._rng.standard_normal(12) * self._imu_sigma).tolist()
+        """One IMU/mag/baro/airspeed sample: 12 noise values, in the order of the fields."""
+        w = [z * sigma for z, sigma in zip(self._imu_normals.take(12), self._imu_sigma, strict=True)]
         f, r = state.specific_force_frd_m_s2, state.rates_frd_rps
         mx, my, mz = ned_to_body(state.roll_rad, state.pitch_rad, state.heading_rad, self._mag_ned)
         baro_hpa = state.pressure_pa / 100.0 + w[9]
@@ -119,15 +141,17 @@ class SensorModel:
 
     def gps(self, state: FdmState, dt_s: float) -> GpsSample:
         """One fix; `dt_s` is the time since the previous fix (drives the position wander)."""
-        n, rng = self.noise, self._gps_rng
+        n = self.noise
         a = math.exp(-dt_s / n.gps_walk_tau_s)
-        self._gps_walk = a * self._gps_walk + rng.normal(0.0, n.gps_walk_m * math.sqrt(1 - a * a), 3)
-        err = self._gps_walk + rng.normal(0.0, n.gps_white_m, 3)
+        z = self._gps_normals.take(9)  # walk, white position error, velocity error: three each
+        walk_sigma = n.gps_walk_m * math.sqrt(1 - a * a)
+        self._gps_walk = tuple(a * w + walk_sigma * dz for w, dz in zip(self._gps_walk, z[0:3], strict=True))
+        err = [w + n.gps_white_m * dz for w, dz in zip(self._gps_walk, z[3:6], strict=True)]
         lat = state.lat_deg + math.degrees(err[0] / EARTH_RADIUS_M)
         lon = state.lon_deg + math.degrees(err[1] / (EARTH_RADIUS_M * math.cos(math.radians(state.lat_deg))))
-        vel = np.asarray(state.vel_ned_m_s) + rng.normal(0.0, n.gps_vel_m_s, 3)
+        vel = tuple(v + n.gps_vel_m_s * dz for v, dz in zip(state.vel_ned_m_s, z[6:9], strict=True))
         return GpsSample(
-            lat_deg=lat, lon_deg=lon, alt_amsl_m=state.alt_amsl_m - float(err[2]) * 1.5,
-            vel_ned_m_s=(float(vel[0]), float(vel[1]), float(vel[2])),
+            lat_deg=lat, lon_deg=lon, alt_amsl_m=state.alt_amsl_m - err[2] * 1.5,
+            vel_ned_m_s=vel,
             eph_m=1.0, epv_m=1.5, satellites=12,
         )
