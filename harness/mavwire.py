@@ -56,6 +56,22 @@ class FramePacker:
         return frame + _CRC.pack(_crc16(frame[1:] + self._crc_extra))
 
 
+class PayloadDecoder:
+    """One message type's payload decoded with one `struct` call: its fields in declaration order (arrays as
+    tuples), the payload's cut trailing zeros put back, as pymavlink's parser gives them."""
+
+    def __init__(self, message_class: type[mavlink.MAVLink_message]) -> None:
+        self._unpacker = message_class.unpacker
+        orders, lengths = message_class.orders, message_class.lengths
+        starts = [sum(lengths[:w]) for w in range(len(orders))]
+        self._fields = tuple((starts[w], lengths[w]) for w in orders)
+        """(start, values) of each declared field in the unpacked wire-order tuple."""
+
+    def fields(self, payload: bytes) -> tuple:
+        values = self._unpacker.unpack(payload.ljust(self._unpacker.size, b"\0")[:self._unpacker.size])
+        return tuple(values[s] if k == 1 else values[s : s + k] for s, k in self._fields)
+
+
 class FrameReader:
     """The frames of one message type cut out of a MAVLink byte stream (the TCP link) and decoded with one `struct`
     call each: the values pymavlink's parser gives (the payload's cut trailing zeros put back), without the parser's
@@ -64,12 +80,8 @@ class FrameReader:
     over, and bytes that are no good frame are skipped to the next magic byte, as pymavlink's robust parsing does."""
 
     def __init__(self, message_class: type[mavlink.MAVLink_message]) -> None:
-        self._unpacker = message_class.unpacker
+        self._payload = PayloadDecoder(message_class)
         self._msg_id = message_class.id
-        orders, lengths = message_class.orders, message_class.lengths
-        starts = [sum(lengths[:w]) for w in range(len(orders))]
-        self._fields = tuple((starts[w], lengths[w]) for w in orders)
-        """(start, values) of each declared field in the unpacked wire-order tuple."""
         self._pending = b""
 
     def feed(self, data: bytes) -> list[tuple]:
@@ -96,8 +108,7 @@ class FrameReader:
                 i = _next_magic(buf, i + 1, n)  # not a frame after all: resynchronise
                 continue
             if msg_id == self._msg_id:
-                values = self._unpacker.unpack(buf[i + header : end].ljust(self._unpacker.size, b"\0"))
-                out.append(tuple(values[s] if k == 1 else values[s : s + k] for s, k in self._fields))
+                out.append(self._payload.fields(buf[i + header : end]))
             i += length
         self._pending = buf[i:]
         return out

@@ -3,12 +3,11 @@
 Lockstep: every HIL_SENSOR is answered by exactly one HIL_ACTUATOR_CONTROLS carrying its time_usec;
 HIL_STATE_QUATERNION (ground truth) plus the last HIL_GPS fix's error is the state estimate.
 
-The two messages of every step are decoded with one `struct` call each instead of pymavlink's
-generic parser (about half the autopilot's per-step cost went there): MAVLink 2 frames are cut out
-by magic byte and length (a frame must be followed by the next magic byte, else the reader
-resynchronises), their truncated payloads re-padded; TCP already guarantees the bytes, so their CRC
-is not recomputed. Every other message (HIL_GPS, ...) goes through pymavlink's checked
-decoder.
+The messages of every step (and HIL_GPS, at 10 Hz) are decoded with one `struct` call each instead
+of pymavlink's generic parser (about half the autopilot's per-step cost went there): MAVLink 2 frames
+are cut out by magic byte and length (a frame must be followed by the next magic byte, else the
+reader resynchronises), their truncated payloads re-padded; TCP already guarantees the bytes, so their
+CRC is not recomputed. Every other message goes through pymavlink's checked decoder.
 """
 
 from __future__ import annotations
@@ -16,12 +15,13 @@ from __future__ import annotations
 import math
 import socket
 import struct
+from collections import namedtuple
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from harness.autopilot.control import State
 from harness.autopilot.navigator import Outputs
-from harness.mavwire import FramePacker
+from harness.mavwire import FramePacker, PayloadDecoder
 from planner.geodesy import GeodeticOrigin
 
 BASE_PORT = 4560
@@ -44,6 +44,10 @@ FLAG_LOCKSTEP = mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
 MAGIC_V2 = 0xFD
 HIL_SENSOR_ID = mavlink.MAVLINK_MSG_ID_HIL_SENSOR
 HIL_STATE_ID = mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
+HIL_GPS_ID = mavlink.MAVLINK_MSG_ID_HIL_GPS
+HilGps = namedtuple("HilGps", mavlink.MAVLink_hil_gps_message.fieldnames)
+"""A HIL_GPS's fields under pymavlink's names (what the autopilot reads of the message object)."""
+_GPS = PayloadDecoder(mavlink.MAVLink_hil_gps_message)
 _STATE = struct.Struct("<Q4f3f3i3h2H3h")  # HIL_STATE_QUATERNION's wire layout (64 bytes)
 _U64 = struct.Struct("<Q")
 
@@ -110,8 +114,8 @@ class SimLink:
 
     def receive(self) -> list[tuple]:
         """The complete messages of one read (call when readable) as (type, payload) pairs:
-        ("HIL_SENSOR", time_usec), ("HIL_STATE_QUATERNION", unpacked fields), (type, pymavlink message)
-        for anything else; [] and closed if the simulator left."""
+        ("HIL_SENSOR", time_usec), ("HIL_STATE_QUATERNION", unpacked fields), ("HIL_GPS", HilGps),
+        (type, pymavlink message) for anything else; [] and closed if the simulator left."""
         try:
             data = self.sock.recv(65536)
         except OSError:
@@ -143,6 +147,8 @@ class SimLink:
                 out.append(
                     ("HIL_STATE_QUATERNION", _STATE.unpack(buf[i + 10 : i + 10 + plen].ljust(64, b"\0")[:64]))
                 )
+            elif msgid == HIL_GPS_ID:
+                out.append(("HIL_GPS", HilGps(*_GPS.fields(buf[i + 10 : i + 10 + plen]))))
             else:
                 try:
                     msg = self._mav.decode(bytearray(buf[i : i + flen]))

@@ -206,6 +206,22 @@ def test_card_hil_state_quaternion_becomes_enu_radians():
     assert s.z == pytest.approx(100.0, abs=0.01) and s.airspeed == 15.0 and s.airspeed_cas == 15.0
 
 
+def test_card_hil_gps_is_decoded_as_pymavlink_decodes_it_field_for_field():
+    """The fast path's HIL_GPS carries pymavlink's field names and values, extremes and cut trailing zeros too."""
+    tx = MAVLink(None, 1, 200)
+    frames = (tx.hil_gps_encode(123456, 3, 504320000, 138070000, 400000, 100, 150, 1500, -20, 1500, 3, 9000, 12, 0, 0)
+              .pack(tx)
+              + tx.hil_gps_encode(2**40, 3, -504320000, -138070000, -400, 0, 65535, 0, -32768, 32767, 0, 65535, 0, 2,
+                                  36000).pack(tx))
+    link = SimLink(0, 1)
+    link.sock = FakeSocket(frames)
+    got = link.receive()
+    expected = MAVLink(None).parse_buffer(frames)
+    assert [kind for kind, _ in got] == ["HIL_GPS", "HIL_GPS"]
+    for (_, fix), msg in zip(got, expected, strict=True):
+        assert fix._asdict() == {name: getattr(msg, name) for name in msg.fieldnames}
+
+
 def test_card_px4_custom_modes():
     assert custom_mode(NavMode.MISSION) == (4 << 16) | (4 << 24)
     assert custom_mode(NavMode.HOLD) == (4 << 16) | (3 << 24)
