@@ -150,10 +150,9 @@ SYNC_PARAM = "NAV_LOITER_RAD"
 """Any parameter both autopilots have: reading it is the round trip of `sync_with_autopilot`."""
 
 
-async def sync_with_autopilot(system: Any) -> None:
-    """One request-and-answer through the autopilot (a parameter read). MAVSDK handles an autopilot's
-    messages in the order they arrive, so when this returns it has handled everything the autopilot sent
-    before answering: with the sim clock held, the ground station's view is exactly that of the held time."""
-    from mavsdk.asyncio.plugins.param.param import ParamAsync
-
-    await ParamAsync(system).get_param_float(SYNC_PARAM)
+async def sync_with_autopilot(params: Any) -> None:
+    """One request-and-answer through the autopilot (a parameter read through the system's ParamAsync). MAVSDK
+    handles an autopilot's messages in the order they arrive, so when this returns it has handled everything the
+    autopilot sent before answering: with the sim clock held, the ground station's view is exactly that of the held
+    time."""
+    await params.get_param_float(SYNC_PARAM)

@@ -471,10 +471,10 @@ class Flight:
         self._event(writer, "gcs", f"GF_MAX_HOR_DIST {reach:.0f} m, GF_MAX_VER_DIST "
                                    f"{self.fence.max_altitude_m:.0f} m: around the uploaded fence polygon")
 
-    async def _tick(self, sitl: Sitl, system) -> None:
+    async def _tick(self, sitl: Sitl, params) -> None:
         """Until the ground station's next look: GCS_TICK_S of sim time (LOSSY_TICK_S on a lossy link; sooner
-        where a fault starts or ends), held, with MAVSDK caught up to it (synchronous); else FREE_TICK_WALL_S
-        of wall time."""
+        where a fault starts or ends), held, with MAVSDK caught up to it through `params` (the system's
+        ParamAsync; synchronous); else FREE_TICK_WALL_S of wall time."""
         if not self.synchronous:
             await asyncio.sleep(FREE_TICK_WALL_S)
             return
@@ -492,7 +492,7 @@ class Flight:
 
         for attempt in range(SYNC_ATTEMPTS):
             try:
-                await sync_with_autopilot(system)
+                await sync_with_autopilot(params)
                 return
             except MavsdkError:
                 if attempt == SYNC_ATTEMPTS - 1:
@@ -637,9 +637,11 @@ class Flight:
         return "home" if s.time_s - self._home_since >= HOME_HOLD_S else None
 
     async def _watch(self, sitl: Sitl, writer: FlightLogWriter, system, mission_raw) -> tuple[bool, str]:
+        from mavsdk.asyncio.plugins.param.param import ParamAsync
         from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
         telemetry = TelemetryAsync(system)
+        params = ParamAsync(system)  # the looks' round trips, through one plugin (not one made per look)
         end_item = self.mission.path_end_seq
         state = {"mode": "", "current": 0, "reached": set()}
 
@@ -655,7 +657,7 @@ class Flight:
         deadline = self._sim_time() + self.sim_timeout_s
         try:
             while True:
-                await self._tick(sitl, system)
+                await self._tick(sitl, params)
                 self._drain_sim_events(sitl, writer)
                 self._drain_heard(writer)
                 mode = (await telemetry.flight_mode()).name
