@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from conftest import RawAutopilot
+from raw_autopilot import RawAutopilot
 
 
 def test_simulator_process_serves_instance_port_and_exits_cleanly_on_sigterm(instance):
