@@ -58,7 +58,8 @@ class FramePacker:
 
 class PayloadDecoder:
     """One message type's payload decoded with one `struct` call: its fields in declaration order (arrays as
-    tuples), the payload's cut trailing zeros put back, as pymavlink's parser gives them."""
+    tuples), the payload's cut trailing zeros put back, as pymavlink's parser gives them; but for a char[] field,
+    which comes as the raw bytes (pymavlink makes it a str), so use it for messages without text."""
 
     def __init__(self, message_class: type[mavlink.MAVLink_message]) -> None:
         self._unpacker = message_class.unpacker

@@ -13,7 +13,8 @@ interval at a time, and the proxy heard the vehicle's status texts half a second
 Polling pays only while the simulator has a core of its own. With more flights than cores, or a simulator paced
 to a speed factor, the step comes later than the budget and the poll is CPU taken from the processes that should
 run; so a poll that runs out makes the next waits sleep at once, twice as many after each further miss (at most
-`MAX_SLEEPS`), and a poll that is answered makes polling the rule again. Only the time of the waiting changes,
+`MAX_SLEEPS`), and each poll the simulator answers halves that number again (a datagram from a ground station
+also ends a poll, but says nothing about the simulator: it changes neither). Only the time of the waiting changes,
 never what is sent or in which order: the same seed flies the same flight with or without it.
 """
 
@@ -22,6 +23,7 @@ from __future__ import annotations
 import select
 import socket
 import time
+from collections.abc import Sequence
 
 POLL_BUDGET_S = 0.001
 """Wall time a wait polls before it sleeps: about twice the simulator's turn (0.3-0.5 ms here)."""
@@ -37,22 +39,22 @@ class LinkPoll:
         self._sleeps_left = 0
         self._sleeps_after_miss = 1
 
-    def ready(self, socks: list[socket.socket]) -> list[socket.socket]:
-        """The sockets of `socks` readable within the budget (polled without sleeping); [] when none became
-        readable or polling is backing off: the caller then sleeps in `select` as it would without polling."""
+    def ready(self, sim: socket.socket, others: Sequence[socket.socket] = ()) -> list[socket.socket]:
+        """The sockets of `sim` (the simulator link) and `others` readable within the budget, polled without
+        sleeping; [] when none became readable or polling is backing off: the caller then sleeps in `select` as it
+        would without polling."""
         if self.budget_s <= 0.0:
             return []
         if self._sleeps_left:
             self._sleeps_left -= 1
             return []
+        socks = [sim, *others]
         deadline = time.perf_counter() + self.budget_s
         while True:
-            try:
-                readable = select.select(socks, [], [], 0.0)[0]
-            except InterruptedError:
-                readable = []
+            readable = select.select(socks, [], [], 0.0)[0]
             if readable:
-                self._sleeps_after_miss = 1
+                if sim in readable:
+                    self._sleeps_after_miss = max(1, self._sleeps_after_miss // 2)
                 return readable
             if time.perf_counter() >= deadline:
                 self._sleeps_left = self._sleeps_after_miss

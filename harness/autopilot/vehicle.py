@@ -57,7 +57,7 @@ from harness.autopilot.sensorfail import (
     SensorFailures,
     dead_reckoning_eph_m,
 )
-from harness.autopilot.simlink import SimLink, state_from_hil
+from harness.autopilot.simlink import HilGps, SimLink, state_from_hil
 
 GCS_BASE_PORT = 14540
 QGC_PORT = 14550
@@ -198,7 +198,7 @@ class Vehicle:
         self._last_gcs_hb_wall = -1e9
         self._next_connect_wall = 0.0
         self._next_housekeeping_wall = 0.0
-        self._gps: object | None = None
+        self._gps: HilGps | None = None
         self._truth_geo: tuple[float, float, float] | None = None
         self._gps_error = (0.0, 0.0, 0.0)
         """GPS fix minus truth (lat_deg, lon_deg, alt_m) at the last fix: PX4's EKF position follows the GPS,
@@ -266,8 +266,10 @@ class Vehicle:
                 if not self.sim.connected and wall >= self._next_connect_wall:
                     self._next_connect_wall = wall + 0.5
                     self.sim.try_connect()
+                    if self.sim.connected:
+                        self._link_poll = LinkPoll()  # a new simulator: no backoff carried over from the last
                 socks = [self.gcs, self.sim.sock] if self.sim.connected else [self.gcs]
-                ready = self._link_poll.ready(socks) if self.sim.connected else []
+                ready = self._link_poll.ready(self.sim.sock, [self.gcs]) if self.sim.connected else []
                 if not ready:
                     ready = select_readable(socks, 0.05)
                 if self.sim.connected and self.sim.sock in ready:

@@ -101,7 +101,8 @@ class StandardNormals:
     def take(self, k: int) -> list[float]:
         i = self._next
         if i + k > len(self._values):
-            self._values = self._values[i:] + self._rng.standard_normal(self._block).tolist()
+            left = len(self._values) - i
+            self._values = self._values[i:] + self._rng.standard_normal(max(self._block, k - left)).tolist()
             i = 0
         self._next = i + k
         return self._values[i:i + k]
