@@ -23,14 +23,13 @@ class Hysteresis:
         self.state = False
         self._since: float | None = None
 
-    def update(self, value: bool, t: float, delay_s: float) -> bool:
+    def update(self, value: bool, t: float, delay_s: float) -> None:
         if not value:
             self.state, self._since = False, None
         elif not self.state:
             if self._since is None:
                 self._since = t
             self.state = t - self._since >= delay_s
-        return self.state
 
 
 class FailureDetector:
@@ -47,14 +46,6 @@ class FailureDetector:
         self._max_pitch = abs(math.radians(p["FD_FAIL_P"]))
         self._roll_delay = p["FD_FAIL_R_TTRI"]
         self._pitch_delay = p["FD_FAIL_P_TTRI"]
-
-    @property
-    def roll_failure(self) -> bool:
-        return self._roll.state
-
-    @property
-    def pitch_failure(self) -> bool:
-        return self._pitch.state
 
     @property
     def failure(self) -> str | None:

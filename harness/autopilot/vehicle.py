@@ -268,10 +268,11 @@ class Vehicle:
                     self.sim.try_connect()
                     if self.sim.connected:
                         self._link_poll = LinkPoll()  # a new simulator: no backoff carried over from the last
-                socks = [self.gcs, self.sim.sock] if self.sim.connected else [self.gcs]
-                ready = self._link_poll.ready(self.sim.sock, [self.gcs]) if self.sim.connected else []
-                if not ready:
-                    ready = select_readable(socks, 0.05)
+                if self.sim.connected:
+                    ready = (self._link_poll.ready(self.sim.sock, [self.gcs])
+                             or select_readable([self.gcs, self.sim.sock], 0.05))
+                else:
+                    ready = select_readable([self.gcs], 0.05)
                 if self.sim.connected and self.sim.sock in ready:
                     self._on_sim(self._receive_step())
                 if self.gcs in ready:

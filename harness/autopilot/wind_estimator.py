@@ -117,9 +117,13 @@ class WindEstimator:
         self.wind_ne = (wn - kn * innovation, we - ke * innovation)
         self._p = [pnn - kn * phn, pne - kn * phe, pee - ke * phe]
 
-    def _fuse_airspeed(self, s: State) -> None:
+    def _air_velocity_ned(self, s: State) -> tuple[float, float, float]:
+        """The velocity through the air (NED) with the wind as estimated."""
         wn, we = self.wind_ne
-        rn, re, rd = s.vn - wn, s.ve - we, -s.vu
+        return s.vn - wn, s.ve - we, -s.vu
+
+    def _fuse_airspeed(self, s: State) -> None:
+        rn, re, rd = self._air_velocity_ned(s)
         predicted = math.sqrt(rn * rn + re * re + rd * rd)
         if predicted < 1e-3:
             return
@@ -127,8 +131,7 @@ class WindEstimator:
 
     def _fuse_sideslip(self, s: State) -> None:
         """Zero sideslip observed: β ≈ v_y / v_x of the air-relative velocity in the body frame (small angles)."""
-        wn, we = self.wind_ne
-        rn, re, rd = s.vn - wn, s.ve - we, -s.vu
+        rn, re, rd = self._air_velocity_ned(s)
         if math.hypot(rn, re) <= SIDESLIP_MIN_SPEED_M_S:
             return
         psi, th, ph = 0.5 * math.pi - s.heading, s.pitch, s.roll
